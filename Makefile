@@ -1,0 +1,36 @@
+PYTHON ?= python3
+VENV := .venv
+VPY := $(VENV)/bin/python
+PIP := $(VPY) -m pip
+STAMP := $(VENV)/.stamp-install
+PYTEST_ARGS ?=
+# Replace with the real scenario later.
+RUN_CMD ?= $(VENV)/bin/phobos-elevator --version && $(VENV)/bin/phobos-elevator --help
+
+.PHONY: venv install run test bench clean
+
+venv: $(VPY)
+
+$(VPY):
+	$(PYTHON) -m venv $(VENV)
+	$(PIP) install -q --upgrade pip
+
+install: $(STAMP)
+
+$(STAMP): $(VPY) requirements.txt requirements-dev.txt setup.py setup.cfg package.xml
+	$(PIP) install -q --disable-pip-version-check -r requirements-dev.txt
+	$(PIP) install -q --disable-pip-version-check -e .
+	touch $@
+
+run: install
+	$(RUN_CMD)
+
+test: install
+	$(VPY) -m pytest -q test $(PYTEST_ARGS)
+
+bench: install
+	@if [ -d bench ]; then $(VPY) -m bench; else echo "No benchmarks yet (bench/ does not exist)."; fi
+
+clean:
+	rm -rf $(VENV) build install log .pytest_cache .hypothesis *.egg-info
+	find . -name __pycache__ -type d -prune -exec rm -rf {} +

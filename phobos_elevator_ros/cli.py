@@ -1,0 +1,42 @@
+"""Command-line entry point: ``phobos-elevator <command> [options]``.
+
+Each sub-command lives in its own module exposing ``register(subparsers)``,
+which adds a parser and calls ``parser.set_defaults(func=handler)``; the
+handler receives the parsed ``argparse.Namespace`` and returns an exit code.
+Add such modules to ``_COMMANDS``.
+"""
+
+import argparse
+import sys
+
+from phobos_elevator_ros import __version__
+
+# Sub-command modules, each exposing register(subparsers).
+_COMMANDS = []
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog='phobos-elevator',
+        description='Phobos space elevator simulation and telemetry tools.')
+    parser.add_argument('--version', action='version',
+                        version=f'phobos-elevator {__version__}')
+    subparsers = parser.add_subparsers(dest='command', metavar='COMMAND')
+    subparsers.required = True
+    for module in _COMMANDS:
+        module.register(subparsers)
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args_list = sys.argv[1:] if argv is None else list(argv)
+    if not args_list:
+        parser.print_help()
+        return 2
+    args = parser.parse_args(args_list)
+    return int(args.func(args) or 0)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,34 @@
+from glob import glob
+import os
+
+from setuptools import find_packages, setup
+
+package_name = 'phobos_elevator_ros'
+
+# ROS node console scripts are added here, one line each, as
+# 'name = module:main', e.g. 'tether_sim = phobos_elevator_ros.nodes.tether_sim:main'.
+NODE_EXECUTABLES = [
+]
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test', 'test.*']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name + '/config',
+         sorted(f for f in glob('config/*') if os.path.isfile(f))),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='Phobos Elevator Team',
+    maintainer_email='phobos-elevator@example.com',
+    description='ROS 2 Jazzy simulation and telemetry stack for a Phobos-anchored space elevator.',
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [
+            'phobos-elevator = phobos_elevator_ros.cli:main',
+        ] + NODE_EXECUTABLES,
+    },
+)

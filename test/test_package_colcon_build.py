@@ -1,0 +1,72 @@
+"""Build the package with colcon in a scratch workspace and check the install tree."""
+
+import ast
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+PKG = 'phobos_elevator_ros'
+ROOT = Path(__file__).resolve().parent.parent
+PKG_ITEMS = ['package.xml', 'setup.py', 'setup.cfg', 'resource', 'config', PKG]
+
+
+def _node_executables():
+    """Names from setup.py's NODE_EXECUTABLES, read with ast (no import)."""
+    tree = ast.parse((ROOT / 'setup.py').read_text())
+    for node in tree.body:
+        if isinstance(node, ast.Assign) and any(
+                isinstance(t, ast.Name) and t.id == 'NODE_EXECUTABLES' for t in node.targets):
+            return [entry.split('=', 1)[0].strip() for entry in ast.literal_eval(node.value)]
+    raise AssertionError('NODE_EXECUTABLES not found in setup.py')
+
+
+def test_colcon_build_installs_package(tmp_path):
+    import colcon_core  # noqa: F401  -- fail (not skip) if colcon is missing
+    import ament_package  # noqa: F401  -- needed by colcon-ros for ament_python
+
+    src = tmp_path / 'ws' / 'src' / PKG
+    src.mkdir(parents=True)
+    ignore = shutil.ignore_patterns('__pycache__', '*.egg-info', '*.pyc')
+    for item in PKG_ITEMS:
+        path = ROOT / item
+        if path.is_dir():
+            shutil.copytree(path, src / item, ignore=ignore)
+        elif path.exists():
+            shutil.copy2(path, src / item)
+
+    env = dict(os.environ)
+    # Keep colcon's output in the test, and don't let a sourced ROS
+    # environment or user defaults leak into the build.
+    env['COLCON_HOME'] = str(tmp_path / 'colcon_home')
+    env.pop('COLCON_DEFAULTS_FILE', None)
+    env.pop('AMENT_PREFIX_PATH', None)
+    env.pop('COLCON_PREFIX_PATH', None)
+    ws = tmp_path / 'ws'
+    proc = subprocess.run(
+        [sys.executable, '-m', 'colcon', 'build',
+         '--packages-select', PKG, '--event-handlers', 'console_direct+',
+         'desktop_notification-', 'status-', 'terminal_title-'],
+        cwd=ws, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+        text=True, timeout=300)
+    out = proc.stdout[-8000:]
+    assert proc.returncode == 0, f'colcon build failed:\n{out}'
+
+    inst = ws / 'install' / PKG
+    share = inst / 'share' / PKG
+    expected_exes = ['phobos-elevator'] + _node_executables()
+    missing = []
+    for exe in expected_exes:
+        path = inst / 'lib' / PKG / exe
+        if not (path.is_file() and os.access(path, os.X_OK)):
+            missing.append(str(path.relative_to(ws)))
+    expected_files = [
+        share / 'package.xml',
+        inst / 'share' / 'ament_index' / 'resource_index' / 'packages' / PKG,
+    ]
+    config = ROOT / 'config'
+    config_files = sorted(p.name for p in config.iterdir() if p.is_file()) if config.is_dir() else []
+    expected_files += [share / 'config' / name for name in config_files]
+    missing += [str(p.relative_to(ws)) for p in expected_files if not p.is_file()]
+    assert not missing, 'missing from install tree: ' + ', '.join(missing) + f'\ncolcon output:\n{out}'
