@@ -1,1 +1,19 @@
-# placeholder
+# Classical elevator, climber ascent to the station (paper section 4.1, Fig. 3).
+# ROS 2 parameters file: the `/**` block is the scenario, read by the core and every node.
+/**:
+  ros__parameters:
+    scenario: classical-ascent
+    configuration: classical
+    m1_kg: 10.0             # climber
+    m2_kg: 100.0            # station at the end of the tether
+    total_length_m: 100000.0
+    reel_start_m: 10.0      # l0: the paper leaves it open
+    reel_target_m: 99990.0  # L - l0
+    reel_speed_mps: 0.5
+    ramp_time_s: 25.0
+    theta1_rad: 0.1
+    theta2_rad: -0.1
+    theta1_rate_radps: 0.0
+    theta2_rate_radps: 0.0
+    initial_true_anomaly_rad: 0.0   # Phobos at periapsis at t = 0 (the paper does not say)
+    output_period_s: 60.0

@@ -10,9 +10,11 @@ import argparse
 import sys
 
 from phobos_elevator_ros import __version__
+from phobos_elevator_ros.commands import scenarios, simulate
+from phobos_elevator_ros.core.errors import ElevatorError
 
 # Sub-command modules, each exposing register(subparsers).
-_COMMANDS = []
+_COMMANDS = [simulate, scenarios]
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -35,7 +37,11 @@ def main(argv=None) -> int:
         parser.print_help()
         return 2
     args = parser.parse_args(args_list)
-    return int(args.func(args) or 0)
+    try:
+        return int(args.func(args) or 0)
+    except ElevatorError as exc:
+        print(f'phobos-elevator: error: {exc}', file=sys.stderr)
+        return 2 if isinstance(exc, ValueError) else 1
 
 
 if __name__ == '__main__':

@@ -1,0 +1,22 @@
+# Hovering ascent, then the end-mass is released as a free probe (paper section 6, Fig. 7).
+/**:
+  ros__parameters:
+    scenario: probe-release
+    configuration: hovering
+    m1_kg: 100.0
+    m2_kg: 10.0
+    l1_m: 10000.0
+    reel_start_m: 10.0
+    reel_target_m: 1500000.0
+    reel_speed_mps: 0.5
+    ramp_time_s: 200.0
+    theta1_rad: 0.1
+    theta2_rad: -0.1
+    initial_true_anomaly_rad: 0.0
+    output_period_s: 600.0
+    on_slack: continue
+    release_length_m: 1500000.0         # l2 at release
+    probe_release_velocity: rotating_rest   # paper eq. (36); 'tether' for the actual state
+    probe_model: circular                   # the paper's; 'elliptic' as an option
+    entry_interface_altitude_m: 125000.0
+    probe_max_time_s: 172800.0

@@ -1,0 +1,141 @@
+"""`phobos-elevator simulate`: run a scenario through the core (no ROS) and write its outputs.
+
+DIR receives summary.json, timeseries.csv (one header line; `numpy.genfromtxt(path,
+delimiter=',', names=True)` or `pandas.read_csv(path)` loads it) and the PNG figures. The
+files are written into DIR.partial and moved to DIR only when all are complete.
+"""
+
+from datetime import datetime, timezone
+import json
+from pathlib import Path
+import shutil
+import sys
+
+import numpy as np
+from tqdm import tqdm
+
+from ..core import scenario
+from ..core.simulation import COLUMNS, SimulationResult, run
+
+FIG7_RELEASE_LENGTHS_M = (500e3, 1000e3, 1400e3)
+
+
+def prepare_output(out: Path | None, name: str, force: bool = False) -> Path:
+    """The output folder: refused if it exists with files in it (unless `force`) or cannot be
+    written; the default is runs/<scenario>-<UTC time>."""
+    from ..core.errors import ConfigurationError
+    if out is None:
+        stamp = datetime.now(timezone.utc).strftime('%Y%m%dT%H%M%SZ')
+        out = Path('runs') / f'{name}-{stamp}'
+    if out.exists() and any(out.iterdir()) and not force:
+        raise ConfigurationError('--out', str(out), 'exists and is not empty (use --force)')
+    parent = out.parent
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+        probe = parent / f'.{out.name}.write-test'
+        probe.write_text('')
+        probe.unlink()
+    except OSError as exc:
+        raise ConfigurationError('--out', str(out), f'cannot be written: {exc.strerror}') from None
+    return out
+
+
+def write_outputs(result: SimulationResult, out: Path) -> Path:
+    """Write summary.json, timeseries.csv and the figures into `out` (atomically)."""
+    from .. import plotting
+    partial = out.with_name(out.name + '.partial')
+    shutil.rmtree(partial, ignore_errors=True)
+    partial.mkdir(parents=True)
+    (partial / 'summary.json').write_text(json.dumps(result.summary, indent=2) + '\n')
+    table = np.column_stack([result.series[c] for c in COLUMNS])
+    np.savetxt(partial / 'timeseries.csv', table, delimiter=',', header=','.join(COLUMNS),
+               comments='', fmt='%.12g')
+    plotting.write_figures(result, partial)
+    if result.probe is not None:
+        plotting.plot_probe_trajectories(
+            probe_family(result), partial / 'probe_family.png', result.scenario.mars_radius_m,
+            result.scenario.semi_major_axis_m, 'Probe trajectories by release length l2')
+    if out.exists():
+        shutil.rmtree(out)
+    partial.rename(out)
+    return out
+
+
+def probe_family(result: SimulationResult) -> list:
+    """The run's probe with rest releases at a few other lengths (paper Fig. 7)."""
+    from ..core.orbit import MarsPhobosOrbit
+    from ..core.probe_propagator import propagate, rest_release_state
+    from ..core.simulation import probe_options
+    s = result.scenario
+    orbit = MarsPhobosOrbit(s.gm_mars_m3ps2, s.gm_phobos_m3ps2, s.semi_major_axis_m, 0.0)
+    flights = []
+    for length in FIG7_RELEASE_LENGTHS_M:
+        z0 = rest_release_state(orbit, 0.0, s.anchor_radius_m, s.l1_m + length)
+        flights.append((f'l2 = {length / 1e3:.0f} km', propagate(orbit, z0, probe_options(s))))
+    flights.append((f'l2 = {s.release_length_m / 1e3:.0f} km (this run)', result.probe))
+    return flights
+
+
+def format_summary(summary: dict) -> str:
+    """A few human lines of the summary."""
+    term = summary['termination']
+    lines = [
+        f"scenario {summary['scenario']} ({summary['configuration']}): {term['reason']} at "
+        f"t = {term['t_s']:.1f} s ({term['t_s'] / 86400.0:.2f} d), "
+        f"l1 = {term['l1_m'] / 1e3:.3f} km, l2 = {term['l2_m'] / 1e3:.3f} km",
+        f"  theta1 [{summary['theta1_rad']['min']:+.4f}, {summary['theta1_rad']['max']:+.4f}] "
+        f"rad, theta2 [{summary['theta2_rad']['min']:+.4f}, {summary['theta2_rad']['max']:+.4f}]"
+        ' rad',
+        f"  T1 [{summary['tension1_N']['min']:.4f}, {summary['tension1_N']['max']:.4f}] N, "
+        f"T2 [{summary['tension2_N']['min']:.4f}, {summary['tension2_N']['max']:.4f}] N, "
+        f"slack events {summary['slack_events']}",
+        f"  L1 lies {summary['l1_point_above_anchor_m']:.1f} m above the anchor",
+    ]
+    if summary['adiabatic']:
+        a = summary['adiabatic']
+        lines.append(f"  theta2 envelope vs A(l) (eq. 71): largest relative difference "
+                     f"{a['max_relative_difference']:.3g}, median "
+                     f"{a['median_relative_difference']:.3g} over {a['cycles']} half-cycles")
+    if summary['probe']:
+        p = summary['probe']
+        lines.append(f"  probe: {p['outcome']} after {p['time_of_flight_s']:.0f} s, periapsis "
+                     f"altitude {p['periapsis_altitude_km']:.1f} km; shortest release to the "
+                     f"surface {p['shortest_release_to_surface_km']:.1f} km, to the entry "
+                     f"interface {p['shortest_release_to_entry_interface_km']:.1f} km")
+    solver = summary['solver']
+    lines.append(f"  solver {solver['method']} rtol {solver['rtol']:g}: {solver['rhs_evals']} "
+                 f"right-hand-side evaluations, {solver['wall_s']:.2f} s wall")
+    return '\n'.join(lines)
+
+
+def handle(args) -> int:
+    overrides = dict(scenario.parse_override(item) for item in args.set)
+    sc = scenario.load(args.scenario, overrides)
+    out = prepare_output(args.out, sc.scenario, args.force)
+    with tqdm(total=1.0, delay=2.0, unit='run', file=sys.stderr,
+              bar_format='{l_bar}{bar}| {elapsed}<{remaining}') as bar:
+        def progress(t, t_end):
+            bar.n = min(1.0, t / t_end)
+            bar.refresh()
+        result = run(sc, progress)
+    write_outputs(result, out)
+    print(format_summary(result.summary))
+    print(f'outputs in {out}')
+    return 0
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser(
+        'simulate', help='run a scenario through the physics core (no ROS)',
+        description='Run a built-in scenario or a scenario file through the core and write '
+                    'summary.json, timeseries.csv and PNG figures to --out.')
+    parser.add_argument('scenario', metavar='SCENARIO_OR_FILE',
+                        help='a built-in scenario name (see `phobos-elevator scenarios`) or a '
+                             'ROS 2 parameters YAML file')
+    parser.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
+                        help='override a scenario parameter (repeatable)')
+    parser.add_argument('--out', type=Path, default=None, metavar='DIR',
+                        help='output folder (default runs/<scenario>-<UTC time>)')
+    parser.add_argument('--force', action='store_true',
+                        help='replace the files of an existing, non-empty --out')
+    parser.set_defaults(func=handle)

@@ -1,0 +1,58 @@
+"""Small swings of the end segment and their adiabatic invariant (paper section 5.2).
+
+For a pendulum of length l hanging towards Mars from the station B at barycentric x = b on the
+primary line (circular problem, separation a, mean motion n), eq. (59) linearised gives
+th'' + omega^2 th = 0 with
+    omega^2(l) = (1/l) [GM1 (b + mu a)/(b + mu a - l)^3 + GM2 (b - nu a)/|b - nu a - l|^3 - b n^2].
+The bracket is the net pull towards Mars on the end-mass per unit mass. Eq. (64) as printed has
+(b - nu a - l)^3 without the absolute value; since b - nu a - l < 0 that flips the sign of
+Phobos's term, which in truth opposes Mars's pull (see docs/model.md). For slow reeling
+J = A^2 l^2 omega is an adiabatic invariant (eq. 70), so A(l) = C / sqrt(l^2 omega(l)) (eq. 71).
+"""
+
+import math
+
+import numpy as np
+
+from .orbit import MarsPhobosOrbit
+
+
+def net_pull(orbit: MarsPhobosOrbit, b: float, l: float) -> float:
+    """The bracket of eq. (64): net acceleration towards Mars on the end-mass, m/s^2."""
+    a = orbit.semi_major_axis
+    to_mars = b + orbit.mu * a
+    to_phobos = b - orbit.nu * a     # negative: B is on Mars's side of Phobos
+    n2 = orbit.mean_motion ** 2
+    return (orbit.gm_mars * to_mars / (to_mars - l) ** 3
+            + orbit.gm_phobos * to_phobos / abs(to_phobos - l) ** 3 - b * n2)
+
+
+def omega(orbit: MarsPhobosOrbit, b: float, l: float) -> float:
+    """Small-swing angular frequency omega(l), rad/s (eq. 64, corrected)."""
+    return math.sqrt(net_pull(orbit, b, l) / l)
+
+
+def amplitude(orbit: MarsPhobosOrbit, b: float, l: float, constant: float) -> float:
+    """A(l) = C / sqrt(l^2 omega(l)) (eq. 71)."""
+    return constant / math.sqrt(l * l * omega(orbit, b, l))
+
+
+def invariant_constant(orbit: MarsPhobosOrbit, b: float, l0: float, a0: float) -> float:
+    """C fixed by an amplitude a0 at length l0."""
+    return a0 * math.sqrt(l0 * l0 * omega(orbit, b, l0))
+
+
+def envelope(extrema) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Half peak-to-peak amplitude between successive extrema [(t, theta, l), ...].
+
+    Returns (t, l, amplitude) at the midpoints; the half difference removes the slowly
+    varying offset that the Coriolis force of reeling (2 l' n in eq. 59) puts on the swing.
+    """
+    if len(extrema) < 2:
+        empty = np.empty(0)
+        return empty, empty, empty
+    data = np.asarray(extrema, dtype=float)
+    t = 0.5 * (data[1:, 0] + data[:-1, 0])
+    length = 0.5 * (data[1:, 2] + data[:-1, 2])
+    amp = 0.5 * np.abs(data[1:, 1] - data[:-1, 1])
+    return t, length, amp

@@ -1,0 +1,118 @@
+"""Equations of motion of the two-segment tether anchored on Phobos, and its tensions.
+
+Geometry (paper eqs. 21-22, dimensional): the anchor A = (nu r - R_A, 0) is fixed on Phobos
+(it moves with the pulsating primary line). With the unit vectors e_i = (-cos th_i, -sin th_i)
+along segment i (from its inner end towards its mass) and n_i = de_i/dth_i = (sin th_i, -cos th_i),
+    P1 = A + l1 e1,   P2 = P1 + l2 e2,
+    P1'' = A'' + (l1'' - l1 th1'^2) e1 + (l1 th1'' + 2 l1' th1') n1, and likewise for P2 - P1.
+Newton for each mass, with the inertial frame terms C(P, P') of `rotating_frame` and the
+gravity g(P) of both primaries; segment i pulls its outer mass towards its inner end with T_i:
+    m1 (P1'' + C1) = m1 g1 - T1 e1 + T2 e2
+    m2 (P2'' + C2) = m2 g2 - T2 e2
+The four scalar equations are linear in (th1'', th2'', T1, T2). With Q_i = g_i - C_i,
+R1 = Q1 - A'' - (l1'' - l1 th1'^2) e1 - 2 l1' th1' n1, D = Q2 - Q1 - (l2'' - l2 th2'^2) e2
+- 2 l2' th2' n2, c = cos(th1 - th2) and s = sin(th1 - th2), projecting on e1, e2, n1, n2 gives
+    T2 = m1 m2 (D.e2 + c R1.e1) / (m1 + m2 s^2),    T1 = m1 R1.e1 + c T2,
+    th1'' = (R1.n1 - s T2 / m1) / l1,                th2'' = (D.n2 + s T1 / m1) / l2.
+The state is y = (f, th1, th2, th1', th2'): true anomaly (rad), angles (rad), rates (rad/s).
+"""
+
+from dataclasses import dataclass
+import math
+
+import numpy as np
+
+from .orbit import MarsPhobosOrbit
+from .reel_law import LengthLaw
+from .rotating_frame import frame_terms, gravity
+
+
+@dataclass(frozen=True)
+class Elevator:
+    """The tethered system: the primaries' orbit, the anchor, the two masses and length laws."""
+
+    orbit: MarsPhobosOrbit
+    anchor_radius: float   # R_A, m: distance of the anchor from Phobos's centre, towards Mars
+    m1: float              # kg, mass at the end of segment 1
+    m2: float              # kg, mass at the end of segment 2
+    law1: LengthLaw        # l1(t)
+    law2: LengthLaw        # l2(t)
+
+
+@dataclass(frozen=True)
+class Kinematics:
+    """Positions (m) and velocities (m/s) of both masses in the rotating frame, and tensions."""
+
+    x1: float
+    y1: float
+    x2: float
+    y2: float
+    vx1: float
+    vy1: float
+    vx2: float
+    vy2: float
+
+
+def _solve(el: Elevator, t: float, y) -> tuple:
+    """Core of the model: (th1'', th2'', T1, T2, kinematics) at (t, y)."""
+    f, th1, th2, w1, w2 = y[0], y[1], y[2], y[3], y[4]
+    orbit = el.orbit
+    r, rdot, rddot, fdot, fddot = orbit.kinematics(f)
+    l1, l1d, l1dd = el.law1(t)
+    l2, l2d, l2dd = el.law2(t)
+    c1, s1 = math.cos(th1), math.sin(th1)
+    c2, s2 = math.cos(th2), math.sin(th2)
+    # e_i = (-c_i, -s_i), n_i = (s_i, -c_i)
+    ax = orbit.nu * r - el.anchor_radius
+    x1 = ax - l1 * c1
+    y1 = -l1 * s1
+    vx1 = orbit.nu * rdot - l1d * c1 + l1 * w1 * s1
+    vy1 = -l1d * s1 - l1 * w1 * c1
+    x2 = x1 - l2 * c2
+    y2 = y1 - l2 * s2
+    vx2 = vx1 - l2d * c2 + l2 * w2 * s2
+    vy2 = vy1 - l2d * s2 - l2 * w2 * c2
+    g1x, g1y = gravity(orbit, r, x1, y1)
+    g2x, g2y = gravity(orbit, r, x2, y2)
+    k1x, k1y = frame_terms(fdot, fddot, x1, y1, vx1, vy1)
+    k2x, k2y = frame_terms(fdot, fddot, x2, y2, vx2, vy2)
+    q1x, q1y = g1x - k1x, g1y - k1y
+    # R1 = Q1 - A'' - (l1'' - l1 w1^2) e1 - 2 l1' w1 n1
+    a1 = l1dd - l1 * w1 * w1
+    b1 = 2.0 * l1d * w1
+    r1x = q1x - orbit.nu * rddot + a1 * c1 - b1 * s1
+    r1y = q1y + a1 * s1 + b1 * c1
+    a2 = l2dd - l2 * w2 * w2
+    b2 = 2.0 * l2d * w2
+    dx = g2x - k2x - q1x + a2 * c2 - b2 * s2
+    dy = g2y - k2y - q1y + a2 * s2 + b2 * c2
+    r1_e1 = -(r1x * c1 + r1y * s1)
+    r1_n1 = r1x * s1 - r1y * c1
+    d_e2 = -(dx * c2 + dy * s2)
+    d_n2 = dx * s2 - dy * c2
+    c12 = math.cos(th1 - th2)
+    s12 = math.sin(th1 - th2)
+    m1, m2 = el.m1, el.m2
+    t2 = m1 * m2 * (d_e2 + c12 * r1_e1) / (m1 + m2 * s12 * s12)
+    t1 = m1 * r1_e1 + c12 * t2
+    th1dd = (r1_n1 - s12 * t2 / m1) / l1
+    th2dd = (d_n2 + s12 * t1 / m1) / l2
+    return th1dd, th2dd, t1, t2, Kinematics(x1, y1, x2, y2, vx1, vy1, vx2, vy2), fdot
+
+
+def rhs(t: float, y, el: Elevator) -> np.ndarray:
+    """dy/dt for y = (f, th1, th2, th1', th2')."""
+    th1dd, th2dd, _, _, _, fdot = _solve(el, t, y)
+    return np.array((fdot, y[3], y[4], th1dd, th2dd))
+
+
+def tensions(t: float, y, el: Elevator) -> tuple[float, float]:
+    """(T1, T2) in newtons, positive when the segment pulls."""
+    _, _, t1, t2, _, _ = _solve(el, t, y)
+    return t1, t2
+
+
+def evaluate(t: float, y, el: Elevator) -> tuple[float, float, float, float, Kinematics]:
+    """(th1'', th2'', T1, T2, kinematics) at (t, y), for output and checks."""
+    th1dd, th2dd, t1, t2, kin, _ = _solve(el, t, y)
+    return th1dd, th2dd, t1, t2, kin

@@ -1,0 +1,63 @@
+"""Keplerian relative orbit of Mars (M1) and Phobos (M2) about their barycentre.
+
+The primaries move on a fixed ellipse, r = p / (1 + e cos f) (paper eq. 1). With
+GM = G (M1 + M2), the true anomaly obeys df/dt = sqrt(GM p) / r^2 (paper eq. 3, where the printed
+G (m1 + m2) is a slip for G (M1 + M2)); from it follow dr/dt = e sin f sqrt(GM/p),
+d2r/dt2 = r (df/dt)^2 - GM / r^2 and d2f/dt2 = -2 (dr/dt)(df/dt) / r.
+"""
+
+from dataclasses import dataclass
+import math
+
+from . import constants
+
+
+@dataclass(frozen=True)
+class MarsPhobosOrbit:
+    """The two primaries' orbit; SI units, `eccentricity=0` gives the circular problem."""
+
+    gm_mars: float = constants.GM_MARS
+    gm_phobos: float = constants.GM_PHOBOS
+    semi_major_axis: float = constants.PHOBOS_SEMI_MAJOR_AXIS
+    eccentricity: float = constants.PHOBOS_ECCENTRICITY
+
+    @property
+    def gm(self) -> float:
+        """G (M1 + M2), m^3 s^-2."""
+        return self.gm_mars + self.gm_phobos
+
+    @property
+    def mu(self) -> float:
+        """Mass ratio M2 / (M1 + M2) (paper eq. 11); Mars sits at x = -mu r."""
+        return self.gm_phobos / self.gm
+
+    @property
+    def nu(self) -> float:
+        """Mass ratio M1 / (M1 + M2) = 1 - mu; Phobos sits at x = nu r."""
+        return self.gm_mars / self.gm
+
+    @property
+    def semilatus_rectum(self) -> float:
+        """p = a (1 - e^2), m."""
+        return self.semi_major_axis * (1.0 - self.eccentricity ** 2)
+
+    @property
+    def mean_motion(self) -> float:
+        """n = sqrt(GM / a^3), rad/s."""
+        return math.sqrt(self.gm / self.semi_major_axis ** 3)
+
+    @property
+    def period(self) -> float:
+        """Orbital period of Phobos, s."""
+        return 2.0 * math.pi / self.mean_motion
+
+    def kinematics(self, f: float) -> tuple[float, float, float, float, float]:
+        """Return (r, dr/dt, d2r/dt2, df/dt, d2f/dt2) at true anomaly f."""
+        p = self.semilatus_rectum
+        k = 1.0 + self.eccentricity * math.cos(f)
+        r = p / k
+        fdot = math.sqrt(self.gm * p) / (r * r)
+        rdot = self.eccentricity * math.sin(f) * math.sqrt(self.gm / p)
+        rddot = r * fdot * fdot - self.gm / (r * r)
+        fddot = -2.0 * rdot * fdot / r
+        return r, rdot, rddot, fdot, fddot

@@ -1,0 +1,304 @@
+"""Scenario parameters: their names, types, defaults, ranges and the rules that span several.
+
+A scenario is a ROS 2 parameters YAML file whose `/**: ros__parameters:` block holds the names
+below, so that one file describes a run for the core and for every node. Node-specific blocks
+(`elevator_dynamics: ros__parameters: ...`) are left to the nodes. Every value is validated here:
+a bad value raises ConfigurationError naming the parameter, the value and what is allowed.
+"""
+
+from dataclasses import dataclass, fields, replace
+import math
+from pathlib import Path
+
+import yaml
+
+from . import constants
+from .errors import ConfigurationError
+from .libration import l1_height_above_anchor
+from .orbit import MarsPhobosOrbit
+
+INF = math.inf
+
+
+@dataclass(frozen=True)
+class ParameterSpec:
+    """One scenario parameter: type, default, range (inclusive unless `open_low`) or choices."""
+
+    name: str
+    kind: type
+    default: object
+    description: str
+    low: float = -INF
+    high: float = INF
+    open_low: bool = False
+    choices: tuple = ()
+
+
+def _f(name, default, description, low=-INF, high=INF, open_low=False):
+    return ParameterSpec(name, float, default, description, low, high, open_low)
+
+
+def _s(name, default, description, choices):
+    return ParameterSpec(name, str, default, description, choices=tuple(choices))
+
+
+PARAMETERS = (
+    _s('scenario', 'custom', 'Name of the scenario, reported in summaries.', ()),
+    _s('configuration', 'classical',
+       'classical: a climber m1 moves between Phobos and the station m2 (l1 + l2 constant); '
+       'hovering: the station m1 sits at a fixed l1 and the end-mass m2 is reeled (l2 varies).',
+       ('classical', 'hovering')),
+    _f('m1_kg', 10.0, 'Mass at the end of segment 1 (climber or station), kg.', 0.0, 1e9, True),
+    _f('m2_kg', 100.0, 'Mass at the end of segment 2 (station or end-mass), kg.', 0.0, 1e9, True),
+    _f('total_length_m', 100e3, 'classical: total tether length L = l1 + l2, m.', 0.0, 6e6, True),
+    _f('l1_m', 10e3, 'hovering: fixed length of segment 1 (station height above the anchor), m.',
+       0.0, 6e6, True),
+    _f('reel_start_m', 10.0, 'Length of the reeled segment (l1 classical, l2 hovering) at the '
+       'start, m (the paper\'s l0).', 0.0, 6e6, True),
+    _f('reel_target_m', 99990.0, 'Length of the reeled segment at the end of the manoeuvre, m.',
+       0.0, 6e6, True),
+    _f('reel_speed_mps', 0.5, 'Speed V of the constant-speed phase (magnitude; the direction '
+       'follows from start and target), m/s.', 0.0, 1e3, True),
+    _f('ramp_time_s', 25.0, 'Duration t_v of the acceleration and braking phases, s.',
+       0.0, 1e8, True),
+    _f('start_time_s', 0.0, 'Sim time t0 at which the manoeuvre starts, s.', 0.0, 1e9),
+    _f('hold_time_s', 0.0, 'Sim time to keep integrating after the manoeuvre ends, s.', 0.0, 1e9),
+    _f('theta1_rad', 0.1, 'Initial angle of segment 1 from the primary line, rad.', -1.5, 1.5),
+    _f('theta2_rad', -0.1, 'Initial angle of segment 2 from the primary line, rad.', -1.5, 1.5),
+    _f('theta1_rate_radps', 0.0, 'Initial rate of theta1, rad/s.', -1.0, 1.0),
+    _f('theta2_rate_radps', 0.0, 'Initial rate of theta2, rad/s.', -1.0, 1.0),
+    _f('gm_mars_m3ps2', constants.GM_MARS, 'GM of Mars, m^3/s^2.', 0.0, INF, True),
+    _f('gm_phobos_m3ps2', constants.GM_PHOBOS, 'GM of Phobos, m^3/s^2.', 0.0, INF, True),
+    _f('semi_major_axis_m', constants.PHOBOS_SEMI_MAJOR_AXIS, 'Semi-major axis of Phobos, m.',
+       1e6, 1e9),
+    _f('eccentricity', constants.PHOBOS_ECCENTRICITY, 'Eccentricity of Phobos\'s orbit '
+       '(0: circular restricted problem).', 0.0, 0.5),
+    _f('initial_true_anomaly_rad', 0.0, 'True anomaly f of Phobos at t = 0 (0: periapsis), rad.',
+       -2.0 * math.pi, 2.0 * math.pi),
+    _f('anchor_radius_m', constants.PHOBOS_LONG_SEMI_AXIS, 'Distance R_A of the anchor from '
+       'Phobos\'s centre along the primary line, m.', 1e3, 1e5),
+    _f('mars_radius_m', constants.MARS_EQUATORIAL_RADIUS, 'Radius of Mars\'s surface in the '
+       'orbital plane, m (equatorial: Phobos orbits near the equator).', 1e6, 1e7),
+    _f('rtol', 1e-10, 'Relative tolerance of the integrator.', 1e-14, 1e-3),
+    _f('atol', 1e-10, 'Absolute tolerance on angles (rad); rates get atol * 1e-3 s^-1.',
+       1e-16, 1e-3),
+    _f('output_period_s', 60.0, 'Sim-time interval of the written time series, s.',
+       0.0, 1e7, True),
+    _s('on_slack', 'stop', 'What a slack segment (tension <= 0) does to the run.',
+       ('stop', 'continue')),
+    _f('max_swing_rad', math.pi / 2.0, 'The run ends when |theta1| or |theta2| reaches this; '
+       'past pi/2 the segment folds back and the model no longer holds, rad.', 0.0, math.pi,
+       True),
+    _f('release_length_m', 0.0, 'hovering: release the end-mass as a free probe when l2 '
+       'reaches this length, m (0: no release).', 0.0, 6e6),
+    _s('probe_release_velocity', 'rotating_rest', 'rotating_rest: on the primary line at rest '
+       'in the rotating frame (paper eq. 36); tether: the end-mass\'s actual state.',
+       ('rotating_rest', 'tether')),
+    _s('probe_model', 'circular', 'Restricted problem for the free flight.',
+       ('circular', 'elliptic')),
+    _f('entry_interface_altitude_m', constants.ENTRY_INTERFACE_ALTITUDE,
+       'Altitude of the entry interface above mars_radius_m, m.', 0.0, 1e6),
+    _f('probe_max_time_s', 2.0 * 86400.0, 'Longest free flight propagated, s.', 0.0, 1e9, True),
+)
+SPECS = {spec.name: spec for spec in PARAMETERS}
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated scenario; build it with `from_parameters` or `load`."""
+
+    scenario: str
+    configuration: str
+    m1_kg: float
+    m2_kg: float
+    total_length_m: float
+    l1_m: float
+    reel_start_m: float
+    reel_target_m: float
+    reel_speed_mps: float
+    ramp_time_s: float
+    start_time_s: float
+    hold_time_s: float
+    theta1_rad: float
+    theta2_rad: float
+    theta1_rate_radps: float
+    theta2_rate_radps: float
+    gm_mars_m3ps2: float
+    gm_phobos_m3ps2: float
+    semi_major_axis_m: float
+    eccentricity: float
+    initial_true_anomaly_rad: float
+    anchor_radius_m: float
+    mars_radius_m: float
+    rtol: float
+    atol: float
+    output_period_s: float
+    on_slack: str
+    max_swing_rad: float
+    release_length_m: float
+    probe_release_velocity: str
+    probe_model: str
+    entry_interface_altitude_m: float
+    probe_max_time_s: float
+
+    @property
+    def orbit(self) -> MarsPhobosOrbit:
+        return MarsPhobosOrbit(self.gm_mars_m3ps2, self.gm_phobos_m3ps2,
+                               self.semi_major_axis_m, self.eccentricity)
+
+    @property
+    def reeled_segment(self) -> int:
+        """1 in the classical configuration, 2 in the hovering one."""
+        return 1 if self.configuration == 'classical' else 2
+
+    def as_parameters(self) -> dict:
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+    def with_values(self, **values) -> 'Scenario':
+        """A copy with some parameters changed, validated as a whole again."""
+        return from_parameters({**self.as_parameters(), **values})
+
+
+def validate_value(name: str, value):
+    """Check one parameter on its own; return it converted to its type."""
+    spec = SPECS.get(name)
+    if spec is None:
+        raise ConfigurationError(name, value, 'unknown parameter; known: ' + ', '.join(SPECS))
+    if spec.kind is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigurationError(name, value, 'must be a number')
+        value = float(value)
+        if not math.isfinite(value):
+            raise ConfigurationError(name, value, 'must be finite')
+        low_ok = value > spec.low if spec.open_low else value >= spec.low
+        if not (low_ok and value <= spec.high):
+            bracket = '(' if spec.open_low else '['
+            raise ConfigurationError(name, value, f'allowed range {bracket}{spec.low:g}, '
+                                     f'{spec.high:g}]')
+        return value
+    if not isinstance(value, str):
+        raise ConfigurationError(name, value, 'must be a string')
+    if spec.choices and value not in spec.choices:
+        raise ConfigurationError(name, value, 'must be one of ' + ', '.join(spec.choices))
+    return value
+
+
+def from_parameters(values: dict) -> Scenario:
+    """Validate a mapping of parameters (missing ones take their defaults) into a Scenario."""
+    checked = {spec.name: spec.default for spec in PARAMETERS}
+    for name, value in values.items():
+        checked[name] = validate_value(name, value)
+    scenario = Scenario(**checked)
+    _check_geometry(scenario)
+    return scenario
+
+
+def _check_geometry(s: Scenario) -> None:
+    """Rules spanning several parameters: the tether stays between Phobos and Mars, the
+    station lies beyond L1, the probe is released inside the reel travel."""
+    orbit = s.orbit
+    l1_height = l1_height_above_anchor(orbit, s.anchor_radius_m)
+    periapsis = orbit.semi_major_axis * (1.0 - orbit.eccentricity)
+    reach = periapsis - s.anchor_radius_m - s.mars_radius_m
+    if s.configuration == 'classical':
+        total = s.total_length_m
+        for name in ('reel_start_m', 'reel_target_m'):
+            if getattr(s, name) >= total:
+                raise ConfigurationError(name, getattr(s, name),
+                                         f'must be below total_length_m = {total:g} m')
+        if total <= l1_height:
+            raise ConfigurationError('total_length_m', total,
+                                     f'the station must lie beyond L1, {l1_height:.1f} m above '
+                                     'the anchor, or the tether goes slack')
+        if s.release_length_m != 0.0:
+            raise ConfigurationError('release_length_m', s.release_length_m,
+                                     'a probe is released only in the hovering configuration')
+    else:
+        total = s.l1_m + max(s.reel_start_m, s.reel_target_m)
+        if s.l1_m <= l1_height:
+            raise ConfigurationError('l1_m', s.l1_m,
+                                     f'the station must lie beyond L1, {l1_height:.1f} m above '
+                                     'the anchor, or the tether goes slack')
+        if s.release_length_m != 0.0:
+            low, high = sorted((s.reel_start_m, s.reel_target_m))
+            if not low < s.release_length_m <= high:
+                raise ConfigurationError('release_length_m', s.release_length_m,
+                                         f'must lie in ({low:g}, {high:g}] m, the reel travel')
+    if total >= reach:
+        raise ConfigurationError('reel_target_m' if s.configuration == 'hovering'
+                                 else 'total_length_m', total,
+                                 f'the tether would reach past Mars\'s surface: l1 + l2 must '
+                                 f'stay below {reach:.0f} m at periapsis')
+    if s.reel_start_m == s.reel_target_m:
+        raise ConfigurationError('reel_target_m', s.reel_target_m, 'must differ from '
+                                 'reel_start_m')
+    travel = abs(s.reel_target_m - s.reel_start_m)
+    longest_ramp = math.pi * travel / (4.0 * s.reel_speed_mps)
+    if s.ramp_time_s > longest_ramp:
+        raise ConfigurationError('ramp_time_s', s.ramp_time_s,
+                                 f'the two ramps do not fit the travel of {travel:g} m at '
+                                 f'{s.reel_speed_mps:g} m/s: allowed (0, {longest_ramp:g}] s')
+
+
+def _parse_yaml(text: str, source: str) -> dict:
+    try:
+        document = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, 'problem_mark', None)
+        where = f' line {mark.line + 1}' if mark is not None else ''
+        raise ConfigurationError('scenario file', source, f'malformed YAML{where}') from None
+    block = document.get('/**') if isinstance(document, dict) else None
+    params = block.get('ros__parameters') if isinstance(block, dict) else None
+    if not isinstance(params, dict):
+        raise ConfigurationError('scenario file', source,
+                                 'must be a ROS 2 parameters YAML with a "/**: ros__parameters:" '
+                                 'mapping')
+    return params
+
+
+def builtin_dir() -> Path:
+    """The folder of the built-in scenario files (installed share/ or the source tree)."""
+    from .. import resources
+    return resources.config_dir()
+
+
+def builtin_names() -> list[str]:
+    return sorted(p.stem for p in builtin_dir().glob('*.yaml'))
+
+
+def resolve(name_or_path: str) -> Path:
+    """A built-in scenario name or a path to a scenario file."""
+    path = Path(name_or_path)
+    if path.suffix in ('.yaml', '.yml') or path.exists():
+        if not path.is_file():
+            raise ConfigurationError('scenario', name_or_path, 'no such file')
+        return path
+    candidate = builtin_dir() / f'{name_or_path}.yaml'
+    if not candidate.is_file():
+        raise ConfigurationError('scenario', name_or_path,
+                                 'unknown scenario; built-in: ' + ', '.join(builtin_names()))
+    return candidate
+
+
+def parse_override(text: str) -> tuple[str, object]:
+    """`name=value` from the command line; the value is read as YAML (1.5, true, hovering)."""
+    name, sep, raw = text.partition('=')
+    if not sep or not name:
+        raise ConfigurationError('--set', text, 'must look like name=value')
+    try:
+        value = yaml.safe_load(raw)
+    except yaml.YAMLError:
+        value = raw
+    return name.strip(), value
+
+
+def load(name_or_path: str, overrides: dict | None = None) -> Scenario:
+    """Read a scenario file (or built-in name), apply overrides, validate everything."""
+    path = resolve(name_or_path)
+    params = _parse_yaml(path.read_text(), str(path))
+    params.update(overrides or {})
+    return from_parameters(params)
+
+
+def default_scenario() -> Scenario:
+    return replace(from_parameters({}))

@@ -1,0 +1,160 @@
+"""One scenario run of the core: the elevator's manoeuvre, then the probe's flight if released.
+
+`run(scenario)` builds the model from a validated `Scenario`, integrates it across the reel
+law's phase boundaries, samples the time series, detects the events, flies the probe and
+returns a `SimulationResult` whose `summary` is what `summary.json` holds.
+"""
+
+from dataclasses import dataclass, field
+import time
+
+import numpy as np
+
+from . import adiabatic
+from .elevator_dynamics import Elevator, evaluate
+from .integrator import ElevatorIntegrator, RunLog, SolverOptions
+from .libration import l1_height_above_anchor
+from .orbit import MarsPhobosOrbit
+from .probe_propagator import (ProbeFlight, ProbeOptions, propagate, rebase, rest_release_state,
+                               shortest_release_length)
+from .reel_law import ComplementLength, ConstantLength, ThreePhaseReel
+from .scenario import Scenario
+from .summary import summarize
+
+COLUMNS = ('t_s', 'f_rad', 'theta1_rad', 'theta2_rad', 'theta1_rate_radps', 'theta2_rate_radps',
+           'l1_m', 'l1_rate_mps', 'l2_m', 'l2_rate_mps', 'tension1_N', 'tension2_N',
+           'x1_m', 'y1_m', 'x2_m', 'y2_m')
+
+
+def build_elevator(s: Scenario) -> tuple[Elevator, ThreePhaseReel]:
+    """The model of a scenario, and its reel law (l1's classical, l2's hovering)."""
+    law = ThreePhaseReel(s.reel_start_m, s.reel_target_m, s.reel_speed_mps, s.ramp_time_s,
+                         s.start_time_s)
+    if s.configuration == 'classical':
+        law1, law2 = law, ComplementLength(s.total_length_m, law)
+    else:
+        law1, law2 = ConstantLength(s.l1_m), law
+    return Elevator(s.orbit, s.anchor_radius_m, s.m1_kg, s.m2_kg, law1, law2), law
+
+
+def initial_state(s: Scenario) -> np.ndarray:
+    return np.array((s.initial_true_anomaly_rad, s.theta1_rad, s.theta2_rad,
+                     s.theta1_rate_radps, s.theta2_rate_radps))
+
+
+def solver_options(s: Scenario) -> SolverOptions:
+    return SolverOptions(rtol=s.rtol, atol=s.atol, on_slack=s.on_slack,
+                         max_swing=s.max_swing_rad)
+
+
+def probe_options(s: Scenario) -> ProbeOptions:
+    return ProbeOptions(mars_radius=s.mars_radius_m,
+                        entry_interface_altitude=s.entry_interface_altitude_m,
+                        max_time=s.probe_max_time_s)
+
+
+@dataclass
+class SimulationResult:
+    scenario: Scenario
+    series: dict                  # column name -> array, see COLUMNS
+    log: RunLog
+    summary: dict
+    probe: ProbeFlight | None = None
+    envelope: dict = field(default_factory=dict)   # hovering: t, l, numeric and A(l)
+
+
+def time_series(el: Elevator, t, y) -> dict:
+    """The sampled columns of COLUMNS from states y (N, 5) at times t."""
+    rows = []
+    for ti, yi in zip(t, y):
+        _, _, t1, t2, k = evaluate(ti, yi, el)
+        l1, l1d, _ = el.law1(ti)
+        l2, l2d, _ = el.law2(ti)
+        rows.append((ti, *yi, l1, l1d, l2, l2d, t1, t2, k.x1, k.y1, k.x2, k.y2))
+    data = np.array(rows, dtype=float).reshape(-1, len(COLUMNS))
+    return {name: data[:, i] for i, name in enumerate(COLUMNS)}
+
+
+def release_state(s: Scenario, el: Elevator, t: float, y) -> np.ndarray:
+    """The probe's state (f, x, y, vx, vy) at release, in the elevator's orbit model."""
+    if s.probe_release_velocity == 'rotating_rest':
+        return rest_release_state(el.orbit, y[0], el.anchor_radius,
+                                  el.law1(t)[0] + el.law2(t)[0])
+    k = evaluate(t, y, el)[4]
+    return np.array((y[0], k.x2, k.y2, k.vx2, k.vy2))
+
+
+def shortest_releases(s: Scenario, orbit: MarsPhobosOrbit) -> dict:
+    """Shortest release lengths l2 (km) whose rest release reaches the surface and the entry
+    interface, found by root-finding on the first periapsis (eq. 36 release, f = 0)."""
+    options = probe_options(s)
+    high = 0.99 * (orbit.semi_major_axis * (1.0 - orbit.eccentricity) - s.anchor_radius_m
+                   - s.l1_m - s.mars_radius_m)
+    found = {}
+    for key, radius in (('shortest_release_to_surface_km', s.mars_radius_m),
+                        ('shortest_release_to_entry_interface_km',
+                         s.mars_radius_m + s.entry_interface_altitude_m)):
+        found[key] = shortest_release_length(orbit, s.anchor_radius_m, s.l1_m, radius,
+                                             1e3, high, options) / 1e3
+    return found
+
+
+def hovering_envelope(s: Scenario, el: Elevator, log: RunLog) -> dict:
+    """Numerical envelope of th2 against A(l) of eq. (71), C from the initial swing."""
+    orbit = MarsPhobosOrbit(s.gm_mars_m3ps2, s.gm_phobos_m3ps2, s.semi_major_axis_m, 0.0)
+    b = orbit.nu * orbit.semi_major_axis - s.anchor_radius_m - s.l1_m
+    t, length, amp = adiabatic.envelope(log.extrema[1])
+    constant = adiabatic.invariant_constant(orbit, b, s.reel_start_m, abs(s.theta2_rad))
+    model = np.array([adiabatic.amplitude(orbit, b, li, constant) for li in length])
+    return {'t_s': t, 'l2_m': length, 'numeric_rad': amp, 'adiabatic_rad': model,
+            'constant': constant, 'b_m': b}
+
+
+def run(s: Scenario, progress=None) -> SimulationResult:
+    """Integrate the scenario; `progress(t, t_end)` is called after each phase segment."""
+    wall0 = time.perf_counter()
+    el, law = build_elevator(s)
+    t_end = law.t_end + s.hold_time_s
+    release_t = law.time_at_length(s.release_length_m) if s.release_length_m > 0.0 else None
+    if release_t is not None:
+        t_end = release_t
+    stops = sorted({b for b in law.phase_boundaries if 0.0 < b < t_end} | {t_end})
+    chunk = max(s.output_period_s, (t_end / 200.0))
+    marks = sorted(set(stops) | set(np.arange(chunk, t_end, chunk).tolist()))
+    samples = sorted(set(np.arange(0.0, t_end, s.output_period_s).tolist()[1:]) | set(stops))
+    integrator = ElevatorIntegrator(el, 0.0, initial_state(s), solver_options(s))
+    log = integrator.log
+    log.t.append(0.0)
+    log.y.append(integrator.y.copy())
+    for mark in marks:
+        if not integrator.advance(mark, samples):
+            break
+        if progress is not None:
+            progress(integrator.t, t_end)
+    if log.t[-1] < integrator.t:
+        log.t.append(integrator.t)
+        log.y.append(integrator.y.copy())
+    series = time_series(el, np.array(log.t), np.array(log.y))
+    probe, probe_summary = None, None
+    if integrator.stopped is not None:
+        ev = integrator.stopped
+        reason = 'slack_segment' if ev.kind == 'slack' else ev.kind
+    elif release_t is not None:
+        reason = 'released'
+        z = release_state(s, el, integrator.t, integrator.y)
+        flight_orbit = s.orbit if s.probe_model == 'elliptic' else \
+            MarsPhobosOrbit(s.gm_mars_m3ps2, s.gm_phobos_m3ps2, s.semi_major_axis_m, 0.0)
+        probe = propagate(flight_orbit, rebase(el.orbit, flight_orbit, z), probe_options(s))
+        probe_summary = probe.summary()
+        probe_summary.update(shortest_releases(s, flight_orbit))
+    else:
+        reason = 'completed'
+    envelope = hovering_envelope(s, el, log) if s.configuration == 'hovering' else {}
+    summary = summarize(
+        s, series, log, reason,
+        l1_height_above_anchor(s.orbit, s.anchor_radius_m),
+        probe_summary,
+        envelope, time.perf_counter() - wall0)
+    return SimulationResult(s, series, log, summary, probe, envelope)
+
+
