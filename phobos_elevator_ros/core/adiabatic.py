@@ -43,16 +43,16 @@ def invariant_constant(orbit: MarsPhobosOrbit, b: float, l0: float, a0: float) -
 
 
 def envelope(extrema) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Half peak-to-peak amplitude between successive extrema [(t, theta, l), ...].
+    """Swing amplitude at each inner extremum of [(t, theta, l), ...], as (t, l, amplitude).
 
-    Returns (t, l, amplitude) at the midpoints; the half difference removes the slowly
-    varying offset that the Coriolis force of reeling (2 l' n in eq. 59) puts on the swing.
+    The amplitude at extremum k is |theta_k - (theta_(k-1) + theta_(k+1)) / 2| / 2: the mean
+    of the two neighbouring opposite extrema estimates the swing's centre, which the Coriolis
+    force of reeling (the 2 l' n term of eq. 59) moves slowly off the primary line.
     """
-    if len(extrema) < 2:
+    if len(extrema) < 3:
         empty = np.empty(0)
         return empty, empty, empty
     data = np.asarray(extrema, dtype=float)
-    t = 0.5 * (data[1:, 0] + data[:-1, 0])
-    length = 0.5 * (data[1:, 2] + data[:-1, 2])
-    amp = 0.5 * np.abs(data[1:, 1] - data[:-1, 1])
-    return t, length, amp
+    centre = 0.5 * (data[:-2, 1] + data[2:, 1])
+    amp = 0.5 * np.abs(data[1:-1, 1] - centre)
+    return data[1:-1, 0], data[1:-1, 2], amp
