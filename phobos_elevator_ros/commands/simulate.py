@@ -112,11 +112,10 @@ def handle(args) -> int:
     overrides = dict(scenario.parse_override(item) for item in args.set)
     sc = scenario.load(args.scenario, overrides)
     out = prepare_output(args.out, sc.scenario, args.force)
-    with tqdm(total=1.0, delay=2.0, unit='run', file=sys.stderr,
-              bar_format='{l_bar}{bar}| {elapsed}<{remaining}') as bar:
+    with tqdm(total=100.0, delay=2.0, file=sys.stderr, disable=None,
+              bar_format='{l_bar}{bar}| sim time {n:.0f}% [{elapsed}<{remaining}]') as bar:
         def progress(t, t_end):
-            bar.n = min(1.0, t / t_end)
-            bar.refresh()
+            bar.update(100.0 * min(1.0, t / t_end) - bar.n)
         result = run(sc, progress)
     write_outputs(result, out)
     print(format_summary(result.summary))

@@ -106,15 +106,28 @@ def propagate(orbit: MarsPhobosOrbit, z0, options: ProbeOptions = ProbeOptions()
     mars_surface.terminal = True
     phobos_surface.terminal = True
     entry_interface.direction = -1.0
+    entry_interface.terminal = True
     periapsis.direction = 1.0
     periapsis.terminal = stop_at_periapsis
-    sol = solve_ivp(lambda t, z: probe_rhs(t, z, orbit), (0.0, o.max_time),
-                    np.asarray(z0, dtype=float), method='DOP853',
-                    rtol=o.rtol, atol=o.atol, dense_output=True,
-                    events=(mars_surface, phobos_surface, entry_interface, periapsis))
-    if not sol.success:
-        raise IntegrationError(f'probe flight failed: {sol.message}')
-    t_impact, t_phobos, t_ei, t_peri = (sol.t_events[i] for i in range(4))
+    events = [mars_surface, phobos_surface, entry_interface, periapsis]
+
+    def fly(t0, z, events):
+        sol = solve_ivp(lambda t, z: probe_rhs(t, z, orbit), (t0, o.max_time), z,
+                        method='DOP853', rtol=o.rtol, atol=o.atol, dense_output=True,
+                        events=events)
+        if not sol.success:
+            raise IntegrationError(f'probe flight failed: {sol.message}')
+        return sol
+
+    sols = [fly(0.0, np.asarray(z0, dtype=float), events)]
+    t_ei = sols[0].t_events[2]
+    # at the entry interface the flight ends unless its two-body periapsis lies below the
+    # surface: then it goes on (no atmosphere is modelled) to the impact point
+    if len(t_ei) and osculating_periapsis(orbit, sols[0].y_events[2][0]) < o.mars_radius:
+        events[2] = lambda t, z: 1.0
+        sols.append(fly(float(t_ei[0]), sols[0].y_events[2][0], events))
+    last = sols[-1]
+    t_impact, t_phobos = last.t_events[0], last.t_events[1]
     if len(t_impact):
         outcome, tof = 'mars_impact', float(t_impact[0])
     elif len(t_phobos):
@@ -122,18 +135,20 @@ def propagate(orbit: MarsPhobosOrbit, z0, options: ProbeOptions = ProbeOptions()
     elif len(t_ei):
         outcome, tof = 'entry_interface', float(t_ei[0])
     else:
-        outcome, tof = 'orbit', float(sol.t[-1])
-    if len(t_peri):
-        peri_radius = min(_mars_distance(orbit, z) for z in sol.y_events[3])
+        outcome, tof = 'orbit', float(last.t[-1])
+    passes = [z for sol in sols for z in sol.y_events[3]]
+    if passes:
+        peri_radius = min(_mars_distance(orbit, z) for z in passes)
         source = 'trajectory'
     else:
-        peri_radius = osculating_periapsis(orbit, sol.y[:, -1])
+        peri_radius = osculating_periapsis(orbit, last.y[:, -1])
         source = 'osculating'
-    times = np.linspace(0.0, sol.t[-1], o.samples)
-    states = sol.sol(times).T
+    times = np.linspace(0.0, last.t[-1], o.samples)
+    states = np.array([(sols[0] if len(sols) == 1 or t <= sols[1].t[0] else sols[1]).sol(t)
+                       for t in times])
     inertial = np.array([to_mars_inertial(orbit, s[0], *_r_rdot_fdot(orbit, s[0]), *s[1:])
                          for s in states])
-    return ProbeFlight(outcome, tof, peri_radius - o.mars_radius, source,
+    return ProbeFlight(outcome, tof, float(peri_radius) - o.mars_radius, source,
                        float(t_ei[0]) if len(t_ei) else None, times, states[:, 1:], inertial)
 
 

@@ -1,0 +1,183 @@
+"""Figures of a run in the style of the paper's Figs. 3-7, written as PNG files.
+
+Built on the object-oriented `matplotlib.figure.Figure` API with the Agg canvas: no pyplot, no
+global state, safe in nodes and tests. Each `figure_*` function builds and returns a Figure (for
+inspection); each `plot_*` function writes it at DPI dots per inch and returns the path.
+Axes are in SI units except time (s, h or d, chosen from the run's duration), tether lengths
+(km) and trajectories (thousands of km).
+"""
+
+from pathlib import Path
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from matplotlib.patches import Circle
+
+from .core import constants
+
+DPI = 150
+SERIES_SIZE = (8.0, 6.0)      # inches: 1200 x 900 px at DPI
+PROBE_SIZE = (13.0, 6.5)      # inches: 1950 x 975 px at DPI
+# (unit, seconds per unit, longest duration shown in that unit)
+TIME_UNITS = (('s', 1.0, 2 * 3600.0), ('h', 3600.0, 72 * 3600.0), ('d', 86400.0, np.inf))
+
+
+def time_unit(duration_s: float) -> tuple[str, float]:
+    """The unit ('s', 'h' or 'd') and its length in seconds for a run lasting duration_s."""
+    return next((name, scale) for name, scale, longest in TIME_UNITS if duration_s <= longest)
+
+
+def _new_figure(rows: int, title: str, size=SERIES_SIZE, sharex=True, cols=1):
+    fig = Figure(figsize=size, layout='constrained')
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(rows, cols, sharex=sharex, squeeze=False).ravel()
+    fig.suptitle(title)
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+    return fig, axes
+
+
+def _time_figure(series: dict, rows: int, title: str):
+    """`rows` panels sharing a time axis: (fig, axes, t in the chosen unit, s per unit)."""
+    t = np.asarray(series['t_s'], dtype=float)
+    unit, scale = time_unit(float(t[-1] - t[0]))
+    fig, axes = _new_figure(rows, title)
+    axes[-1].set_xlabel(f'time ({unit})')
+    axes[-1].set_xlim(t[0] / scale, t[-1] / scale)
+    return fig, axes, t / scale, scale
+
+
+def _save(fig: Figure, path) -> Path:
+    path = Path(path)
+    fig.savefig(path, dpi=DPI, format='png')
+    return path
+
+
+def figure_angles(series: dict, scenario_name: str, envelope: dict | None = None) -> Figure:
+    """Deflection angles th1 (top) and th2 (bottom) against time: paper Figs. 3a, 4a, 5a-b, 6a-b.
+
+    With a non-empty hovering `envelope`, the th2 panel also shows +-A(l) of eq. (71) dashed and
+    the numerically measured envelope dotted.
+    """
+    title = f'{scenario_name}: tether deflection angles'
+    fig, (ax1, ax2), t, scale = _time_figure(series, 2, title)
+    ax1.plot(t, series['theta1_rad'], lw=0.6, color='C0')
+    ax1.set_ylabel(r'$\theta_1$ (rad)')
+    ax2.plot(t, series['theta2_rad'], lw=0.6, color='C1', label=r'$\theta_2$')
+    ax2.set_ylabel(r'$\theta_2$ (rad)')
+    if envelope:
+        te = np.asarray(envelope['t_s'], dtype=float) / scale
+        for key, style, color, label in (('adiabatic_rad', '--', 'k', r'$\pm A(l)$, eq. (71)'),
+                                         ('numeric_rad', ':', 'C3', 'numerical envelope')):
+            values = np.asarray(envelope[key], dtype=float)
+            ax2.plot(te, values, style, color=color, lw=1.4, label=label, gid=f'{key}+')
+            ax2.plot(te, -values, style, color=color, lw=1.4, gid=f'{key}-')
+        ax2.legend(loc='upper right', fontsize='small')
+    return fig
+
+
+def figure_tensions(series: dict, scenario_name: str) -> Figure:
+    """Tether tensions T1 and T2 against time, with the slack line T = 0: Figs. 3b, 4b, 5c, 6c."""
+    fig, (ax,), t, _ = _time_figure(series, 1, f'{scenario_name}: tether tensions')
+    ax.plot(t, series['tension1_N'], lw=0.8, label='$T_1$')
+    ax.plot(t, series['tension2_N'], lw=0.8, label='$T_2$')
+    ax.axhline(0.0, color='k', lw=0.8, gid='zero')
+    ax.set_ylabel('tension (N)')
+    ax.legend(loc='best', fontsize='small')
+    return fig
+
+
+def figure_lengths(series: dict, scenario_name: str) -> Figure:
+    """Tether lengths l1, l2 (km, top) and reel rates (m/s, bottom) against time: the reel law
+    behind Figs. 3-6 (eqs. 44-46)."""
+    fig, (ax1, ax2), t, _ = _time_figure(series, 2, f'{scenario_name}: tether lengths and rates')
+    for i in (1, 2):
+        ax1.plot(t, np.asarray(series[f'l{i}_m']) / 1e3, label=f'$l_{i}$')
+        ax2.plot(t, series[f'l{i}_rate_mps'], label=f'$\\dot l_{i}$')
+    ax1.set_ylabel('length (km)')
+    ax2.set_ylabel('rate (m/s)')
+    ax1.legend(loc='best', fontsize='small')
+    ax2.legend(loc='best', fontsize='small')
+    return fig
+
+
+def figure_probe_trajectories(flights, mars_radius_m: float, phobos_orbit_radius_m: float,
+                              title: str, mars_x_m: float = 0.0) -> Figure:
+    """Free-flight probe trajectories after release (Fig. 7), Mars-centred, in 10^3 km.
+
+    Left: the inertial (non-rotating) frame, flight.inertial[:, :2]. Right: the rotating frame,
+    flight.rotating[:, :2] shifted by -mars_x_m (Mars's x in that frame: -mu a when circular).
+    `flights` is a sequence of (label, ProbeFlight) pairs.
+    """
+    fig, (ax_in, ax_rot) = _new_figure(1, title, size=PROBE_SIZE, sharex=False, cols=2)[:2]
+    k = 1e-6   # m -> 10^3 km
+    for i, (label, flight) in enumerate(flights):
+        style = dict(color=f'C{i}', lw=1.0)
+        ax_in.plot(flight.inertial[:, 0] * k, flight.inertial[:, 1] * k,
+                   label=f'{label} ({flight.outcome})', **style)
+        ax_rot.plot((flight.rotating[:, 0] - mars_x_m) * k, flight.rotating[:, 1] * k, **style)
+        for ax, xy in ((ax_in, flight.inertial), (ax_rot, flight.rotating - (mars_x_m, 0, 0, 0))):
+            ax.plot(xy[0, 0] * k, xy[0, 1] * k, 'o', ms=4, color=f'C{i}')
+    for ax, frame in ((ax_in, 'inertial frame'), (ax_rot, 'rotating frame')):
+        ax.add_patch(Circle((0.0, 0.0), mars_radius_m * k, color='tab:red', alpha=0.6, lw=0,
+                            label='Mars', gid='mars'))
+        ax.add_patch(Circle((0.0, 0.0), phobos_orbit_radius_m * k, fill=False, ls='--',
+                            color='0.4', lw=0.8, label="Phobos's orbit", gid='phobos_orbit'))
+        ax.set_aspect('equal', adjustable='datalim')
+        ax.set_title(f'Mars-centred, {frame}')
+        ax.set_xlabel(r'$x$ ($10^3$ km)')
+        ax.set_ylabel(r'$y$ ($10^3$ km)')
+        ax.autoscale_view()
+    ax_rot.plot(phobos_orbit_radius_m * k, 0.0, 'ks', ms=4, label='Phobos')
+    ax_in.legend(loc='upper left', fontsize='small')
+    ax_rot.legend(loc='upper left', fontsize='small')
+    return fig
+
+
+def plot_angles(series: dict, path, scenario_name: str, envelope: dict | None = None) -> Path:
+    """Write figure_angles (Figs. 3a, 4a, 5a-b, 6a-b) to path."""
+    return _save(figure_angles(series, scenario_name, envelope), path)
+
+
+def plot_tensions(series: dict, path, scenario_name: str) -> Path:
+    """Write figure_tensions (Figs. 3b, 4b, 5c, 6c) to path."""
+    return _save(figure_tensions(series, scenario_name), path)
+
+
+def plot_lengths(series: dict, path, scenario_name: str) -> Path:
+    """Write figure_lengths (the reel law of Figs. 3-6) to path."""
+    return _save(figure_lengths(series, scenario_name), path)
+
+
+def plot_probe_trajectories(flights, path, mars_radius_m: float, phobos_orbit_radius_m: float,
+                            title: str, mars_x_m: float = 0.0) -> Path:
+    """Write figure_probe_trajectories (Fig. 7) to path."""
+    return _save(figure_probe_trajectories(flights, mars_radius_m, phobos_orbit_radius_m, title,
+                                           mars_x_m), path)
+
+
+def write_figures(result, out_dir) -> list[Path]:
+    """Write angles.png, tensions.png, lengths.png (and probe.png after a release) to out_dir.
+
+    `result` needs series, envelope, summary and probe (a SimulationResult); the geometry of the
+    probe plot comes from result.scenario when present, else from the constants' defaults.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    name = result.summary.get('scenario', 'run')
+    paths = [plot_angles(result.series, out / 'angles.png', name, result.envelope),
+             plot_tensions(result.series, out / 'tensions.png', name),
+             plot_lengths(result.series, out / 'lengths.png', name)]
+    if result.probe is not None:
+        s = getattr(result, 'scenario', None)
+        mars_radius = getattr(s, 'mars_radius_m', constants.MARS_EQUATORIAL_RADIUS)
+        a = getattr(s, 'semi_major_axis_m', constants.PHOBOS_SEMI_MAJOR_AXIS)
+        gm_mars = getattr(s, 'gm_mars_m3ps2', constants.GM_MARS)
+        gm_phobos = getattr(s, 'gm_phobos_m3ps2', constants.GM_PHOBOS)
+        mu = gm_phobos / (gm_mars + gm_phobos)
+        label = f"release at l2 = {result.series['l2_m'][-1] / 1e3:.0f} km"
+        paths.append(plot_probe_trajectories([(label, result.probe)], out / 'probe.png',
+                                             mars_radius, a, f'{name}: probe after release',
+                                             mars_x_m=-mu * a))
+    return paths
