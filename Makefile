@@ -4,8 +4,8 @@ VPY := $(VENV)/bin/python
 PIP := $(VPY) -m pip
 STAMP := $(VENV)/.stamp-install
 PYTEST_ARGS ?=
-# Replace with the real scenario later.
-RUN_CMD ?= $(VENV)/bin/phobos-elevator --version && $(VENV)/bin/phobos-elevator --help
+# The project's main job: the default scenario end to end.
+RUN_CMD ?= $(VENV)/bin/phobos-elevator simulate classical-ascent --out runs/classical-ascent --force
 
 .PHONY: venv install run test bench clean
 

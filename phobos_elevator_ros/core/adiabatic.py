@@ -4,7 +4,9 @@ For a pendulum of length l hanging towards Mars from the station B at barycentri
 primary line (circular problem, separation a, mean motion n), eq. (59) linearised gives
 th'' + omega^2 th = 0 with
     omega^2(l) = (1/l) [GM1 (b + mu a)/(b + mu a - l)^3 + GM2 (b - nu a)/|b - nu a - l|^3 - b n^2].
-The bracket is the net pull towards Mars on the end-mass per unit mass. Eq. (64) as printed has
+The bracket is the restoring acceleration per radian of swing (it equals the net pull towards
+Mars on a mass at the station itself, l -> 0, and is positive when B lies beyond L1). Eq. (64)
+as printed has
 (b - nu a - l)^3 without the absolute value; since b - nu a - l < 0 that flips the sign of
 Phobos's term, which in truth opposes Mars's pull (see docs/model.md). For slow reeling
 J = A^2 l^2 omega is an adiabatic invariant (eq. 70), so A(l) = C / sqrt(l^2 omega(l)) (eq. 71).
@@ -17,8 +19,8 @@ import numpy as np
 from .orbit import MarsPhobosOrbit
 
 
-def net_pull(orbit: MarsPhobosOrbit, b: float, l: float) -> float:
-    """The bracket of eq. (64): net acceleration towards Mars on the end-mass, m/s^2."""
+def restoring_pull(orbit: MarsPhobosOrbit, b: float, l: float) -> float:
+    """The bracket of eq. (64): restoring acceleration per radian of swing, m/s^2."""
     a = orbit.semi_major_axis
     to_mars = b + orbit.mu * a
     to_phobos = b - orbit.nu * a     # negative: B is on Mars's side of Phobos
@@ -29,7 +31,7 @@ def net_pull(orbit: MarsPhobosOrbit, b: float, l: float) -> float:
 
 def omega(orbit: MarsPhobosOrbit, b: float, l: float) -> float:
     """Small-swing angular frequency omega(l), rad/s (eq. 64, corrected)."""
-    return math.sqrt(net_pull(orbit, b, l) / l)
+    return math.sqrt(restoring_pull(orbit, b, l) / l)
 
 
 def amplitude(orbit: MarsPhobosOrbit, b: float, l: float, constant: float) -> float:

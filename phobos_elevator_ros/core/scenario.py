@@ -9,6 +9,7 @@ a bad value raises ConfigurationError naming the parameter, the value and what i
 from dataclasses import dataclass, fields, replace
 import math
 from pathlib import Path
+import re
 
 import yaml
 
@@ -240,9 +241,27 @@ def _check_geometry(s: Scenario) -> None:
                                  f'{s.reel_speed_mps:g} m/s: allowed (0, {longest_ramp:g}] s')
 
 
+class _Loader(yaml.SafeLoader):
+    """YAML 1.2 floats as ROS 2's parameter parser reads them: 1.5e6 is a number, not text."""
+
+
+_Loader.add_implicit_resolver(
+    'tag:yaml.org,2002:float',
+    re.compile(r'''^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+                |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
+                |\.[0-9_]+(?:[eE][-+]?[0-9]+)?
+                |[-+]?\.(?:inf|Inf|INF)
+                |\.(?:nan|NaN|NAN))$''', re.X),
+    list('-+0123456789.'))
+
+
+def _yaml(text: str):
+    return yaml.load(text, Loader=_Loader)
+
+
 def _parse_yaml(text: str, source: str) -> dict:
     try:
-        document = yaml.safe_load(text)
+        document = _yaml(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, 'problem_mark', None)
         where = f' line {mark.line + 1}' if mark is not None else ''
@@ -286,7 +305,7 @@ def parse_override(text: str) -> tuple[str, object]:
     if not sep or not name:
         raise ConfigurationError('--set', text, 'must look like name=value')
     try:
-        value = yaml.safe_load(raw)
+        value = _yaml(raw)
     except yaml.YAMLError:
         value = raw
     return name.strip(), value
