@@ -16,4 +16,5 @@
     theta1_rate_radps: 0.0
     theta2_rate_radps: 0.0
     initial_true_anomaly_rad: 0.0   # Phobos at periapsis at t = 0 (the paper does not say)
-    output_period_s: 60.0
+    telemetry_rate_hz: 0.016666666666666666   # a sample a minute of sim time
+    control_rate_hz: 0.016666666666666666     # a reel command a minute

@@ -15,7 +15,8 @@
     theta1_rate_radps: 0.0
     theta2_rate_radps: 0.0
     initial_true_anomaly_rad: 0.0
-    output_period_s: 600.0
+    telemetry_rate_hz: 0.0016666666666666668  # a sample every 10 min of sim time
+    control_rate_hz: 0.0016666666666666668
     # The paper's start ramp asks the end-mass for pi V / (2 t_v) = 3.9 mm/s^2 away from the
     # station, more than the 2.2 mm/s^2 of net pull there: segment 2 is slack for about the
     # first two minutes (see docs/validation.md). Record it and go on, as the paper does.

@@ -17,5 +17,6 @@
     theta1_rate_radps: 0.0
     theta2_rate_radps: 0.0
     initial_true_anomaly_rad: 0.0
-    output_period_s: 120.0
+    telemetry_rate_hz: 0.008333333333333333   # a sample every 2 min of sim time
+    control_rate_hz: 0.008333333333333333
     on_slack: stop

@@ -13,7 +13,8 @@
     theta1_rad: 0.1
     theta2_rad: -0.1
     initial_true_anomaly_rad: 0.0
-    output_period_s: 600.0
+    telemetry_rate_hz: 0.0016666666666666668  # a sample every 10 min of sim time
+    control_rate_hz: 0.0016666666666666668
     on_slack: continue
     release_length_m: 1500000.0         # l2 at release
     probe_release_velocity: rotating_rest   # paper eq. (36); 'tether' for the actual state

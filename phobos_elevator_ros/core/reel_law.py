@@ -12,10 +12,12 @@ slip: the speed keeps the sign of V until it reaches zero at t_f. V carries the 
 l_e - l_s; the travel fixes t_f = t0 + |l_e - l_s| / |V| + 2 t_v (1 - 2/pi).
 """
 
+from bisect import bisect_right
 from dataclasses import dataclass, field
 import math
 from typing import Protocol
 
+import numpy as np
 from scipy.optimize import brentq
 
 from .errors import ConfigurationError
@@ -114,6 +116,30 @@ class ThreePhaseReel:
                     -math.pi * v / (2.0 * tv) * math.cos(math.pi * rest / (2.0 * tv)))
         return self.start + v * (tau - tv * (1.0 - 2.0 / math.pi)), v, 0.0
 
+    def command_points(self, t_a: float, t_b: float, per_ramp: int = 8) -> list:
+        """Samples (t, l, l', l'') of the law over [t_a, t_b] for a reel command.
+
+        The constant-speed phase needs only its ends (the Hermite interpolant is then exact);
+        each ramp gets `per_ramp` intervals. Where l'' jumps (t0 and t_f) the instant appears
+        twice, first with the value before the jump, then with the value after it.
+        """
+        t0, t1, t2, tf = self.phase_boundaries
+        times = {t_a, t_b} | {b for b in (t0, t1, t2, tf) if t_a < b < t_b}
+        for lo, hi in ((t0, t1), (t2, tf)):
+            times |= {t for t in np.linspace(lo, hi, per_ramp + 1) if t_a < t < t_b}
+        jump = math.pi * self.velocity / (2.0 * self.ramp_time)
+        points = []
+        for t in sorted(times):
+            l, v, a = self(t)
+            if t == t0 and t_a < t <= t_b:
+                points.append((t, l, v, 0.0))
+            if t == tf and t_a <= t < t_b:
+                points.append((t, l, v, -jump))
+            if t == t0 and t < t_b:
+                a = jump
+            points.append((t, l, v, a))
+        return points
+
     def time_at_length(self, length: float) -> float:
         """The time at which the (monotonic) law passes `length`, by Brent's method."""
         low, high = sorted((self.start, self.target))
@@ -125,3 +151,59 @@ class ThreePhaseReel:
         if length == self.start:
             return self.t0
         return brentq(lambda t: self(t)[0] - length, self.t0, self.t_end, xtol=1e-9, rtol=1e-15)
+
+
+@dataclass(frozen=True)
+class SampledLengthLaw:
+    """A length law through samples (t, l, dl/dt, d2l/dt2), as a reel command carries them.
+
+    Between two samples the law is the quintic Hermite polynomial matching l, l' and l'' at
+    both ends; before the first sample it holds the first length, after the last the last
+    length at rest (the dynamics node's "hold the last command").
+    """
+
+    times: tuple
+    lengths: tuple
+    rates: tuple
+    accels: tuple
+
+    @classmethod
+    def from_law(cls, law: LengthLaw, times) -> 'SampledLengthLaw':
+        """Sample another law at `times` (how a controller builds its command)."""
+        values = [law(t) for t in times]
+        return cls(tuple(times), *(tuple(v[i] for v in values) for i in range(3)))
+
+    def __call__(self, t: float) -> tuple[float, float, float]:
+        ts = self.times
+        if t < ts[0] or t > ts[-1]:
+            return (self.lengths[0] if t < ts[0] else self.lengths[-1]), 0.0, 0.0
+        if t == ts[-1]:
+            return self.lengths[-1], self.rates[-1], self.accels[-1]
+        k = bisect_right(ts, t) - 1
+        h = ts[k + 1] - ts[k]
+        s = (t - ts[k]) / h
+        p0, v0, a0 = self.lengths[k], self.rates[k] * h, self.accels[k] * h * h
+        p1, v1, a1 = self.lengths[k + 1], self.rates[k + 1] * h, self.accels[k + 1] * h * h
+        # quintic Hermite basis on s in [0, 1]
+        s2, s3 = s * s, s * s * s
+        s4, s5 = s3 * s, s3 * s2
+        h00 = 1 - 10 * s3 + 15 * s4 - 6 * s5
+        h10 = s - 6 * s3 + 8 * s4 - 3 * s5
+        h20 = 0.5 * (s2 - 3 * s3 + 3 * s4 - s5)
+        h01 = 10 * s3 - 15 * s4 + 6 * s5
+        h11 = -4 * s3 + 7 * s4 - 3 * s5
+        h21 = 0.5 * (s3 - 2 * s4 + s5)
+        d00 = -30 * s2 + 60 * s3 - 30 * s4
+        d10 = 1 - 18 * s2 + 32 * s3 - 15 * s4
+        d20 = 0.5 * (2 * s - 9 * s2 + 12 * s3 - 5 * s4)
+        d11 = -12 * s2 + 28 * s3 - 15 * s4
+        d21 = 0.5 * (3 * s2 - 8 * s3 + 5 * s4)
+        e00 = -60 * s + 180 * s2 - 120 * s3
+        e10 = -36 * s + 96 * s2 - 60 * s3
+        e20 = 0.5 * (2 - 18 * s + 36 * s2 - 20 * s3)
+        e11 = -24 * s + 84 * s2 - 60 * s3
+        e21 = 0.5 * (6 * s - 24 * s2 + 20 * s3)
+        pos = h00 * p0 + h10 * v0 + h20 * a0 + h01 * p1 + h11 * v1 + h21 * a1
+        vel = (d00 * p0 + d10 * v0 + d20 * a0 - d00 * p1 + d11 * v1 + d21 * a1) / h
+        acc = (e00 * p0 + e10 * v0 + e20 * a0 - e00 * p1 + e11 * v1 + e21 * a1) / (h * h)
+        return pos, vel, acc

@@ -83,8 +83,16 @@ PARAMETERS = (
     _f('rtol', 1e-10, 'Relative tolerance of the integrator.', 1e-14, 1e-3),
     _f('atol', 1e-10, 'Absolute tolerance on angles (rad); rates get atol * 1e-3 s^-1.',
        1e-16, 1e-3),
-    _f('output_period_s', 60.0, 'Sim-time interval of the written time series, s.',
-       0.0, 1e7, True),
+    _f('telemetry_rate_hz', 1.0 / 60.0, 'Sim-time rate of the time series and of the '
+       'published state, Hz (sample instants are whole nanoseconds).', 1e-7, 1e3, True),
+    _f('control_rate_hz', 1.0 / 60.0, 'Sim-time rate of the reel commands and of the lockstep '
+       'handshake, Hz; telemetry_rate_hz must be a whole multiple of it.', 1e-7, 1e3, True),
+    _s('stepping', 'lockstep', 'lockstep: the dynamics node advances one control period when '
+       'its command has arrived; free_run: it follows wall time, holding the last command.',
+       ('lockstep', 'free_run')),
+    _f('real_time_factor', 1.0, 'free_run: sim seconds per wall second.', 0.0, 1e9, True),
+    _f('command_timeout_s', 10.0, 'lockstep: wall seconds to wait for a command before the '
+       'run stops with an error.', 0.0, 3600.0, True),
     _s('on_slack', 'stop', 'What a slack segment (tension <= 0) does to the run.',
        ('stop', 'continue')),
     _f('max_swing_rad', math.pi / 2.0, 'The run ends when |theta1| or |theta2| reaches this; '
@@ -133,7 +141,11 @@ class Scenario:
     mars_radius_m: float
     rtol: float
     atol: float
-    output_period_s: float
+    telemetry_rate_hz: float
+    control_rate_hz: float
+    stepping: str
+    real_time_factor: float
+    command_timeout_s: float
     on_slack: str
     max_swing_rad: float
     release_length_m: float
@@ -146,6 +158,14 @@ class Scenario:
     def orbit(self) -> MarsPhobosOrbit:
         return MarsPhobosOrbit(self.gm_mars_m3ps2, self.gm_phobos_m3ps2,
                                self.semi_major_axis_m, self.eccentricity)
+
+    @property
+    def telemetry_period_ns(self) -> int:
+        return round(1e9 / self.telemetry_rate_hz)
+
+    @property
+    def control_period_ns(self) -> int:
+        return self.telemetry_period_ns * round(self.telemetry_rate_hz / self.control_rate_hz)
 
     @property
     def reeled_segment(self) -> int:
@@ -233,6 +253,11 @@ def _check_geometry(s: Scenario) -> None:
     if s.reel_start_m == s.reel_target_m:
         raise ConfigurationError('reel_target_m', s.reel_target_m, 'must differ from '
                                  'reel_start_m')
+    ratio = s.telemetry_rate_hz / s.control_rate_hz
+    if round(ratio) < 1 or abs(ratio - round(ratio)) > 1e-6 * ratio:
+        raise ConfigurationError('control_rate_hz', s.control_rate_hz,
+                                 f'telemetry_rate_hz = {s.telemetry_rate_hz:g} must be a whole '
+                                 'multiple of it')
     travel = abs(s.reel_target_m - s.reel_start_m)
     longest_ramp = math.pi * travel / (4.0 * s.reel_speed_mps)
     if s.ramp_time_s > longest_ramp:

@@ -110,8 +110,18 @@ def hovering_envelope(s: Scenario, el: Elevator, log: RunLog) -> dict:
             'constant': constant, 'b_m': b}
 
 
-def run(s: Scenario, progress=None) -> SimulationResult:
-    """Integrate the scenario; `progress(t, t_end)` is called after each phase segment."""
+def sample_instants(period_ns: int, t_end: float) -> list[float]:
+    """k * period for k >= 1 up to t_end, from whole nanoseconds as the graph stamps them."""
+    count = int(t_end * 1e9 // period_ns)
+    return [k * period_ns * 1e-9 for k in range(1, count + 1)]
+
+
+def run(s: Scenario, progress=None, sample_times=None) -> SimulationResult:
+    """Integrate the scenario; `progress(t, t_end)` is called after each phase segment.
+
+    The time series is sampled at the telemetry instants, the phase boundaries and the end, or
+    at `sample_times` when given (to compare with a recorded run).
+    """
     wall0 = time.perf_counter()
     el, law = build_elevator(s)
     t_end = law.t_end + s.hold_time_s
@@ -119,9 +129,12 @@ def run(s: Scenario, progress=None) -> SimulationResult:
     if release_t is not None:
         t_end = release_t
     stops = sorted({b for b in law.phase_boundaries if 0.0 < b < t_end} | {t_end})
-    chunk = max(s.output_period_s, (t_end / 200.0))
+    period = s.telemetry_period_ns * 1e-9
+    chunk = max(period, t_end / 200.0)
     marks = sorted(set(stops) | set(np.arange(chunk, t_end, chunk).tolist()))
-    samples = sorted(set(np.arange(0.0, t_end, s.output_period_s).tolist()[1:]) | set(stops))
+    if sample_times is None:
+        sample_times = sample_instants(s.telemetry_period_ns, t_end) + stops
+    samples = sorted({t for t in sample_times if 0.0 < t <= t_end})
     integrator = ElevatorIntegrator(el, 0.0, initial_state(s), solver_options(s))
     log = integrator.log
     log.t.append(0.0)

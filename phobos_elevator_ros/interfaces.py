@@ -1,0 +1,52 @@
+"""The graph's topic contract in one place: names, joint names, frames and QoS profiles.
+
+Units follow REP 103: metres, seconds, radians, newtons. Every stamp is sim time.
+"""
+
+from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy)
+
+# topics
+CLOCK = '/clock'
+JOINT_STATES = '/elevator/joint_states'
+POSITIONS = '/elevator/positions'
+REEL_COMMAND = '/elevator/reel_command'
+DIAGNOSTICS = '/diagnostics'
+MANEUVER_COMPLETE = '/elevator/maneuver_complete'
+TERMINATION = '/elevator/termination'
+RELEASE_STATE = '/elevator/release_state'
+SEPARATION_STATUS = '/separation/status'
+PROBE_ODOMETRY = '/probe/odometry'
+PROBE_PATH = '/probe/path'
+PROBE_OUTCOME = '/probe/outcome'
+
+# services
+RELEASE_SERVICE = '/separation/release'
+
+# joints of /elevator/joint_states: angles (position rad, velocity rad/s) and lengths
+# (position m, velocity m/s, effort = tension N)
+TETHER1_ANGLE = 'tether1_angle'
+TETHER2_ANGLE = 'tether2_angle'
+TETHER1_LENGTH = 'tether1_length'
+TETHER2_LENGTH = 'tether2_length'
+JOINTS = (TETHER1_ANGLE, TETHER2_ANGLE, TETHER1_LENGTH, TETHER2_LENGTH)
+
+# frames
+PHOBOS_FIXED = 'phobos_fixed'      # origin Phobos's centre, x from Mars towards Phobos, z normal
+MARS_INERTIAL = 'mars_inertial'    # origin Mars's centre, non-rotating, x to Phobos's periapsis
+PROBE_FRAME = 'probe'
+MASS_FRAMES = ('tether1_mass', 'tether2_mass')
+
+# separation status frame_id values
+ATTACHED = 'attached'
+RELEASE = 'release'
+
+RELIABLE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+                      reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.VOLATILE)
+LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                     reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# /clock: reliable publisher (as ros_gz_bridge), matched by rclpy's best-effort sim-time reader
+CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                       reliability=ReliabilityPolicy.RELIABLE,
+                       durability=DurabilityPolicy.VOLATILE)
