@@ -6,8 +6,13 @@ from setuptools import find_packages, setup
 package_name = 'phobos_elevator_ros'
 
 # ROS node console scripts are added here, one line each, as
-# 'name = module:main', e.g. 'tether_sim = phobos_elevator_ros.nodes.tether_sim:main'.
+# 'name = module:main'.
 NODE_EXECUTABLES = [
+    'elevator_dynamics = phobos_elevator_ros.nodes.elevator_dynamics:main',
+    'climber_controller = phobos_elevator_ros.nodes.climber_controller:main',
+    'separation = phobos_elevator_ros.nodes.separation:main',
+    'probe_propagator = phobos_elevator_ros.nodes.probe_propagator:main',
+    'recorder = phobos_elevator_ros.nodes.recorder:main',
 ]
 
 setup(

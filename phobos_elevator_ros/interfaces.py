@@ -15,6 +15,7 @@ MANEUVER_COMPLETE = '/elevator/maneuver_complete'
 TERMINATION = '/elevator/termination'
 RELEASE_STATE = '/elevator/release_state'
 SEPARATION_STATUS = '/separation/status'
+SCENARIO = '/elevator/scenario'          # latched YAML of the run's parameters
 PROBE_ODOMETRY = '/probe/odometry'
 PROBE_PATH = '/probe/path'
 PROBE_OUTCOME = '/probe/outcome'

@@ -61,3 +61,22 @@ class MarsPhobosOrbit:
         rddot = r * fdot * fdot - self.gm / (r * r)
         fddot = -2.0 * rdot * fdot / r
         return r, rdot, rddot, fdot, fddot
+
+    def true_anomaly_at(self, t: float, f0: float = 0.0) -> float:
+        """f(t) from Kepler's equation, continuous in t (f = f0 at t = 0)."""
+        e = self.eccentricity
+        def eccentric(f):
+            return 2.0 * math.atan(math.sqrt((1.0 - e) / (1.0 + e)) * math.tan(0.5 * f))
+        turns = math.floor((f0 + math.pi) / (2.0 * math.pi))
+        e0 = eccentric(f0 - 2.0 * math.pi * turns)
+        mean = e0 - e * math.sin(e0) + self.mean_motion * t
+        big = mean
+        for _ in range(50):
+            step = (big - e * math.sin(big) - mean) / (1.0 - e * math.cos(big))
+            big -= step
+            if abs(step) < 1e-15:
+                break
+        revs = math.floor((big + math.pi) / (2.0 * math.pi))
+        reduced = big - 2.0 * math.pi * revs
+        f = 2.0 * math.atan(math.sqrt((1.0 + e) / (1.0 - e)) * math.tan(0.5 * reduced))
+        return f + 2.0 * math.pi * (revs + turns)

@@ -1,0 +1,272 @@
+"""Write a rosbag2 bag with MCAP storage, as `ros2 bag record -s mcap` (Jazzy) writes it.
+
+The bag is a directory `<name>/` with `<name>_0.mcap` and `metadata.yaml` (version 9). Inside the
+MCAP file: profile `ros2`, one `ros2msg` schema per type (full definition text with its
+dependencies), one `cdr` channel per topic with `offered_qos_profiles` and `topic_type_hash`
+metadata, and at close a metadata record `rosbag2` holding `serialized_metadata`.
+
+Chunks default as in rosbag2's MCAP plugin: 768 KiB (the mcap C++ DefaultChunkSize), no chunk
+compression (rosbag2_storage_mcap sets `compression = None` for its own default). A finished
+chunk is flushed to the file at once, so a crash loses at most the open chunk; `flush()` closes
+the open chunk on demand.
+"""
+
+import json
+import os
+import re
+import sys
+import threading
+from pathlib import Path
+
+import yaml
+from mcap.writer import CompressionType, Writer
+
+from phobos_elevator_ros.core.errors import ElevatorError
+
+ROS_DISTRO = 'jazzy'
+METADATA_VERSION = 9
+CHUNK_SIZE = 768 * 1024
+_COMPRESSION = {'none': CompressionType.NONE, '': CompressionType.NONE,
+                'zstd': CompressionType.ZSTD, 'lz4': CompressionType.LZ4}
+_PRIMITIVES = {'bool', 'byte', 'char', 'float32', 'float64', 'int8', 'uint8', 'int16', 'uint16',
+               'int32', 'uint32', 'int64', 'uint64', 'string', 'wstring'}
+# the field-type pattern of rosbag2's LocalMessageDefinitionSource ("pkg/Type[] name")
+_FIELD_TYPE = re.compile(r'(?:^|\n)\s*([a-zA-Z0-9_/]+)(?:\[[^\]]*\])?\s+')
+_DELIMITER = '=' * 80 + '\n'
+
+
+class RecordingError(ElevatorError):
+    """A bag cannot be created or written."""
+
+
+def _share_dir(package: str) -> Path:
+    if os.environ.get('AMENT_PREFIX_PATH'):
+        from ament_index_python.packages import (PackageNotFoundError,
+                                                 get_package_share_directory)
+        try:
+            return Path(get_package_share_directory(package))
+        except PackageNotFoundError:
+            pass
+    return Path(sys.prefix) / 'share' / package
+
+
+def _split(type_name: str):
+    parts = type_name.split('/')
+    if len(parts) == 2:
+        return parts[0], 'msg', parts[1]
+    if len(parts) == 3:
+        return tuple(parts)
+    raise RecordingError(f'type name not understood: {type_name!r}')
+
+
+def _msg_path(type_name: str) -> Path:
+    pkg, ns, name = _split(type_name)
+    path = _share_dir(pkg) / ns / f'{name}.msg'
+    if not path.is_file():
+        if name == 'Header' and pkg != 'std_msgs':
+            return _msg_path('std_msgs/Header')
+        raise RecordingError(f'no .msg definition for {type_name} ({path})')
+    return path
+
+
+def message_definition(type_name: str) -> str:
+    """Return the `ros2msg` full text of type_name, dependencies appended as rosbag2 does."""
+    seen = set()
+
+    def text_of(type_ref: str) -> str:
+        path = _msg_path(type_ref)
+        pkg = path.parent.parent.name
+        text = path.read_text()
+        deps = set()
+        for field_type in _FIELD_TYPE.findall(text):
+            if field_type in _PRIMITIVES:
+                continue
+            if '/' not in field_type:
+                field_type = 'std_msgs/Header' if field_type == 'Header' else f'{pkg}/{field_type}'
+            deps.add(field_type)
+        for dep in sorted(deps):
+            if dep not in seen:
+                seen.add(dep)
+                text += f'\n{_DELIMITER}MSG: {dep}\n' + text_of(dep)
+        return text
+
+    return text_of(type_name)
+
+
+def type_description_hash(type_name: str) -> str:
+    """Return the RIHS01 hash of type_name from its installed .json type description, or ''."""
+    pkg, ns, name = _split(type_name)
+    try:
+        data = json.loads((_share_dir(pkg) / ns / f'{name}.json').read_text())
+    except (OSError, ValueError):
+        return ''
+    full = f'{pkg}/{ns}/{name}'
+    return next((h['hash_string'] for h in data.get('type_hashes', [])
+                 if h.get('type_name') == full), '')
+
+
+def _duration(value) -> dict:
+    if isinstance(value, dict):
+        return {'sec': int(value['sec']), 'nsec': int(value['nsec'])}
+    ns = int(getattr(value, 'nanoseconds', value))
+    return {'sec': ns // 1_000_000_000, 'nsec': ns % 1_000_000_000}
+
+
+def _policy(value) -> str:
+    if isinstance(value, str):
+        return value.lower()
+    return value.short_key if hasattr(value, 'short_key') else str(value).lower()
+
+
+def qos_to_dict(qos) -> dict:
+    """A QoS profile (rclpy QoSProfile or mapping) as rosbag2 v9 writes it."""
+    get = qos.get if isinstance(qos, dict) else (lambda key, default=None:
+                                                 getattr(qos, key, default))
+    return {
+        'history': _policy(get('history', 'keep_last')),
+        'depth': int(get('depth', 0) or 0),
+        'reliability': _policy(get('reliability', 'reliable')),
+        'durability': _policy(get('durability', 'volatile')),
+        'deadline': _duration(get('deadline', 0)),
+        'lifespan': _duration(get('lifespan', 0)),
+        'liveliness': _policy(get('liveliness', 'automatic')),
+        'liveliness_lease_duration': _duration(get('liveliness_lease_duration', 0)),
+        'avoid_ros_namespace_conventions': bool(get('avoid_ros_namespace_conventions', False)),
+    }
+
+
+def _dump(data) -> str:
+    return yaml.safe_dump(data, sort_keys=False, default_flow_style=False)
+
+
+class Rosbag2McapWriter:
+    """A rosbag2 MCAP bag being written to directory `path` (which must be new or empty)."""
+
+    def __init__(self, path, *, compression: str = 'none', chunk_size: int = CHUNK_SIZE):
+        self.path = Path(path)
+        if self.path.exists() and (not self.path.is_dir() or any(self.path.iterdir())):
+            raise RecordingError(f'{self.path} exists and is not an empty directory')
+        if compression not in _COMPRESSION:
+            raise RecordingError(f'compression {compression!r} not in none, zstd, lz4')
+        self.path.mkdir(parents=True, exist_ok=True)
+        self.file_name = f'{self.path.name}_0.mcap'
+        self._file = open(self.path / self.file_name, 'wb')
+        self._writer = Writer(self._file, chunk_size=chunk_size,
+                              compression=_COMPRESSION[compression])
+        self._writer.start(profile='ros2', library='phobos_elevator_ros rosbag2 mcap writer')
+        self._lock = threading.Lock()
+        self._schemas = {}     # type name -> schema id
+        self._topics = {}      # topic -> dict(channel_id, type, qos, hash, count)
+        self._start = None
+        self._end = None
+        self._count = 0
+        self._closed = False
+
+    def add_topic(self, name: str, type_name: str, offered_qos_profiles=(),
+                  type_hash: str = '') -> None:
+        """Create the channel of topic name (type `pkg/msg/Type`); a second call is ignored."""
+        with self._lock:
+            if self._closed:
+                raise RecordingError('bag is closed')
+            if name in self._topics:
+                return
+            if type_name not in self._schemas:
+                self._schemas[type_name] = self._writer.register_schema(
+                    name=type_name, encoding='ros2msg',
+                    data=message_definition(type_name).encode())
+            qos = [qos_to_dict(q) for q in offered_qos_profiles]
+            type_hash = type_hash or type_description_hash(type_name)
+            channel_id = self._writer.register_channel(
+                topic=name, message_encoding='cdr', schema_id=self._schemas[type_name],
+                metadata={'offered_qos_profiles': _dump(qos) if qos else '',
+                          'topic_type_hash': type_hash})
+            self._topics[name] = {'channel_id': channel_id, 'type': type_name, 'qos': qos,
+                                  'hash': type_hash, 'count': 0}
+
+    @property
+    def topics(self):
+        return {name: info['type'] for name, info in self._topics.items()}
+
+    def message_count(self, topic=None) -> int:
+        return self._count if topic is None else self._topics[topic]['count']
+
+    def write(self, topic: str, raw_bytes: bytes, log_time_ns: int,
+              publish_time_ns: int = None) -> None:
+        """Append one CDR-serialized message of a topic added before."""
+        log_time_ns = int(log_time_ns)
+        publish_time_ns = log_time_ns if publish_time_ns is None else int(publish_time_ns)
+        with self._lock:
+            if self._closed:
+                raise RecordingError('bag is closed')
+            info = self._topics.get(topic)
+            if info is None:
+                raise RecordingError(f'unknown topic {topic!r}: add_topic() first')
+            info['count'] += 1
+            self._count += 1
+            self._start = log_time_ns if self._start is None else min(self._start, log_time_ns)
+            self._end = log_time_ns if self._end is None else max(self._end, log_time_ns)
+            before = self._file.tell()
+            self._writer.add_message(channel_id=info['channel_id'], log_time=log_time_ns,
+                                     data=bytes(raw_bytes), publish_time=publish_time_ns,
+                                     sequence=info['count'])
+            if self._file.tell() != before:   # a chunk was finished: get it to the disk
+                self._file.flush()
+
+    def flush(self) -> None:
+        """Finish the open chunk and flush it to the file."""
+        with self._lock:
+            if not self._closed:
+                self._writer.flush()
+
+    def metadata(self) -> dict:
+        """The bag's metadata (the mapping under `rosbag2_bagfile_information`)."""
+        start = self._start or 0
+        duration = (self._end - self._start) if self._start is not None else 0
+        return {
+            'version': METADATA_VERSION,
+            'storage_identifier': 'mcap',
+            'duration': {'nanoseconds': duration},
+            'starting_time': {'nanoseconds_since_epoch': start},
+            'message_count': self._count,
+            'topics_with_message_count': [
+                {'topic_metadata': {'name': name, 'type': info['type'],
+                                    'serialization_format': 'cdr',
+                                    'offered_qos_profiles': info['qos'],
+                                    'type_description_hash': info['hash']},
+                 'message_count': info['count']}
+                for name, info in self._topics.items()],
+            'compression_format': '',
+            'compression_mode': '',
+            'relative_file_paths': [self.file_name],
+            'files': [{'path': self.file_name,
+                       'starting_time': {'nanoseconds_since_epoch': start},
+                       'duration': {'nanoseconds': duration},
+                       'message_count': self._count}],
+            'custom_data': None,
+            'ros_distro': ROS_DISTRO,
+        }
+
+    def close(self) -> None:
+        """Write the `rosbag2` record, the MCAP summary and metadata.yaml; idempotent."""
+        with self._lock:
+            if self._closed:
+                return
+            self._closed = True
+            metadata = self.metadata()
+            try:
+                self._writer.flush()
+                # as rosbag2's update_metadata(): the BagMetadata mapping, without the top key
+                self._writer.add_metadata('rosbag2', {'serialized_metadata': _dump(metadata)})
+                self._writer.finish()
+            finally:
+                self._file.close()
+            tmp = self.path / 'metadata.yaml.tmp'
+            tmp.write_text(_dump({'rosbag2_bagfile_information': metadata}))
+            tmp.replace(self.path / 'metadata.yaml')
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False

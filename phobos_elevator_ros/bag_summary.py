@@ -1,0 +1,92 @@
+"""The run summary and time series read back from a recorded bag (no ROS graph needed).
+
+The scenario comes from the latched /elevator/scenario message the dynamics node publishes;
+the series from /elevator/joint_states (states with both segments, before any release) and
+/elevator/positions; the end from /elevator/termination; the probe from /probe/outcome.
+"""
+
+import numpy as np
+import yaml
+
+from . import interfaces as ifc
+from .bag.reader import read_messages
+from .core import scenario as core_scenario
+from .core.libration import l1_height_above_anchor
+from .core.simulation import COLUMNS
+from .core.summary import summarize
+
+_FLOAT_KEYS = ('periapsis_altitude_km', 'time_of_flight_s', 'entry_interface_time_s',
+               'shortest_release_to_surface_km', 'shortest_release_to_entry_interface_km')
+
+
+def read_run(bag_dir) -> dict:
+    """{'scenario', 'series', 'termination', 'probe', 'counts'} of a recorded run."""
+    topics = [ifc.SCENARIO, ifc.JOINT_STATES, ifc.POSITIONS, ifc.TERMINATION,
+              ifc.PROBE_OUTCOME]
+    rows, xy, counts = [], {}, {}
+    sc, termination, probe = None, None, None
+    for topic, _, _, _, msg in read_messages(bag_dir, topics):
+        counts[topic] = counts.get(topic, 0) + 1
+        if topic == ifc.SCENARIO:
+            params = yaml.safe_load(msg.data)['/**']['ros__parameters']
+            sc = core_scenario.from_parameters(params)
+        elif topic == ifc.JOINT_STATES and len(msg.name) == 4:
+            t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+            rows.append((t, *msg.position, *msg.velocity, *msg.effort[2:]))
+        elif topic == ifc.POSITIONS and len(msg.poses) == 2:
+            ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+            xy[ns] = [(p.position.x, p.position.y) for p in msg.poses]
+        elif topic == ifc.TERMINATION:
+            termination = {'reason': msg.message, **{kv.key: kv.value for kv in msg.values}}
+        elif topic == ifc.PROBE_OUTCOME:
+            values = {kv.key: kv.value for kv in msg.values}
+            probe = {'outcome': msg.message, 'periapsis_source': values.get('periapsis_source')}
+            for key in _FLOAT_KEYS:
+                if values.get(key) not in (None, 'None'):
+                    probe[key] = float(values[key])
+    if sc is None:
+        raise ValueError(f'{bag_dir}: no /elevator/scenario message; not a recorded run')
+    data = np.array(rows, dtype=float).reshape(-1, 11)
+    # columns of JointState: th1, th2, l1, l2 | th1', th2', l1', l2' | T1, T2
+    series = {'t_s': data[:, 0], 'theta1_rad': data[:, 1], 'theta2_rad': data[:, 2],
+              'l1_m': data[:, 3], 'l2_m': data[:, 4], 'theta1_rate_radps': data[:, 5],
+              'theta2_rate_radps': data[:, 6], 'l1_rate_mps': data[:, 7],
+              'l2_rate_mps': data[:, 8], 'tension1_N': data[:, 9], 'tension2_N': data[:, 10]}
+    phobos = [xy.get(round(t * 1e9), [(np.nan, np.nan)] * 2) for t in series['t_s']]
+    orbit = sc.orbit
+    for i, name in enumerate(('1', '2')):
+        # back to the barycentric rotating frame of the core's columns (Phobos at nu r)
+        r = np.array([orbit.kinematics(orbit.true_anomaly_at(t, sc.initial_true_anomaly_rad))[0]
+                      for t in series['t_s']])
+        series[f'x{name}_m'] = np.array([p[i][0] for p in phobos]) + orbit.nu * r
+        series[f'y{name}_m'] = np.array([p[i][1] for p in phobos])
+    series['f_rad'] = np.array([orbit.true_anomaly_at(t, sc.initial_true_anomaly_rad)
+                                for t in series['t_s']])
+    series = {c: series[c] for c in COLUMNS}
+    return {'scenario': sc, 'series': series, 'termination': termination, 'probe': probe,
+            'counts': counts}
+
+
+def count_slack(series) -> int:
+    """Intervals with a tension <= 0 among the samples."""
+    total = 0
+    for key in ('tension1_N', 'tension2_N'):
+        slack = series[key] <= 0.0
+        total += int(slack[0]) + int(np.count_nonzero(slack[1:] & ~slack[:-1]))
+    return total
+
+
+def bag_summary(bag_dir) -> dict:
+    """summary.json's mapping computed from a bag (extremes over the recorded samples)."""
+    run = read_run(bag_dir)
+    sc, series, term = run['scenario'], run['series'], run['termination'] or {}
+    reason = term.get('reason', 'interrupted')
+    summary = summarize(sc, series, None, reason,
+                        l1_height_above_anchor(sc.orbit, sc.anchor_radius_m), run['probe'],
+                        {}, 0.0)
+    summary['slack_events'] = count_slack(series)
+    summary['solver']['rhs_evals'] = int(term.get('rhs_evals', 0))
+    if 't_s' in term:
+        summary['termination']['t_s'] = float(term['t_s'])
+    summary['messages'] = run['counts']
+    return summary

@@ -1,0 +1,1 @@
+"""ROS 2 nodes of phobos_elevator_ros."""

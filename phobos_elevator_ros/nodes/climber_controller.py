@@ -1,0 +1,85 @@
+"""The climber controller: answers each state at a control instant with the reel command for
+the coming control period, following the scenario's three-phase law. At the first control
+instant at or after the law's end (+ hold_time_s) it publishes /elevator/maneuver_complete
+(latched) instead of a command, which ends a lockstep run; with a probe to fly it goes on
+sending commands that hold the lengths.
+
+Contract (see the README): the command for the period [t_k, t_k + T_c] is a JointTrajectory on
+/elevator/reel_command stamped t_k, with the reeled joint's name (tether1_length classical,
+tether2_length hovering) and points (length m, rate m/s, acceleration m/s^2) whose
+time_from_start runs from 0 to T_c; an instant listed twice carries an acceleration jump.
+"""
+
+import sys
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Bool
+from trajectory_msgs.msg import JointTrajectory
+
+from .. import conversions as conv
+from .. import interfaces as ifc
+from ..core.errors import ElevatorError
+from ..core.simulation import build_elevator
+from .parameters import declare_scenario
+
+
+class ClimberController(Node):
+    def __init__(self, **kwargs):
+        super().__init__('climber_controller', **kwargs)
+        s = declare_scenario(self)
+        _, self.law = build_elevator(s)
+        self.joint = ifc.TETHER1_LENGTH if s.reeled_segment == 1 else ifc.TETHER2_LENGTH
+        self.control_ns = s.control_period_ns
+        self.end_s = self.law.t_end + s.hold_time_s
+        self.complete = False
+        # with a probe to fly, the graph goes on after the manoeuvre: hold the lengths
+        self.keep_holding = s.release_length_m > 0.0
+        self.last_stamp = -1
+        self.command_pub = self.create_publisher(JointTrajectory, ifc.REEL_COMMAND, ifc.RELIABLE)
+        self.complete_pub = self.create_publisher(Bool, ifc.MANEUVER_COMPLETE, ifc.LATCHED)
+        self.complete_pub.publish(Bool(data=False))
+        self.create_subscription(JointState, ifc.JOINT_STATES, self.state_callback,
+                                 ifc.RELIABLE)
+
+    def state_callback(self, msg: JointState):
+        t_ns = conv.to_ns(msg.header.stamp)
+        if t_ns % self.control_ns or t_ns <= self.last_stamp:
+            return
+        self.last_stamp = t_ns
+        t_a, t_b = t_ns * 1e-9, (t_ns + self.control_ns) * 1e-9
+        if t_a >= self.end_s:
+            if not self.complete:
+                self.complete = True
+                self.complete_pub.publish(Bool(data=True))
+                self.get_logger().info(f'manoeuvre complete (law ended at '
+                                       f'{self.law.t_end:.1f} s, state at {t_a:.1f} s)')
+            if not self.keep_holding:
+                return
+        self.command_pub.publish(conv.reel_command(t_ns, self.joint,
+                                                   self.law.command_points(t_a, t_b)))
+
+
+def main(args=None):
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = ClimberController()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except ElevatorError as exc:
+        print(f'climber_controller: error: {exc}', file=sys.stderr)
+        return 2
+    finally:
+        if node is not None:
+            node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

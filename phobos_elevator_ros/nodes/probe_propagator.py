@@ -1,0 +1,120 @@
+"""The free-flight probe propagator: flies the released end-mass with the core and publishes
+its odometry as sim time advances, its path, and the outcome (latched), then stops.
+
+The release state arrives on /elevator/release_state (latched Odometry in phobos_fixed at the
+release instant); the flight itself is computed by the core in one go, then played out on the
+sim clock: /probe/odometry (pose in mars_inertial, twist in the parallel `probe` frame) at the
+telemetry rate until the outcome's time, then /probe/path and /probe/outcome.
+"""
+
+import sys
+
+import numpy as np
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from diagnostic_msgs.msg import DiagnosticStatus
+from nav_msgs.msg import Odometry, Path
+
+from .. import conversions as conv
+from .. import interfaces as ifc
+from ..core.errors import ElevatorError
+from ..core.orbit import MarsPhobosOrbit
+from ..core.probe_propagator import ProbeOptions, propagate, rebase
+from ..core.simulation import probe_options
+from . import diagnostics as diag
+from .parameters import declare_scenario
+
+PATH_POSES = 1000
+
+
+class ProbePropagator(Node):
+    def __init__(self, **kwargs):
+        super().__init__('probe_propagator', **kwargs)
+        declare_scenario(self)
+        self.flight = None
+        self.release_ns = None
+        self.done = False
+        self.odom_pub = self.create_publisher(Odometry, ifc.PROBE_ODOMETRY, ifc.RELIABLE)
+        self.path_pub = self.create_publisher(Path, ifc.PROBE_PATH, ifc.LATCHED)
+        self.outcome_pub = self.create_publisher(DiagnosticStatus, ifc.PROBE_OUTCOME,
+                                                 ifc.LATCHED)
+        self.create_subscription(Odometry, ifc.RELEASE_STATE, self.release_callback,
+                                 ifc.LATCHED)
+        self.timer = self.create_timer(self.scenario.telemetry_period_ns * 1e-9,
+                                       self.timer_callback)
+
+    def release_callback(self, msg: Odometry):
+        if self.flight is not None:
+            return
+        s = self.scenario
+        self.release_ns = conv.to_ns(msg.header.stamp)
+        source = s.orbit
+        f = source.true_anomaly_at(self.release_ns * 1e-9, s.initial_true_anomaly_rad)
+        r, rdot = source.kinematics(f)[:2]
+        p, v = msg.pose.pose.position, msg.twist.twist.linear
+        z = np.array((f, p.x + source.nu * r, p.y, v.x + source.nu * rdot, v.y))
+        target = source if s.probe_model == 'elliptic' else MarsPhobosOrbit(
+            s.gm_mars_m3ps2, s.gm_phobos_m3ps2, s.semi_major_axis_m, 0.0)
+        options = probe_options(s)
+        options = ProbeOptions(**{**options.__dict__, 'samples': 20000})
+        self.flight = propagate(target, rebase(source, target, z), options)
+        self.get_logger().info(f'probe released at t = {self.release_ns * 1e-9:.1f} s: '
+                               f'{self.flight.outcome} after {self.flight.time_of_flight:.0f} s')
+
+    def timer_callback(self):
+        if self.flight is None or self.done:
+            return
+        now_ns = self.get_clock().now().nanoseconds
+        fl = self.flight
+        tau = min((now_ns - self.release_ns) * 1e-9, fl.time_of_flight)
+        if tau < 0.0:
+            return
+        state = [np.interp(tau, fl.t, fl.inertial[:, i]) for i in range(4)]
+        stamp = self.release_ns + round(tau * 1e9)
+        self.odom_pub.publish(conv.odometry(stamp, ifc.MARS_INERTIAL, ifc.PROBE_FRAME, *state))
+        if tau >= fl.time_of_flight:
+            self.finish()
+
+    def finish(self):
+        fl = self.flight
+        keep = fl.t <= fl.time_of_flight
+        idx = np.linspace(0, keep.sum() - 1, min(PATH_POSES, keep.sum())).astype(int)
+        stamps = self.release_ns + np.round(fl.t[keep][idx] * 1e9).astype(np.int64)
+        end_ns = self.release_ns + round(fl.time_of_flight * 1e9)
+        self.path_pub.publish(conv.path(end_ns, ifc.MARS_INERTIAL, stamps,
+                                        fl.inertial[keep][idx, :2]))
+        level = diag.OK if fl.outcome == 'orbit' else diag.WARN
+        summary = fl.summary()
+        self.outcome_pub.publish(diag.status(
+            'probe', level, fl.outcome, release_t_s=self.release_ns * 1e-9,
+            **{k: v for k, v in summary.items() if k != 'outcome'}))
+        self.done = True
+        self.timer.cancel()
+
+
+def main(args=None):
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = ProbePropagator()
+        while rclpy.ok() and not node.done:
+            rclpy.spin_once(node, timeout_sec=0.1)
+        # let the latched outcome reach late subscribers' discovery before exiting
+        for _ in range(10):
+            rclpy.spin_once(node, timeout_sec=0.05)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except ElevatorError as exc:
+        print(f'probe_propagator: error: {exc}', file=sys.stderr)
+        return 2
+    finally:
+        if node is not None:
+            node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

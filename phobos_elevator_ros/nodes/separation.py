@@ -1,0 +1,103 @@
+"""The separation node: watches the state and decides, at every control instant, whether the
+end-mass stays attached or is released; then it spawns the probe propagator.
+
+It answers each state at a control instant t_k with a std_msgs/Header on /separation/status
+stamped t_k, frame_id `attached` or `release`; in lockstep the dynamics node waits for it, so
+the release instant is the same in every run. The release happens at the first control instant
+where l2 >= release_length_m, or at the next one after a call of /separation/release
+(std_srvs/Trigger). The propagator runs in this process (`spawn: in_process`) or as its own
+process (`spawn: process`, started with the same parameters file).
+"""
+
+import subprocess
+import sys
+
+import rclpy
+import rclpy.parameter
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Header
+from std_srvs.srv import Trigger
+
+from .. import conversions as conv
+from .. import interfaces as ifc
+from ..core.errors import ElevatorError
+from .parameters import declare_scenario
+from .probe_propagator import ProbePropagator
+
+
+class Separation(Node):
+    def __init__(self, **kwargs):
+        super().__init__('separation', **kwargs)
+        s = declare_scenario(self)
+        self.declare_parameter('spawn', 'in_process')
+        self.declare_parameter('params_file', '')
+        self.control_ns = s.control_period_ns
+        self.attached = True
+        self.requested = False
+        self.probe = None
+        self.status_pub = self.create_publisher(Header, ifc.SEPARATION_STATUS, ifc.RELIABLE)
+        self.create_subscription(JointState, ifc.JOINT_STATES, self.state_callback,
+                                 ifc.RELIABLE)
+        self.create_service(Trigger, ifc.RELEASE_SERVICE, self.release_callback)
+
+    def release_callback(self, request, response):
+        if not self.attached:
+            response.success, response.message = False, 'already released'
+        else:
+            self.requested = True
+            response.success, response.message = True, 'release at the next control instant'
+        return response
+
+    def state_callback(self, msg: JointState):
+        t_ns = conv.to_ns(msg.header.stamp)
+        if not self.attached or t_ns % self.control_ns:
+            return
+        joints = dict(zip(msg.name, msg.position))
+        target = self.scenario.release_length_m
+        release = self.requested or (target > 0.0 and
+                                     joints.get(ifc.TETHER2_LENGTH, 0.0) >= target - 1e-6)
+        self.status_pub.publish(Header(stamp=msg.header.stamp,
+                                       frame_id=ifc.RELEASE if release else ifc.ATTACHED))
+        if release:
+            self.attached = False
+            self.spawn_probe()
+
+    def spawn_probe(self):
+        mode = self.get_parameter('spawn').value
+        if mode == 'process':
+            params = self.get_parameter('params_file').value
+            self.probe = subprocess.Popen(
+                [sys.executable, '-m', 'phobos_elevator_ros.nodes.probe_propagator',
+                 '--ros-args', '--params-file', params, '-p', 'use_sim_time:=true'])
+        else:
+            self.probe = ProbePropagator(parameter_overrides=[
+                rclpy.parameter.Parameter(name, value=value) for name, value in
+                self.scenario.as_parameters().items()] + [
+                rclpy.parameter.Parameter('use_sim_time', value=True)])
+            self.executor.add_node(self.probe)
+        self.get_logger().info(f'probe propagator spawned ({mode})')
+
+
+def main(args=None):
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = Separation()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except ElevatorError as exc:
+        print(f'separation: error: {exc}', file=sys.stderr)
+        return 2
+    finally:
+        if node is not None:
+            node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
