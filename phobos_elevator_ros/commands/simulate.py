@@ -98,10 +98,13 @@ def format_summary(summary: dict) -> str:
                      f"{a['median_relative_difference']:.3g} over {a['cycles']} half-cycles")
     if summary['probe']:
         p = summary['probe']
-        lines.append(f"  probe: {p['outcome']} after {p['time_of_flight_s']:.0f} s, periapsis "
-                     f"altitude {p['periapsis_altitude_km']:.1f} km; shortest release to the "
-                     f"surface {p['shortest_release_to_surface_km']:.1f} km, to the entry "
-                     f"interface {p['shortest_release_to_entry_interface_km']:.1f} km")
+        line = (f"  probe: {p['outcome']} after {p['time_of_flight_s']:.0f} s, periapsis "
+                f"altitude {p['periapsis_altitude_km']:.1f} km")
+        if 'shortest_release_to_surface_km' in p:
+            line += (f"; shortest release to the surface {p['shortest_release_to_surface_km']:.1f}"
+                     f" km, to the entry interface "
+                     f"{p['shortest_release_to_entry_interface_km']:.1f} km")
+        lines.append(line)
     solver = summary['solver']
     lines.append(f"  solver {solver['method']} rtol {solver['rtol']:g}: {solver['rhs_evals']} "
                  f"right-hand-side evaluations, {solver['wall_s']:.2f} s wall")

@@ -75,6 +75,23 @@ def time_series(el: Elevator, t, y) -> dict:
     return {name: data[:, i] for i, name in enumerate(COLUMNS)}
 
 
+def probe_orbit(s: Scenario) -> MarsPhobosOrbit:
+    """The restricted problem the probe flies in: the elliptic one or its circular limit."""
+    if s.probe_model == 'elliptic':
+        return s.orbit
+    return MarsPhobosOrbit(s.gm_mars_m3ps2, s.gm_phobos_m3ps2, s.semi_major_axis_m, 0.0)
+
+
+def flight_state(s: Scenario, source: MarsPhobosOrbit, target: MarsPhobosOrbit, z):
+    """A release state z of the elevator's orbit model carried into the flight's: the same
+    place relative to Phobos; for the rest release (eq. 36) at rest in the flight's frame,
+    else with the same velocity relative to Phobos."""
+    moved = rebase(source, target, z)
+    if s.probe_release_velocity == 'rotating_rest':
+        moved[3:] = 0.0
+    return moved
+
+
 def release_state(s: Scenario, el: Elevator, t: float, y) -> np.ndarray:
     """The probe's state (f, x, y, vx, vy) at release, in the elevator's orbit model."""
     if s.probe_release_velocity == 'rotating_rest':
@@ -155,9 +172,9 @@ def run(s: Scenario, progress=None, sample_times=None) -> SimulationResult:
     elif release_t is not None:
         reason = 'released'
         z = release_state(s, el, integrator.t, integrator.y)
-        flight_orbit = s.orbit if s.probe_model == 'elliptic' else \
-            MarsPhobosOrbit(s.gm_mars_m3ps2, s.gm_phobos_m3ps2, s.semi_major_axis_m, 0.0)
-        probe = propagate(flight_orbit, rebase(el.orbit, flight_orbit, z), probe_options(s))
+        flight_orbit = probe_orbit(s)
+        probe = propagate(flight_orbit, flight_state(s, el.orbit, flight_orbit, z),
+                          probe_options(s))
         probe_summary = probe.summary()
         probe_summary.update(shortest_releases(s, flight_orbit))
     else:

@@ -19,9 +19,8 @@ from nav_msgs.msg import Odometry, Path
 from .. import conversions as conv
 from .. import interfaces as ifc
 from ..core.errors import ElevatorError
-from ..core.orbit import MarsPhobosOrbit
-from ..core.probe_propagator import ProbeOptions, propagate, rebase
-from ..core.simulation import probe_options
+from ..core.probe_propagator import ProbeOptions, propagate
+from ..core.simulation import flight_state, probe_options, probe_orbit
 from . import diagnostics as diag
 from .parameters import declare_scenario
 
@@ -54,11 +53,9 @@ class ProbePropagator(Node):
         r, rdot = source.kinematics(f)[:2]
         p, v = msg.pose.pose.position, msg.twist.twist.linear
         z = np.array((f, p.x + source.nu * r, p.y, v.x + source.nu * rdot, v.y))
-        target = source if s.probe_model == 'elliptic' else MarsPhobosOrbit(
-            s.gm_mars_m3ps2, s.gm_phobos_m3ps2, s.semi_major_axis_m, 0.0)
-        options = probe_options(s)
-        options = ProbeOptions(**{**options.__dict__, 'samples': 20000})
-        self.flight = propagate(target, rebase(source, target, z), options)
+        target = probe_orbit(s)
+        options = ProbeOptions(**{**probe_options(s).__dict__, 'samples': 20000})
+        self.flight = propagate(target, flight_state(s, source, target, z), options)
         self.get_logger().info(f'probe released at t = {self.release_ns * 1e-9:.1f} s: '
                                f'{self.flight.outcome} after {self.flight.time_of_flight:.0f} s')
 

@@ -1,0 +1,183 @@
+"""The whole graph through `phobos-elevator launch`, real nodes in separate processes, real DDS:
+a user's subscriber sees the documented topics, the bag reads back with two independent
+readers and agrees with the core, lockstep is deterministic, a release flies like the core."""
+
+import json
+import math
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+import rclpy
+import rclpy.context
+import rclpy.executors
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+from graph_helpers import launch, raw_messages, SHORT_CLASSICAL, TOOL
+from phobos_elevator_ros.bag_summary import bag_summary, read_run
+from phobos_elevator_ros.core import scenario, simulation
+
+JOINTS = ['tether1_angle', 'tether2_angle', 'tether1_length', 'tether2_length']
+
+
+@pytest.fixture(scope='module')
+def classical_run(tmp_path_factory):
+    """A shortened classical ascent in separate processes, watched by a plain rclpy tool."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import JointState
+    folder = tmp_path_factory.mktemp('graph')
+    bag = folder / 'bag'
+    context = rclpy.context.Context()
+    rclpy.init(context=context)
+    executor = rclpy.executors.SingleThreadedExecutor(context=context)
+    node = rclpy.create_node('user_tool', context=context)
+    executor.add_node(node)
+    seen = {'states': [], 'clock': [], 'diagnostics': []}
+    node.create_subscription(JointState, '/elevator/joint_states',
+                             lambda m: seen['states'].append(m), 100)
+    node.create_subscription(Clock, '/clock', lambda m: seen['clock'].append(m),
+                             QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))
+    node.create_subscription(DiagnosticArray, '/diagnostics',
+                             lambda m: seen['diagnostics'].append(m), 100)
+    out, err = open(folder / 'stdout', 'w+'), open(folder / 'stderr', 'w+')
+    try:
+        proc = subprocess.Popen([*TOOL, 'launch', 'classical-ascent', *SHORT_CLASSICAL,
+                                 '--processes', '--bag', str(bag)], stdout=out, stderr=err)
+        deadline = time.monotonic() + 180.0
+        while proc.poll() is None and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+        if proc.poll() is None:
+            proc.kill()
+        proc.wait()
+        out.seek(0)
+        err.seek(0)
+        done = subprocess.CompletedProcess(proc.args, proc.returncode, out.read(), err.read())
+    finally:
+        out.close()
+        err.close()
+        node.destroy_node()
+        rclpy.shutdown(context=context)
+    return done, bag, seen
+
+
+def test_launch_completes_and_prints_the_summary(classical_run):
+    done, bag, _ = classical_run
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert 'completed' in done.stdout
+    summary = json.loads((bag / 'summary.json').read_text())
+    assert summary['termination']['reason'] == 'completed'
+    assert summary['l1_m']['final'] == pytest.approx(3000.0, abs=1e-9)
+
+
+def test_a_users_subscriber_sees_the_documented_topics(classical_run):
+    _, _, seen = classical_run
+    states, clocks, diags = seen['states'], seen['clock'], seen['diagnostics']
+    assert len(states) > 50 and len(clocks) > 50 and diags
+    for msg in states:
+        assert list(msg.name) == JOINTS
+        assert msg.header.frame_id == 'phobos_fixed'
+        stamp_ns = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+        assert stamp_ns % (60 * 10**9) == 0          # telemetry every 60 s of sim time
+        th1, th2, l1, l2 = msg.position
+        assert abs(th1) < 0.5 and abs(th2) < 0.5        # radians
+        assert 10.0 - 1e-9 <= l1 <= 3000.0 + 1e-9       # metres
+        assert l1 + l2 == pytest.approx(100e3)
+        assert 0.0 <= msg.velocity[2] <= 0.5 + 1e-9     # m/s
+        assert 0.5 < msg.effort[2] < 3.0 and 0.5 < msg.effort[3] < 3.0   # newtons
+    stamps = [m.header.stamp.sec for m in states]
+    assert stamps == sorted(stamps)
+    ticks = [c.clock.sec + c.clock.nanosec * 1e-9 for c in clocks]
+    assert ticks == sorted(ticks) and ticks[-1] >= 5940.0
+    statuses = [d.status[0] for d in diags]
+    assert {s.name for s in statuses} == {'elevator_dynamics'}
+    assert all(s.level == b'\x00' for s in statuses)          # OK throughout
+    assert {kv.key for kv in statuses[0].values} >= {'t_s', 'tension1_N', 'tension2_N'}
+    assert statuses[-1].message == 'manoeuvre complete'
+
+
+def test_bag_reads_back_with_two_independent_readers(classical_run):
+    from mcap_ros2.reader import read_ros2_messages
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+    import yaml
+    _, bag, _ = classical_run
+    meta = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    recorded = {t['topic_metadata']['name']: t['message_count']
+                for t in meta['topics_with_message_count']}
+    for topic in ('/clock', '/elevator/joint_states', '/elevator/positions', '/diagnostics',
+                  '/elevator/reel_command', '/elevator/maneuver_complete',
+                  '/elevator/termination', '/elevator/scenario'):
+        assert recorded.get(topic, 0) > 0, topic
+    term = read_run(bag)['termination']
+    # the dynamics node counts what it published: the bag holds every message
+    assert recorded['/elevator/joint_states'] == int(term['joint_states'])
+    assert recorded['/clock'] == int(term['clock'])
+    assert recorded['/elevator/positions'] == recorded['/elevator/joint_states']
+    with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
+        count = 0
+        for connection, _, data in reader.messages():
+            msg = reader.deserialize(data, connection.msgtype)
+            count += 1
+            if connection.topic == '/elevator/joint_states':
+                assert list(msg.name) == JOINTS
+    assert count == meta['message_count'] == sum(recorded.values())
+    decoded = sum(1 for _ in read_ros2_messages(str(next(bag.glob('*.mcap')))))
+    assert decoded == count
+
+
+def test_bag_summary_equals_the_core_at_the_same_instants(classical_run):
+    _, bag, _ = classical_run
+    run = read_run(bag)
+    t = run['series']['t_s']
+    s = scenario.load('classical-ascent', {'reel_target_m': 3000.0})
+    _, law = simulation.build_elevator(s)
+    core = simulation.run(s.with_values(hold_time_s=float(t[-1]) - law.t_end),
+                          sample_times=list(t[1:]))
+    assert np.array_equal(core.series['t_s'], t)
+    # the graph integrates period by period through the sampled (quintic Hermite) reel
+    # command, the core in one go through the exact law: they agree to integration accuracy
+    for key, tol in (('theta1_rad', 1e-7), ('theta2_rad', 1e-7), ('l1_m', 1e-6),
+                     ('tension1_N', 1e-7), ('tension2_N', 1e-7)):
+        assert np.max(np.abs(core.series[key] - run['series'][key])) < tol, key
+    bag_sum = bag_summary(bag)
+    from phobos_elevator_ros.core.summary import summarize
+    core_sum = summarize(s, core.series, None, 'completed', bag_sum['l1_point_above_anchor_m'],
+                         None, {}, 0.0)
+    for key in ('theta1_rad', 'theta2_rad', 'tension1_N', 'tension2_N'):
+        for stat in ('min', 'max', 'final'):
+            assert bag_sum[key][stat] == pytest.approx(core_sum[key][stat], abs=1e-7)
+    assert bag_sum['l1_m'] == core_sum['l1_m']
+    assert bag_sum['t_end_s'] == core_sum['t_end_s']
+
+
+def test_lockstep_runs_give_identical_joint_state_payloads(tmp_path, classical_run):
+    _, first_bag, _ = classical_run
+    again = launch(tmp_path / 'again', 'classical-ascent', *SHORT_CLASSICAL)   # one process
+    assert again.returncode == 0, again.stderr[-3000:]
+    first = [data for _, data in raw_messages(first_bag, '/elevator/joint_states')]
+    second = [data for _, data in raw_messages(tmp_path / 'again', '/elevator/joint_states')]
+    assert len(first) == len(second) > 50
+    assert first == second
+
+
+def test_a_release_flies_like_the_core(tmp_path):
+    overrides = ['--set', 'reel_speed_mps=10.0', '--set', 'ramp_time_s=5000.0',
+                 '--set', 'reel_target_m=1450000.0', '--set', 'release_length_m=1450000.0']
+    done = launch(tmp_path / 'bag', 'probe-release', *overrides, timeout=300)
+    assert done.returncode == 0, done.stderr[-3000:]
+    probe = read_run(tmp_path / 'bag')['probe']
+    values = dict(scenario.parse_override(o) for o in overrides[1::2])
+    core = simulation.run(scenario.load('probe-release', values))
+    # eq. (36) release on the primary line at rest, circular flight: the release instant
+    # (the graph's first control instant after the law's end) does not change the flight
+    assert probe['outcome'] == core.summary['probe']['outcome'] == 'mars_impact'
+    assert probe['time_of_flight_s'] == pytest.approx(core.summary['probe']['time_of_flight_s'],
+                                                      rel=1e-6)
+    assert probe['periapsis_altitude_km'] == pytest.approx(
+        core.summary['probe']['periapsis_altitude_km'], abs=1e-3)
+    odometry = raw_messages(tmp_path / 'bag', '/probe/odometry')
+    assert len(odometry) > 5
+    assert raw_messages(tmp_path / 'bag', '/probe/path')
