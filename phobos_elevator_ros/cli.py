@@ -10,11 +10,11 @@ import argparse
 import sys
 
 from phobos_elevator_ros import __version__
-from phobos_elevator_ros.commands import launch, plot, scenarios, simulate, summarize
+from phobos_elevator_ros.commands import launch, plot, replay, scenarios, simulate, summarize
 from phobos_elevator_ros.core.errors import ElevatorError
 
 # Sub-command modules, each exposing register(subparsers).
-_COMMANDS = [simulate, launch, summarize, plot, scenarios]
+_COMMANDS = [simulate, launch, summarize, plot, scenarios, replay]
 
 
 def build_parser() -> argparse.ArgumentParser:

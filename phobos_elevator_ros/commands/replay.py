@@ -1,0 +1,47 @@
+"""`phobos-elevator replay BAG`: republish a recorded bag with its timing (as `ros2 bag play`).
+
+The logic lives in :func:`phobos_elevator_ros.replay.replay`; see there for timing, QoS and
+the /clock rules (with ``--clock`` the recorded /clock messages are skipped and /clock is
+published at ``--clock-rate`` Hz from the bag's timeline, best effort keep-last-1).
+"""
+
+import sys
+from pathlib import Path
+
+
+def handle(args) -> int:
+    from ..replay import replay
+    try:
+        counts = replay(args.bag, rate=args.rate, clock=args.clock, clock_rate=args.clock_rate,
+                        topics=args.topics, delay=args.delay, loop=args.loop)
+    except KeyboardInterrupt:        # before playback started (rclpy start-up)
+        return 0
+    total = sum(counts.values())
+    print(f'published {total} messages: ' +
+          ', '.join(f'{topic} {n}' for topic, n in sorted(counts.items())))
+    sys.stdout.flush()
+    return 0
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser(
+        'replay', help='republish a recorded bag with its timing (like ros2 bag play)',
+        description='Republish the messages of a rosbag2 MCAP bag with their recorded timing '
+                    'and QoS. With --clock, /clock is published from the bag timeline and '
+                    'the recorded /clock messages are skipped.')
+    parser.add_argument('bag', type=Path, metavar='BAG',
+                        help='bag directory (with metadata.yaml) or .mcap file')
+    parser.add_argument('--rate', type=float, default=1.0, metavar='R',
+                        help='playback rate factor (default 1.0)')
+    parser.add_argument('--clock', action='store_true',
+                        help='publish /clock from the bag time (recorded /clock is skipped)')
+    parser.add_argument('--clock-rate', type=float, default=40.0, metavar='HZ',
+                        help='/clock publish rate in Hz of wall time (default 40)')
+    parser.add_argument('--topics', nargs='+', metavar='T', default=None,
+                        help='replay only these topics')
+    parser.add_argument('--delay', type=float, default=0.5, metavar='S',
+                        help='wall seconds between creating the publishers and playback '
+                             '(discovery), default 0.5')
+    parser.add_argument('--loop', action='store_true', help='replay again at the end, until '
+                        'interrupted')
+    parser.set_defaults(func=handle)

@@ -1,0 +1,336 @@
+"""Replay a rosbag2 MCAP bag over ROS 2 with its recorded timing, as `ros2 bag play` does.
+
+The messages are read as raw CDR bytes with the mcap library (in log-time order, file after
+file as metadata.yaml lists them) and published unchanged: rclpy 7.1's ``Publisher.publish()``
+takes ``bytes`` and hands them to ``publish_raw`` -- no decode/encode round trip.
+
+- One publisher per topic, of the message class named by the bag (``pkg/msg/Type`` imported
+  from ``pkg.msg``), with the QoS the bag recorded in the channel's ``offered_qos_profiles``
+  (history, depth, reliability, durability; several differing offers fall back to best effort
+  / volatile, as rosbag2's player does). A transient-local topic gets a transient-local
+  publisher, so late subscribers still receive its last sample(s).
+- Timing: message i is published at wall time ``start + (log_time_i - bag_start) / rate``
+  (``time.monotonic``, slept in steps of at most 5 ms), ``bag_start`` being the earliest log
+  time of the bag (of every topic, also with ``topics``), so a filtered replay keeps its place
+  on the bag's timeline, as ``ros2 bag play --topics`` does.
+- ``clock=True``: ``/clock`` (rosgraph_msgs/Clock) is published at ``clock_rate`` Hz of wall
+  time (40 Hz, the ``ros2 bag play --clock`` default) with the bag time of the replay position,
+  ``bag_start + elapsed_wall * rate``, with rclcpp's ClockQoS (best effort, keep last 1) as
+  rosbag2's player uses; it matches best-effort subscribers such as rclpy's time source.
+  Recorded ``/clock`` messages are then skipped (one clock source only); without ``clock``
+  they are replayed like any other topic.
+- Playback starts ``delay`` seconds of wall time after the publishers are created, so that
+  subscribers can discover them (no waiting for matches, as ``ros2 bag play --delay``).
+  At the end, reliable publishers get up to 1 s to have their samples acknowledged.
+"""
+
+import importlib
+import sys
+import time
+from pathlib import Path, PurePath
+from typing import Dict, Iterable, Iterator, List, Optional, Tuple
+
+import yaml
+
+from phobos_elevator_ros.core.errors import ConfigurationError
+
+CLOCK_TOPIC = '/clock'
+_STEP_S = 0.005           # longest single sleep while waiting for the next message
+_ACK_TIMEOUT_S = 1.0      # at the end: time given to reliable publishers to be acknowledged
+
+
+def _bad_bag(path, reason: str) -> ConfigurationError:
+    return ConfigurationError('BAG', str(path), reason)
+
+
+def bag_files(bag) -> List[Path]:
+    """The MCAP files of a bag directory (as its metadata.yaml lists them) or a single .mcap."""
+    bag = Path(bag)
+    if bag.is_file():
+        if bag.suffix != '.mcap':
+            raise _bad_bag(bag, 'not a rosbag2 bag (a directory with metadata.yaml) '
+                                'nor an .mcap file')
+        return [bag]
+    if not bag.is_dir():
+        raise _bad_bag(bag, 'no such file or directory')
+    meta_path = bag / 'metadata.yaml'
+    if not meta_path.is_file():
+        raise _bad_bag(bag, 'not a rosbag2 bag: no metadata.yaml')
+    try:
+        info = yaml.safe_load(meta_path.read_text())['rosbag2_bagfile_information']
+        names = list(info['relative_file_paths'])
+        storage = info.get('storage_identifier', 'mcap')
+    except (yaml.YAMLError, KeyError, TypeError) as exc:
+        raise _bad_bag(bag, f'metadata.yaml not understood ({exc.__class__.__name__}: {exc})')
+    if storage != 'mcap':
+        raise _bad_bag(bag, f'storage {storage!r} not supported (only mcap)')
+    files = [bag / PurePath(name).name for name in names]
+    missing = [f.name for f in files if not f.is_file()]
+    if not files or missing:
+        raise _bad_bag(bag, f'storage file(s) missing: {", ".join(missing) or "none listed"}')
+    return files
+
+
+def _enum_from(enum_cls, value, default):
+    if value is None or value == '':
+        return default
+    if isinstance(value, int):
+        return enum_cls(value)
+    return enum_cls.get_from_short_key(str(value).lower())
+
+
+def qos_from_offers(offers_yaml):
+    """The publisher QoSProfile for a channel's ``offered_qos_profiles`` (YAML text or list)."""
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+    offers = yaml.safe_load(offers_yaml) if isinstance(offers_yaml, str) else offers_yaml
+    offers = [o for o in (offers or []) if isinstance(o, dict)]
+    if not offers:
+        return QoSProfile(depth=10)        # rosbag2's default: reliable, volatile, keep last 10
+    reliabilities = {_enum_from(ReliabilityPolicy, o.get('reliability'),
+                                ReliabilityPolicy.RELIABLE) for o in offers}
+    durabilities = {_enum_from(DurabilityPolicy, o.get('durability'),
+                               DurabilityPolicy.VOLATILE) for o in offers}
+    first = offers[0]
+    history = _enum_from(HistoryPolicy, first.get('history'), HistoryPolicy.KEEP_LAST)
+    if history not in (HistoryPolicy.KEEP_LAST, HistoryPolicy.KEEP_ALL):
+        history = HistoryPolicy.KEEP_LAST
+    depth = int(first.get('depth') or 0)
+    if history == HistoryPolicy.KEEP_LAST and depth <= 0:
+        depth = 10
+    return QoSProfile(
+        history=history, depth=depth,
+        reliability=(reliabilities.pop() if len(reliabilities) == 1
+                     else ReliabilityPolicy.BEST_EFFORT),
+        durability=(durabilities.pop() if len(durabilities) == 1
+                    else DurabilityPolicy.VOLATILE))
+
+
+def clock_qos():
+    """rclcpp's ClockQoS (as rosbag2's player publishes /clock): best effort, keep last 1."""
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                      reliability=ReliabilityPolicy.BEST_EFFORT,
+                      durability=DurabilityPolicy.VOLATILE)
+
+
+def message_class(type_name: str):
+    """The Python message class of ``pkg/msg/Type`` (or ``pkg/Type``)."""
+    parts = type_name.split('/')
+    if len(parts) == 2:
+        parts = [parts[0], 'msg', parts[1]]
+    if len(parts) != 3:
+        raise ValueError(f'type name not understood: {type_name!r}')
+    module = importlib.import_module(f'{parts[0]}.{parts[1]}')
+    return getattr(module, parts[2])
+
+
+def _open(path):
+    from mcap.reader import make_reader
+    stream = open(path, 'rb')
+    return stream, make_reader(stream)
+
+
+def bag_channels(bag) -> Tuple[Dict[str, dict], Optional[int]]:
+    """({topic: {'type', 'qos'}}, earliest log time) of a bag, from the MCAP summaries."""
+    topics: Dict[str, dict] = {}
+    start = None
+    for path in bag_files(bag):
+        try:
+            stream, reader = _open(path)
+            with stream:
+                summary = reader.get_summary()
+                if summary is None:
+                    raise ValueError('no summary section')
+                for channel in summary.channels.values():
+                    schema = summary.schemas.get(channel.schema_id)
+                    if channel.message_encoding != 'cdr' or schema is None:
+                        continue
+                    topics.setdefault(channel.topic, {
+                        'type': schema.name,
+                        'qos': channel.metadata.get('offered_qos_profiles', '')})
+                stats = summary.statistics
+                if stats is not None and stats.message_count:
+                    start = (stats.message_start_time if start is None
+                             else min(start, stats.message_start_time))
+        except (OSError, ValueError, KeyError, EOFError) as exc:
+            raise _bad_bag(path, f'not a readable MCAP file ({exc.__class__.__name__}: {exc})')
+        except Exception as exc:   # the mcap library's own errors (InvalidMagic, ...)
+            if exc.__class__.__module__.startswith('mcap'):
+                raise _bad_bag(path, f'not a readable MCAP file ({exc.__class__.__name__})')
+            raise
+    return topics, start
+
+
+def iter_raw_messages(bag, topics: Optional[Iterable[str]] = None
+                      ) -> Iterator[Tuple[str, int, bytes]]:
+    """Yield (topic, log_time_ns, raw CDR bytes) in log-time order, file after file."""
+    wanted = None if topics is None else sorted(set(topics))
+    for path in bag_files(bag):
+        stream, reader = _open(path)
+        with stream:
+            for _schema, channel, message in reader.iter_messages(
+                    topics=wanted, log_time_order=True):
+                yield channel.topic, message.log_time, bytes(message.data)
+
+
+def _validate(name, value, minimum, strict=True):
+    value = float(value)
+    if not (value > minimum if strict else value >= minimum) or value != value:
+        raise ConfigurationError(name, value, f'must be {">" if strict else ">="} {minimum}')
+    return value
+
+
+class _Player:
+    """The publishing loop; spins `executor` (if any) while it waits."""
+
+    def __init__(self, node, executor, publishers, rate, clock_pub, clock_rate, bag_start):
+        self.node = node
+        self.executor = executor
+        self.publishers = publishers
+        self.rate = rate
+        self.clock_pub = clock_pub
+        self.clock_period = 1.0 / clock_rate if clock_pub is not None else None
+        self.bag_start = bag_start
+        self.counts: Dict[str, int] = {}
+        self.start = None
+        self.next_tick = None
+
+    def _ok(self) -> bool:
+        return self.node.context.ok()
+
+    def _clock_tick(self, now):
+        from builtin_interfaces.msg import Time
+        from rosgraph_msgs.msg import Clock
+        if now < self.next_tick:
+            return
+        bag_ns = self.bag_start + int(round((now - self.start) * self.rate * 1e9))
+        self.clock_pub.publish(Clock(clock=Time(sec=bag_ns // 1_000_000_000,
+                                                nanosec=bag_ns % 1_000_000_000)))
+        self.counts[CLOCK_TOPIC] = self.counts.get(CLOCK_TOPIC, 0) + 1
+        # the next tick on the 1/clock_rate grid; late ticks are dropped, not bunched
+        missed = int((now - self.next_tick) / self.clock_period)
+        self.next_tick += (missed + 1) * self.clock_period
+
+    def wait_until(self, target) -> bool:
+        """Wait (publishing /clock, spinning) until wall time target; False if shut down."""
+        while self._ok():
+            now = time.monotonic()
+            if self.clock_pub is not None:
+                self._clock_tick(now)
+            remaining = target - now
+            if remaining <= 0:
+                return True
+            step = min(remaining, _STEP_S)
+            if self.clock_pub is not None:
+                step = min(step, max(self.next_tick - now, 0.0))
+            if self.executor is not None:
+                self.executor.spin_once(timeout_sec=0.0)
+                step = min(step, max(target - time.monotonic(), 0.0))
+            if step > 0:
+                time.sleep(step)
+        return False
+
+    def play(self, messages) -> bool:
+        """Publish messages (topic, log_time, bytes) on the timeline; False if shut down."""
+        self.start = time.monotonic()
+        self.next_tick = self.start
+        for topic, log_time, data in messages:
+            publisher = self.publishers.get(topic)
+            if publisher is None:
+                continue
+            if not self.wait_until(self.start + (log_time - self.bag_start) / self.rate / 1e9):
+                return False
+            publisher.publish(data)
+            self.counts[topic] = self.counts.get(topic, 0) + 1
+        return self._ok()
+
+
+def replay(bag_dir, rate: float = 1.0, clock: bool = False, clock_rate: float = 40.0,
+           topics: Optional[Iterable[str]] = None, delay: float = 0.5, node=None,
+           loop: bool = False) -> Dict[str, int]:
+    """Replay bag_dir over ROS 2; return {topic: number of messages published}.
+
+    `node`: an rclpy node to create the publishers on (the caller spins it, if at all, and
+    owns its context); without one, a node ``phobos_elevator_replay`` is created in a private
+    context, spun while waiting and shut down at the end. Ctrl-C (KeyboardInterrupt, an
+    external shutdown of the context) ends the replay early; the counts so far are returned.
+    `loop`: start again at the end, until interrupted. Raises ConfigurationError for a path
+    that is not a bag, unknown topics and out-of-range rates.
+    """
+    rate = _validate('--rate', rate, 0.0)
+    clock_rate = _validate('--clock-rate', clock_rate, 0.0)
+    delay = _validate('--delay', delay, 0.0, strict=False)
+    channels, bag_start = bag_channels(bag_dir)
+    if topics is not None:
+        topics = list(dict.fromkeys(topics))
+        unknown = [t for t in topics if t not in channels]
+        if unknown:
+            raise ConfigurationError('--topics', unknown,
+                                     f'not in the bag (topics: {", ".join(sorted(channels))})')
+        selected = topics
+    else:
+        selected = list(channels)
+    if clock:
+        selected = [t for t in selected if t != CLOCK_TOPIC]
+    if bag_start is None:          # no statistics: the first message's log time
+        first = next(iter_raw_messages(bag_dir), None)
+        bag_start = first[1] if first else 0
+
+    import rclpy
+    import rclpy.context
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+
+    own = node is None
+    context = executor = None
+    if own:
+        context = rclpy.context.Context()
+        rclpy.init(context=context)
+    player = None
+    try:
+        if own:
+            node = rclpy.create_node('phobos_elevator_replay', context=context)
+            executor = SingleThreadedExecutor(context=context)
+            executor.add_node(node)
+        publishers = {}
+        for topic in selected:
+            type_name = channels[topic]['type']
+            try:
+                msg_cls = message_class(type_name)
+            except (ImportError, AttributeError, ValueError):
+                print(f'phobos-elevator replay: skipping {topic}: message type {type_name} '
+                      'not installed', file=sys.stderr)
+                continue
+            publishers[topic] = node.create_publisher(msg_cls, topic,
+                                                      qos_from_offers(channels[topic]['qos']))
+        clock_pub = None
+        if clock:
+            from rosgraph_msgs.msg import Clock
+            clock_pub = node.create_publisher(Clock, CLOCK_TOPIC, clock_qos())
+        player = _Player(node, executor, publishers, rate, clock_pub, clock_rate, bag_start)
+        try:
+            if delay > 0:
+                player.start = player.next_tick = float('inf')   # no /clock during the delay
+                player.wait_until(time.monotonic() + delay)
+            while player.play(iter_raw_messages(bag_dir, topics=sorted(publishers))) and loop:
+                pass
+            from rclpy.duration import Duration
+            deadline = time.monotonic() + _ACK_TIMEOUT_S
+            for publisher in publishers.values():
+                if not node.context.ok():
+                    break
+                left = max(deadline - time.monotonic(), 0.0)
+                publisher.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9)))
+        except (KeyboardInterrupt, ExternalShutdownException):
+            pass
+        except Exception:
+            if node.context.ok():
+                raise          # a real error; a publish after Ctrl-C's shutdown is not
+    finally:
+        if own:
+            if executor is not None:
+                executor.shutdown(timeout_sec=0.0)
+            if node is not None:
+                node.destroy_node()
+            if context.ok():
+                rclpy.shutdown(context=context)
+    return dict(player.counts) if player is not None else {}
