@@ -5,7 +5,7 @@ PIP := $(VPY) -m pip
 STAMP := $(VENV)/.stamp-install
 PYTEST_ARGS ?=
 # The project's main job: the default scenario end to end.
-RUN_CMD ?= $(VENV)/bin/phobos-elevator simulate classical-ascent --out runs/classical-ascent --force
+RUN_CMD ?= rm -rf runs/make-run && $(VENV)/bin/phobos-elevator launch classical-ascent --bag runs/make-run/bag && $(VENV)/bin/phobos-elevator plot runs/make-run/bag --out runs/make-run/figures
 
 .PHONY: venv install run test bench clean
 

@@ -9,7 +9,7 @@ import numpy as np
 import yaml
 
 from . import interfaces as ifc
-from .bag.reader import read_messages
+from .bag.reader import read_messages, topic_counts
 from .core import scenario as core_scenario
 from .core.libration import l1_height_above_anchor
 from .core.simulation import COLUMNS
@@ -88,5 +88,5 @@ def bag_summary(bag_dir) -> dict:
     summary['solver']['rhs_evals'] = int(term.get('rhs_evals', 0))
     if 't_s' in term:
         summary['termination']['t_s'] = float(term['t_s'])
-    summary['messages'] = run['counts']
+    summary['messages'] = topic_counts(bag_dir)
     return summary
