@@ -31,7 +31,7 @@ def read_run(bag_dir) -> dict:
             params = yaml.safe_load(msg.data)['/**']['ros__parameters']
             sc = core_scenario.from_parameters(params)
         elif topic == ifc.JOINT_STATES and len(msg.name) == 4:
-            t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+            t = (msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec) / 1e9
             rows.append((t, *msg.position, *msg.velocity, *msg.effort[2:]))
         elif topic == ifc.POSITIONS and len(msg.poses) == 2:
             ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec

@@ -73,7 +73,7 @@ def reel_command(stamp_ns: int, joint: str, points) -> JointTrajectory:
 def command_points(msg: JointTrajectory) -> list:
     """(t, l, l', l'') with absolute sim times (s) from a one-joint reel command."""
     base = to_ns(msg.header.stamp)
-    return [((base + p.time_from_start.sec * 1_000_000_000 + p.time_from_start.nanosec) * 1e-9,
+    return [((base + p.time_from_start.sec * 1_000_000_000 + p.time_from_start.nanosec) / 1e9,
              p.positions[0], p.velocities[0], p.accelerations[0]) for p in msg.points]
 
 

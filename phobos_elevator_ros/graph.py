@@ -80,10 +80,11 @@ def node_names(s: Scenario, controller: bool) -> list[str]:
 
 
 def parameters_document(s: Scenario, bag: Path, names, params_file: Path,
-                        processes: bool) -> dict:
+                        processes: bool, extra_subscribers: int = 0) -> dict:
     """The ROS 2 parameters YAML of the whole graph: the scenario for every node plus the
     node-specific settings."""
     watchers = sum(n in names for n in ('recorder', 'climber_controller', 'separation'))
+    watchers += extra_subscribers
     doc = {'/**': {'ros__parameters': {**s.as_parameters(), 'use_sim_time': True}},
            'elevator_dynamics': {'ros__parameters': {'use_sim_time': False,
                                                      'wait_for_subscribers': watchers}},
@@ -99,12 +100,17 @@ def _overrides(doc: dict, name: str) -> list[Parameter]:
 
 
 def run_graph(s: Scenario, bag: Path, controller: bool = True, processes: bool = False,
-              max_wall_s: float = 3600.0, params_dir: Path | None = None) -> GraphRun:
-    """Run the scenario through the graph, recording into `bag` (must not exist)."""
+              max_wall_s: float = 3600.0, params_dir: Path | None = None,
+              extra_subscribers: int = 0) -> GraphRun:
+    """Run the scenario through the graph, recording into `bag` (must not exist).
+
+    The dynamics node starts once the joint states have their readers: the recorder, the
+    controller, the separation node and `extra_subscribers` more (a user's tool).
+    """
     names = node_names(s, controller)
     params_dir = params_dir or bag.parent
     params_file = params_dir / f'.{bag.name}.params.yaml'
-    doc = parameters_document(s, bag, names, params_file, processes)
+    doc = parameters_document(s, bag, names, params_file, processes, extra_subscribers)
     params_file.write_text(yaml.safe_dump(doc, sort_keys=False))
     start = time.monotonic()
     interrupted = False

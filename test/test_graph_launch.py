@@ -45,7 +45,8 @@ def classical_run(tmp_path_factory):
     out, err = open(folder / 'stdout', 'w+'), open(folder / 'stderr', 'w+')
     try:
         proc = subprocess.Popen([*TOOL, 'launch', 'classical-ascent', *SHORT_CLASSICAL,
-                                 '--processes', '--bag', str(bag)], stdout=out, stderr=err)
+                                 '--processes', '--wait-for-subscribers', '1',
+                                 '--bag', str(bag)], stdout=out, stderr=err)
         deadline = time.monotonic() + 180.0
         while proc.poll() is None and time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.05)
@@ -75,7 +76,8 @@ def test_launch_completes_and_prints_the_summary(classical_run):
 def test_a_users_subscriber_sees_the_documented_topics(classical_run):
     _, _, seen = classical_run
     states, clocks, diags = seen['states'], seen['clock'], seen['diagnostics']
-    assert len(states) > 50 and len(clocks) > 50 and diags
+    # the run waited for this tool (--wait-for-subscribers 1): it saw every state
+    assert len(states) == 101 and len(clocks) > 50 and diags
     for msg in states:
         assert list(msg.name) == JOINTS
         assert msg.header.frame_id == 'phobos_fixed'

@@ -17,7 +17,8 @@ def handle(args) -> int:
     if bag.exists() and any(bag.iterdir()):
         raise ConfigurationError('--bag', str(bag), 'exists and is not empty')
     bag.parent.mkdir(parents=True, exist_ok=True)
-    run = run_graph(sc, bag, controller=not args.no_controller, processes=args.processes)
+    run = run_graph(sc, bag, controller=not args.no_controller, processes=args.processes,
+                    extra_subscribers=args.wait_for_subscribers)
     summary = bag_summary(bag)
     summary['solver']['wall_s'] = run.wall_s
     if run.interrupted:
@@ -42,4 +43,6 @@ def register(subparsers) -> None:
                         help='leave /elevator/reel_command to an external controller')
     parser.add_argument('--processes', action='store_true',
                         help='run each node in its own process')
+    parser.add_argument('--wait-for-subscribers', type=int, default=0, metavar='N',
+                        help='start only when N more nodes (your tools) read the joint states')
     parser.set_defaults(func=handle)

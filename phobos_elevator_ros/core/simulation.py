@@ -130,7 +130,7 @@ def hovering_envelope(s: Scenario, el: Elevator, log: RunLog) -> dict:
 def sample_instants(period_ns: int, t_end: float) -> list[float]:
     """k * period for k >= 1 up to t_end, from whole nanoseconds as the graph stamps them."""
     count = int(t_end * 1e9 // period_ns)
-    return [k * period_ns * 1e-9 for k in range(1, count + 1)]
+    return [k * period_ns / 1e9 for k in range(1, count + 1)]
 
 
 def run(s: Scenario, progress=None, sample_times=None) -> SimulationResult:
@@ -146,7 +146,7 @@ def run(s: Scenario, progress=None, sample_times=None) -> SimulationResult:
     if release_t is not None:
         t_end = release_t
     stops = sorted({b for b in law.phase_boundaries if 0.0 < b < t_end} | {t_end})
-    period = s.telemetry_period_ns * 1e-9
+    period = s.telemetry_period_ns / 1e9
     chunk = max(period, t_end / 200.0)
     marks = sorted(set(stops) | set(np.arange(chunk, t_end, chunk).tolist()))
     if sample_times is None:

@@ -49,7 +49,7 @@ class ClimberController(Node):
         if t_ns % self.control_ns or t_ns <= self.last_stamp:
             return
         self.last_stamp = t_ns
-        t_a, t_b = t_ns * 1e-9, (t_ns + self.control_ns) * 1e-9
+        t_a, t_b = t_ns / 1e9, (t_ns + self.control_ns) / 1e9
         if t_a >= self.end_s:
             if not self.complete:
                 self.complete = True

@@ -111,7 +111,7 @@ class ElevatorDynamics(Node):
         self.create_timer(0.25, self.watchdog_callback, clock=wall)
         self.free_timer = None
         if s.stepping == 'free_run':
-            period = self.telemetry_ns * 1e-9 / s.real_time_factor
+            period = self.telemetry_ns / 1e9 / s.real_time_factor
             self.free_timer = self.create_timer(period, self.free_run_callback, clock=wall)
 
     # -- model --------------------------------------------------------------------------
@@ -185,11 +185,11 @@ class ElevatorDynamics(Node):
     def watchdog_callback(self):
         if not self.started or self.finished or self.scenario.stepping != 'lockstep':
             return
-        idle = (self.wall.now() - self.last_progress).nanoseconds * 1e-9
+        idle = (self.wall.now() - self.last_progress).nanoseconds / 1e9
         if idle > self.scenario.command_timeout_s:
             missing = 'reel command' if self.t_ns not in self.commands else 'separation status'
             self.finish('command_timeout', diag.ERROR,
-                        f'no {missing} for t = {self.t_ns * 1e-9:.3f} s within '
+                        f'no {missing} for t = {self.t_ns / 1e9:.3f} s within '
                         f'{self.scenario.command_timeout_s:g} s of wall time')
 
     def free_run_callback(self):
@@ -221,7 +221,7 @@ class ElevatorDynamics(Node):
         first = len(log.t)
         stamps = range(self.t_ns + self.telemetry_ns, t_stop_ns + 1, self.telemetry_ns)
         try:
-            running = self.integrator.advance(t_stop_ns * 1e-9, [ns * 1e-9 for ns in stamps])
+            running = self.integrator.advance(t_stop_ns / 1e9, [ns / 1e9 for ns in stamps])
         except ElevatorError as exc:
             self.finish('integration_error', diag.ERROR, str(exc))
             return
@@ -254,7 +254,7 @@ class ElevatorDynamics(Node):
 
     def detach(self):
         """Release the end-mass at the current instant: publish its state, drop its mass."""
-        t = self.t_ns * 1e-9
+        t = self.t_ns / 1e9
         z = release_state(self.scenario, self.elevator, t, self.integrator.y)
         r, rdot = self.elevator.orbit.kinematics(z[0])[:2]
         nu = self.elevator.orbit.nu
@@ -269,7 +269,7 @@ class ElevatorDynamics(Node):
 
     # -- output -------------------------------------------------------------------------
     def _publish_sample(self, t_ns: int, y):
-        t = t_ns * 1e-9
+        t = t_ns / 1e9
         _, _, t1, t2, k = evaluate(t, y, self.elevator)
         el = self.elevator
         l1, l2 = el.law1(t), el.law2(t)
@@ -300,7 +300,7 @@ class ElevatorDynamics(Node):
         elif log.slack_events > self._logged:
             level, message = diag.WARN, f'{log.slack_events} slack events so far'
         self.diag_pub.publish(diag.array(self.t_ns, diag.status(
-            'elevator_dynamics', level, message, t_s=self.t_ns * 1e-9, tension1_N=t1,
+            'elevator_dynamics', level, message, t_s=self.t_ns / 1e9, tension1_N=t1,
             tension2_N=t2, slack_events=log.slack_events, rhs_evals=log.nfev,
             attached=self.attached)))
 
@@ -310,9 +310,9 @@ class ElevatorDynamics(Node):
         self.finished = True
         log = self.integrator.log
         self.diag_pub.publish(diag.array(self.t_ns, diag.status(
-            'elevator_dynamics', level, message, t_s=self.t_ns * 1e-9)))
+            'elevator_dynamics', level, message, t_s=self.t_ns / 1e9)))
         self.term_pub.publish(diag.status(
-            'elevator_dynamics', level, reason, t_s=self.t_ns * 1e-9, detail=message,
+            'elevator_dynamics', level, reason, t_s=self.t_ns / 1e9, detail=message,
             joint_states=self.published[ifc.JOINT_STATES], clock=self.published[ifc.CLOCK],
             slack_events=log.slack_events, rhs_evals=log.nfev,
             tension1_min_N=log.tension_min[0], tension1_max_N=log.tension_max[0],

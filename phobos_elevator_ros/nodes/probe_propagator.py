@@ -40,7 +40,7 @@ class ProbePropagator(Node):
                                                  ifc.LATCHED)
         self.create_subscription(Odometry, ifc.RELEASE_STATE, self.release_callback,
                                  ifc.LATCHED)
-        self.timer = self.create_timer(self.scenario.telemetry_period_ns * 1e-9,
+        self.timer = self.create_timer(self.scenario.telemetry_period_ns / 1e9,
                                        self.timer_callback)
 
     def release_callback(self, msg: Odometry):
@@ -49,14 +49,14 @@ class ProbePropagator(Node):
         s = self.scenario
         self.release_ns = conv.to_ns(msg.header.stamp)
         source = s.orbit
-        f = source.true_anomaly_at(self.release_ns * 1e-9, s.initial_true_anomaly_rad)
+        f = source.true_anomaly_at(self.release_ns / 1e9, s.initial_true_anomaly_rad)
         r, rdot = source.kinematics(f)[:2]
         p, v = msg.pose.pose.position, msg.twist.twist.linear
         z = np.array((f, p.x + source.nu * r, p.y, v.x + source.nu * rdot, v.y))
         target = probe_orbit(s)
         options = ProbeOptions(**{**probe_options(s).__dict__, 'samples': 20000})
         self.flight = propagate(target, flight_state(s, source, target, z), options)
-        self.get_logger().info(f'probe released at t = {self.release_ns * 1e-9:.1f} s: '
+        self.get_logger().info(f'probe released at t = {self.release_ns / 1e9:.1f} s: '
                                f'{self.flight.outcome} after {self.flight.time_of_flight:.0f} s')
 
     def timer_callback(self):
@@ -64,7 +64,7 @@ class ProbePropagator(Node):
             return
         now_ns = self.get_clock().now().nanoseconds
         fl = self.flight
-        tau = min((now_ns - self.release_ns) * 1e-9, fl.time_of_flight)
+        tau = min((now_ns - self.release_ns) / 1e9, fl.time_of_flight)
         if tau < 0.0:
             return
         state = [np.interp(tau, fl.t, fl.inertial[:, i]) for i in range(4)]
@@ -84,7 +84,7 @@ class ProbePropagator(Node):
         level = diag.OK if fl.outcome == 'orbit' else diag.WARN
         summary = fl.summary()
         self.outcome_pub.publish(diag.status(
-            'probe', level, fl.outcome, release_t_s=self.release_ns * 1e-9,
+            'probe', level, fl.outcome, release_t_s=self.release_ns / 1e9,
             **{k: v for k, v in summary.items() if k != 'outcome'}))
         self.done = True
         self.timer.cancel()
