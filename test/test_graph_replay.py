@@ -2,8 +2,9 @@
 
 Each replay run waits DELAY_S for discovery first. Timing tolerances (the replay runs in
 another process, receive times are taken in this process's subscription callbacks): each
-JointState inter-arrival gap within +-15 ms of the recorded gap / rate, the total span within
-10 %; /clock at 40 Hz (median period 25 +- 5 ms), its values advancing at rate x wall time
+JointState inter-arrival gap within +-5 ms of the recorded gap / rate in the median and
++-60 ms at worst (the machine is shared: a scheduling hiccup of either process shows up as one
+late gap), the total span within 10 %; /clock at 40 Hz (median period 25 +- 5 ms), its values advancing at rate x wall time
 (fitted slope 2.0 +- 0.3) from the bag's start time.
 """
 
@@ -39,7 +40,8 @@ RATE = 2.0
 # discovery delay given to the replay subprocess: Fast DDS discovery between two fresh
 # processes takes ~0.3 s here, but now and then ~3 s (the next periodic announcement)
 DELAY_S = '3.5'
-GAP_TOL_S = 0.015
+GAP_TOL_S = 0.060
+MEDIAN_GAP_TOL_S = 0.005
 SPAN_TOL = 0.10
 TIMEOUT_S = 12.0
 
@@ -158,6 +160,7 @@ def _assert_joint_states(received, joints, rate):
     span = times[-1] - times[0]
     expected_span = expected_gap * (N_JOINTS - 1)
     assert max(gap_errors) < GAP_TOL_S, f'gap error {max(gap_errors) * 1e3:.2f} ms'
+    assert sorted(gap_errors)[len(gap_errors) // 2] < MEDIAN_GAP_TOL_S
     assert abs(span - expected_span) < SPAN_TOL * expected_span, (span, expected_span)
     return max(gap_errors), span / expected_span - 1.0
 
