@@ -14,7 +14,7 @@ import sys
 import time
 
 import rclpy
-from rclpy.executors import SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from diagnostic_msgs.msg import DiagnosticStatus
@@ -84,7 +84,8 @@ def parameters_document(s: Scenario, bag: Path, names, params_file: Path,
     """The ROS 2 parameters YAML of the whole graph: the scenario for every node plus the
     node-specific settings."""
     watchers = sum(n in names for n in ('recorder', 'climber_controller', 'separation'))
-    watchers += extra_subscribers
+    # an external controller (launch --no-controller) is one more reader to wait for
+    watchers += extra_subscribers + ('climber_controller' not in names)
     doc = {'/**': {'ros__parameters': {**s.as_parameters(), 'use_sim_time': True}},
            'elevator_dynamics': {'ros__parameters': {'use_sim_time': False,
                                                      'wait_for_subscribers': watchers}},
@@ -152,7 +153,7 @@ def _run_in_process(names, doc, monitor, max_wall_s):
         while monitor.termination is None and time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.1)
         _drain(executor, 0.3)
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, ExternalShutdownException):
         interrupted = True
     finally:
         for node in reversed(nodes):       # the recorder last: it closes the bag
@@ -189,7 +190,7 @@ def _run_processes(names, params_file, monitor, max_wall_s):
         end = time.monotonic() + 1.0
         while time.monotonic() < end:
             rclpy.spin_once(monitor, timeout_sec=0.05)
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, ExternalShutdownException):
         interrupted = True
     finally:
         for name in reversed(names):           # the recorder last

@@ -7,6 +7,9 @@ from ..core import scenario
 from ..core.errors import ConfigurationError
 from .simulate import format_summary
 
+# ends of a run that are failures of the run, not events of the physics (slack, swing)
+FAILURES = ('command_timeout', 'integration_error')
+
 
 def handle(args) -> int:
     from ..bag_summary import bag_summary
@@ -27,7 +30,9 @@ def handle(args) -> int:
     print(format_summary(summary))
     counts = ', '.join(f'{k} {v}' for k, v in sorted(summary['messages'].items()))
     print(f'  graph wall {run.wall_s:.1f} s; bag {bag} ({counts})')
-    return 0 if not run.interrupted else 130
+    if run.interrupted:
+        return 130
+    return 1 if summary['termination']['reason'] in FAILURES else 0
 
 
 def register(subparsers) -> None:
