@@ -183,3 +183,20 @@ def test_a_release_flies_like_the_core(tmp_path):
     odometry = raw_messages(tmp_path / 'bag', '/probe/odometry')
     assert len(odometry) > 5
     assert raw_messages(tmp_path / 'bag', '/probe/path')
+
+
+def test_free_run_follows_wall_time_at_the_real_time_factor(tmp_path):
+    """free_run: 6000 s of sim time at 3000x should take about 2 s of wall time."""
+    start = time.monotonic()
+    done = launch(tmp_path / 'bag', 'classical-ascent', *SHORT_CLASSICAL,
+                  '--set', 'stepping=free_run', '--set', 'real_time_factor=3000.0')
+    wall = time.monotonic() - start
+    assert done.returncode == 0, done.stderr[-3000:]
+    run = read_run(tmp_path / 'bag')
+    assert run['termination']['reason'] == 'completed'
+    t = run['series']['t_s']
+    assert t[-1] >= 5998.0
+    assert np.all(np.diff(t) == 60.0)
+    # at least the sim time over the factor; start-up and shut-down add a few seconds
+    assert 6000.0 / 3000.0 <= wall < 6000.0 / 3000.0 + 15.0
+    assert run['series']['l1_m'][-1] == pytest.approx(3000.0, abs=1e-6)
