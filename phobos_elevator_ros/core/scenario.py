@@ -91,6 +91,10 @@ PARAMETERS = (
        'its command has arrived; free_run: it follows wall time, holding the last command.',
        ('lockstep', 'free_run')),
     _f('real_time_factor', 1.0, 'free_run: sim seconds per wall second.', 0.0, 1e9, True),
+    _f('max_reel_speed_mps', 10.0, 'Largest |dl/dt| a reel command may ask for, m/s; the '
+       'dynamics node rejects commands beyond it.', 0.0, 1e4, True),
+    _f('max_reel_accel_mps2', 1.0, 'Largest |d2l/dt2| a reel command may ask for, m/s^2.',
+       0.0, 1e4, True),
     _f('command_timeout_s', 10.0, 'lockstep: wall seconds to wait for a command before the '
        'run stops with an error.', 0.0, 3600.0, True),
     _s('on_slack', 'stop', 'What a slack segment (tension <= 0) does to the run.',
@@ -145,6 +149,8 @@ class Scenario:
     control_rate_hz: float
     stepping: str
     real_time_factor: float
+    max_reel_speed_mps: float
+    max_reel_accel_mps2: float
     command_timeout_s: float
     on_slack: str
     max_swing_rad: float
@@ -253,6 +259,14 @@ def _check_geometry(s: Scenario) -> None:
     if s.reel_start_m == s.reel_target_m:
         raise ConfigurationError('reel_target_m', s.reel_target_m, 'must differ from '
                                  'reel_start_m')
+    if s.reel_speed_mps > s.max_reel_speed_mps:
+        raise ConfigurationError('reel_speed_mps', s.reel_speed_mps,
+                                 f'exceeds max_reel_speed_mps = {s.max_reel_speed_mps:g}')
+    ramp_accel = math.pi * s.reel_speed_mps / (2.0 * s.ramp_time_s)
+    if ramp_accel > s.max_reel_accel_mps2:
+        raise ConfigurationError('ramp_time_s', s.ramp_time_s,
+                                 f'the ramps accelerate at pi V / (2 t_v) = {ramp_accel:g} m/s^2,'
+                                 f' above max_reel_accel_mps2 = {s.max_reel_accel_mps2:g}')
     ratio = s.telemetry_rate_hz / s.control_rate_hz
     if round(ratio) < 1 or abs(ratio - round(ratio)) > 1e-6 * ratio:
         raise ConfigurationError('control_rate_hz', s.control_rate_hz,

@@ -52,6 +52,12 @@ def check_command(msg: JointTrajectory, joint: str, t_ns: int, scenario) -> list
             raise ValueError(f'point {i}: non-finite value {values}')
         if values[0] <= 0.0:
             raise ValueError(f'point {i}: length {values[0]} m must be > 0')
+        if abs(values[1]) > scenario.max_reel_speed_mps:
+            raise ValueError(f'point {i}: rate {values[1]} m/s beyond max_reel_speed_mps = '
+                             f'{scenario.max_reel_speed_mps:g}')
+        if abs(values[2]) > scenario.max_reel_accel_mps2:
+            raise ValueError(f'point {i}: acceleration {values[2]} m/s^2 beyond '
+                             f'max_reel_accel_mps2 = {scenario.max_reel_accel_mps2:g}')
         tfs = conv.to_ns(p.time_from_start)
         if tfs < previous:
             raise ValueError(f'point {i}: time_from_start goes backwards')
@@ -87,6 +93,8 @@ class ElevatorDynamics(Node):
         self.started = False
         self.finished = False
         self.published = {ifc.JOINT_STATES: 0, ifc.CLOCK: 0}
+        self.rejected = 0
+        self._slack_reported = 0
         self._logged = 0
         self.l1_height = l1_height_above_anchor(s.orbit, s.anchor_radius_m)
         self.clock_pub = self.create_publisher(ClockMsg, ifc.CLOCK, ifc.CLOCK_QOS)
@@ -157,16 +165,23 @@ class ElevatorDynamics(Node):
     def command_callback(self, msg: JointTrajectory):
         if self.finished:
             return
+        stamp = conv.to_ns(msg.header.stamp)
         try:
             points = check_command(msg, self.joint, self.t_ns, self.scenario)
         except ValueError as exc:
-            if self.scenario.stepping == 'lockstep' and conv.to_ns(msg.header.stamp) < self.t_ns:
+            if self.scenario.stepping == 'lockstep' and stamp < self.t_ns:
                 return      # a late duplicate of a command already used
+            self.rejected += 1
             self.get_logger().warning(f'reel command rejected: {exc}')
             self.diag_pub.publish(diag.array(self.t_ns, diag.status(
-                'elevator_dynamics/reel_command', diag.WARN, f'rejected: {exc}')))
+                'elevator_dynamics/reel_command', diag.WARN, f'rejected: {exc}',
+                stamp_ns=stamp, rejected=self.rejected)))
+            if stamp == self.t_ns and self.last_points is not None:
+                # the period goes on with the last valid command, held at its end
+                self.commands[stamp] = self.last_points
+                self.try_step()
             return
-        self.commands[conv.to_ns(msg.header.stamp)] = points
+        self.commands[stamp] = points
         self.last_points = points
         self.try_step()
 
@@ -229,6 +244,12 @@ class ElevatorDynamics(Node):
             self.t_ns = round(t * 1e9)
             self._publish_sample(self.t_ns, y)
         del log.t[:], log.y[:]
+        for event in log.events[self._slack_reported:]:
+            if event.kind == 'slack':
+                self.diag_pub.publish(diag.array(round(event.t * 1e9), diag.status(
+                    'elevator_dynamics', diag.ERROR, f'slack segment {event.segment}',
+                    t_s=event.t, segment=event.segment, length_m=event.detail.get('l_m'))))
+        self._slack_reported = len(log.events)
         if not running:
             stop = self.integrator.stopped
             self.t_ns = round(stop.t * 1e9)
@@ -314,6 +335,7 @@ class ElevatorDynamics(Node):
         self.term_pub.publish(diag.status(
             'elevator_dynamics', level, reason, t_s=self.t_ns / 1e9, detail=message,
             joint_states=self.published[ifc.JOINT_STATES], clock=self.published[ifc.CLOCK],
+            rejected_commands=self.rejected,
             slack_events=log.slack_events, rhs_evals=log.nfev,
             tension1_min_N=log.tension_min[0], tension1_max_N=log.tension_max[0],
             tension2_min_N=log.tension_min[1], tension2_max_N=log.tension_max[1]))
@@ -335,7 +357,10 @@ def main(args=None):
         return 2
     finally:
         if node is not None:
-            node.destroy_node()
+            try:
+                node.destroy_node()
+            except KeyboardInterrupt:      # a second Ctrl-C while closing down
+                pass
         if rclpy.ok():
             rclpy.shutdown()
     return 0
