@@ -162,3 +162,56 @@ def test_a_slack_segment_is_an_error_diagnostic_with_time_and_segment(tmp_path):
     assert run['termination']['reason'] == 'completed'          # on_slack: continue
     assert int(run['termination']['slack_events']) == 1
     assert raw_messages(tmp_path / 'bag', '/elevator/termination')
+
+
+DIPPING_CONTROLLER = textwrap.dedent('''
+    import rclpy
+    from rclpy.node import Node
+    from sensor_msgs.msg import JointState
+    from phobos_elevator_ros import conversions as conv, interfaces as ifc
+
+    rclpy.init()
+    node = Node('careless_controller')
+    pub = node.create_publisher(type(conv.reel_command(0, 'x', [(0, 1, 0, 0)])),
+                                ifc.REEL_COMMAND, ifc.RELIABLE)
+
+    def answer(msg):
+        t = conv.to_ns(msg.header.stamp)
+        s = t / 1e9
+        if t % 60_000_000_000:
+            return
+        if s < 120.0:
+            points = [(s, 10.0, 0.0, 0.0), (s + 60.0, 10.0, 0.0, 0.0)]
+        else:
+            # every point is valid, but the length between them dips through zero
+            points = [(s, 0.01, -10.0, 0.0), (s + 60.0, 10.0, 10.0, 0.0)]
+        pub.publish(conv.reel_command(t, ifc.TETHER1_LENGTH, points))
+
+    node.create_subscription(JointState, ifc.JOINT_STATES, answer, ifc.RELIABLE)
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+        pass
+''')
+
+
+def test_an_integrator_failure_is_reported_and_the_bag_closed(tmp_path):
+    script = tmp_path / 'careless_controller.py'
+    script.write_text(DIPPING_CONTROLLER)
+    controller = subprocess.Popen([sys.executable, str(script)], env=os.environ.copy(),
+                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        done = launch(tmp_path / 'bag', 'classical-ascent', '--no-controller',
+                      '--set', 'max_swing_rad=3.14159', '--set', 'on_slack=continue',
+                      timeout=120)
+    finally:
+        controller.kill()
+    assert done.returncode == 1, done.stderr[-3000:]
+    assert 'integration_error' in done.stdout
+    run = read_run(tmp_path / 'bag')
+    assert run['termination']['reason'] == 'integration_error'
+    # the step size collapses as the length runs to zero (or the length check fires first)
+    detail = run['termination']['detail']
+    assert 'Required step size' in detail or 'must stay > 0' in detail
+    assert run['series']['t_s'][-1] == 120.0        # the states before the failure are kept
+    assert any(level(s) == 2 and s.message == detail for s in diagnostics(tmp_path / 'bag'))

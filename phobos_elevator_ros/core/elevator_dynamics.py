@@ -22,6 +22,7 @@ import math
 
 import numpy as np
 
+from .errors import IntegrationError
 from .orbit import MarsPhobosOrbit
 from .reel_law import LengthLaw
 from .rotating_frame import frame_terms, gravity
@@ -60,6 +61,9 @@ def _solve(el: Elevator, t: float, y) -> tuple:
     r, rdot, rddot, fdot, fddot = orbit.kinematics(f)
     l1, l1d, l1dd = el.law1(t)
     l2, l2d, l2dd = el.law2(t)
+    if not (l1 > 0.0 and l2 > 0.0):
+        raise IntegrationError(f'segment length reached {min(l1, l2):.6g} m at t = {t:.6g} s: '
+                               'the prescribed lengths must stay > 0')
     c1, s1 = math.cos(th1), math.sin(th1)
     c2, s2 = math.cos(th2), math.sin(th2)
     # e_i = (-c_i, -s_i), n_i = (s_i, -c_i)
