@@ -3,9 +3,7 @@ a user's subscriber sees the documented topics, the bag reads back with two inde
 readers and agrees with the core, lockstep is deterministic, a release flies like the core."""
 
 import json
-import math
 import subprocess
-import sys
 import time
 
 import numpy as np

@@ -17,7 +17,7 @@ import numpy as np
 from scipy.integrate import DOP853
 from scipy.optimize import brentq
 
-from .elevator_dynamics import Elevator, evaluate, rhs, tensions
+from .elevator_dynamics import Elevator, rhs, tensions
 from .errors import IntegrationError
 
 

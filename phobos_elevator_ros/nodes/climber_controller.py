@@ -12,8 +12,6 @@ time_from_start runs from 0 to T_c; an instant listed twice carries an accelerat
 
 import sys
 
-import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
@@ -21,9 +19,9 @@ from trajectory_msgs.msg import JointTrajectory
 
 from .. import conversions as conv
 from .. import interfaces as ifc
-from ..core.errors import ElevatorError
 from ..core.simulation import build_elevator
 from .parameters import declare_scenario
+from .runner import run
 
 
 class ClimberController(Node):
@@ -63,22 +61,7 @@ class ClimberController(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = ClimberController()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except ElevatorError as exc:
-        print(f'climber_controller: error: {exc}', file=sys.stderr)
-        return 2
-    finally:
-        if node is not None:
-            node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
-    return 0
+    return run(ClimberController, args)
 
 
 if __name__ == '__main__':

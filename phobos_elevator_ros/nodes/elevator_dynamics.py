@@ -11,9 +11,7 @@ from dataclasses import replace
 import math
 import sys
 
-import rclpy
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
@@ -34,6 +32,7 @@ from ..core.integrator import ElevatorIntegrator
 from ..core.simulation import build_elevator, initial_state, release_state, solver_options
 from . import diagnostics as diag
 from .parameters import declare_scenario
+from .runner import run
 
 
 def check_command(msg: JointTrajectory, joint: str, t_ns: int, scenario) -> list:
@@ -345,25 +344,7 @@ class ElevatorDynamics(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = ElevatorDynamics()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except ElevatorError as exc:
-        print(f'elevator_dynamics: error: {exc}', file=sys.stderr)
-        return 2
-    finally:
-        if node is not None:
-            try:
-                node.destroy_node()
-            except KeyboardInterrupt:      # a second Ctrl-C while closing down
-                pass
-        if rclpy.ok():
-            rclpy.shutdown()
-    return 0
+    return run(ElevatorDynamics, args)
 
 
 if __name__ == '__main__':

@@ -10,19 +10,17 @@ telemetry rate until the outcome's time, then /probe/path and /probe/outcome.
 import sys
 
 import numpy as np
-import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from diagnostic_msgs.msg import DiagnosticStatus
 from nav_msgs.msg import Odometry, Path
 
 from .. import conversions as conv
 from .. import interfaces as ifc
-from ..core.errors import ElevatorError
 from ..core.probe_propagator import ProbeOptions, propagate
 from ..core.simulation import flight_state, probe_options, probe_orbit
 from . import diagnostics as diag
 from .parameters import declare_scenario
+from .runner import run
 
 PATH_POSES = 1000
 
@@ -91,26 +89,7 @@ class ProbePropagator(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = ProbePropagator()
-        while rclpy.ok() and not node.done:
-            rclpy.spin_once(node, timeout_sec=0.1)
-        # let the latched outcome reach late subscribers' discovery before exiting
-        for _ in range(10):
-            rclpy.spin_once(node, timeout_sec=0.05)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except ElevatorError as exc:
-        print(f'probe_propagator: error: {exc}', file=sys.stderr)
-        return 2
-    finally:
-        if node is not None:
-            node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
-    return 0
+    return run(ProbePropagator, args, until=lambda node: node.done)
 
 
 if __name__ == '__main__':

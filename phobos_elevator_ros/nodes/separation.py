@@ -14,7 +14,6 @@ import sys
 
 import rclpy
 import rclpy.parameter
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
@@ -22,8 +21,8 @@ from std_srvs.srv import Trigger
 
 from .. import conversions as conv
 from .. import interfaces as ifc
-from ..core.errors import ElevatorError
 from .parameters import declare_scenario
+from .runner import run
 from .probe_propagator import ProbePropagator
 
 
@@ -81,22 +80,7 @@ class Separation(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = Separation()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except ElevatorError as exc:
-        print(f'separation: error: {exc}', file=sys.stderr)
-        return 2
-    finally:
-        if node is not None:
-            node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
-    return 0
+    return run(Separation, args)
 
 
 if __name__ == '__main__':
