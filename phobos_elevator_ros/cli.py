@@ -10,11 +10,12 @@ import argparse
 import sys
 
 from phobos_elevator_ros import __version__
-from phobos_elevator_ros.commands import launch, plot, replay, scenarios, simulate, summarize
+from phobos_elevator_ros.commands import (launch, plot, recover, replay, scenarios, simulate,
+                                           summarize, sweep)
 from phobos_elevator_ros.core.errors import ElevatorError
 
 # Sub-command modules, each exposing register(subparsers).
-_COMMANDS = [simulate, launch, summarize, plot, scenarios, replay]
+_COMMANDS = [simulate, launch, summarize, plot, scenarios, replay, recover, sweep]
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -3,8 +3,23 @@
 One process (a single-threaded executor with every node) by default, or each node in its own
 process. The graph's end is the latched /elevator/termination status of the dynamics node
 (manoeuvre complete and, with a release, the probe's outcome known; or a stopping event).
+
+Stopping. rclpy's own SIGINT/SIGTERM handlers are not installed: they shut the context down at
+once, under a running callback (a publish then fails, the executor raises). Instead the first
+SIGINT or SIGTERM sets a flag that the run loop reads between callbacks; the run then stops in
+order: the nodes that publish first, then, after the recorder has taken what was already
+delivered, the recorder, which closes the bag (metadata.yaml, MCAP summary and indexes).
+Later signals are ignored; every step of the stop is bounded in time. `GraphRun.signal` tells
+which signal stopped the run.
+
+With `processes`, each node runs in its own process group (a terminal's Ctrl-C reaches the
+launcher only, which stops them in order; a node's own children, such as the probe propagator
+the separation node spawns, are stopped with it) and is asked by the kernel to die with SIGTERM
+if the launcher itself dies (PR_SET_PDEATHSIG). The children's PIDs are logged at INFO
+(`started recorder (pid 1234)`).
 """
 
+import ctypes
 from dataclasses import dataclass
 import os
 from pathlib import Path
@@ -13,7 +28,10 @@ import subprocess
 import sys
 import time
 
+import threading
+
 import rclpy
+import rclpy.signals
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -29,12 +47,44 @@ NODE_MODULES = {'recorder': 'phobos_elevator_ros.nodes.recorder',
                 'separation': 'phobos_elevator_ros.nodes.separation'}
 
 
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+DRAIN_S = 0.3            # spin time for the recorder to take what was delivered
+
+
 @dataclass
 class GraphRun:
     bag: Path
     termination: dict | None
     interrupted: bool
     wall_s: float
+    signal: int | None = None       # the signal that stopped the run
+    failure: str | None = None      # 'recording_failed: ...', 'node_failed: ...', 'timeout'
+
+
+class _StopRequest:
+    """The first SIGINT/SIGTERM received while installed (only from the main thread)."""
+
+    def __init__(self):
+        self.signum = None
+        self._previous = {}
+
+    def _handler(self, signum, frame):
+        if self.signum is None:
+            self.signum = signum
+
+    def __enter__(self):
+        if threading.current_thread() is threading.main_thread():
+            for sig in STOP_SIGNALS:
+                self._previous[sig] = signal.signal(sig, self._handler)
+        return self
+
+    def __exit__(self, *exc):
+        for sig, handler in self._previous.items():
+            signal.signal(sig, handler)
+        return False
+
+    def __bool__(self):
+        return self.signum is not None
 
 
 class _Monitor(Node):
@@ -114,24 +164,24 @@ def run_graph(s: Scenario, bag: Path, controller: bool = True, processes: bool =
     doc = parameters_document(s, bag, names, params_file, processes, extra_subscribers)
     params_file.write_text(yaml.safe_dump(doc, sort_keys=False))
     start = time.monotonic()
-    interrupted = False
-    if not rclpy.ok():
-        rclpy.init(args=[])
-    monitor = _Monitor()
-    try:
-        if processes:
-            termination, interrupted = _run_processes(names, params_file, monitor, max_wall_s)
-        else:
-            termination, interrupted = _run_in_process(names, doc, monitor, max_wall_s)
-    finally:
-        monitor.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
-        params_file.unlink(missing_ok=True)
-    return GraphRun(bag, termination, interrupted, time.monotonic() - start)
+    with _StopRequest() as stop:
+        if not rclpy.ok():
+            rclpy.init(args=[], signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+        monitor = _Monitor()
+        try:
+            run = _run_processes if processes else _run_in_process
+            termination, failure = run(names, doc, params_file, monitor, max_wall_s, stop)
+        finally:
+            monitor.destroy_node()
+            if rclpy.ok():
+                rclpy.shutdown()
+            params_file.unlink(missing_ok=True)
+    interrupted = bool(stop) or termination is None
+    return GraphRun(bag, termination, interrupted, time.monotonic() - start,
+                    signal=stop.signum, failure=failure)
 
 
-def _run_in_process(names, doc, monitor, max_wall_s):
+def _run_in_process(names, doc, params_file, monitor, max_wall_s, stop):
     from .nodes.climber_controller import ClimberController
     from .nodes.elevator_dynamics import ElevatorDynamics
     from .nodes.recorder import BagRecorder
@@ -142,28 +192,46 @@ def _run_in_process(names, doc, monitor, max_wall_s):
     executor = SingleThreadedExecutor()
     executor.add_node(monitor)
     nodes = []
-    interrupted = False
+    recorder = None
+    failure = None
     try:
         for name in names:
+            if stop:
+                break
             extra = {'topics': known} if name == 'recorder' else {}
             node = classes[name](parameter_overrides=_overrides(doc, name), **extra)
             nodes.append(node)
             executor.add_node(node)
+            recorder = node if name == 'recorder' else recorder
         deadline = time.monotonic() + max_wall_s
-        while monitor.termination is None and time.monotonic() < deadline:
+        while monitor.termination is None and not stop and recorder.failure is None:
+            if time.monotonic() > deadline:
+                failure = 'timeout'
+                break
             executor.spin_once(timeout_sec=0.1)
-        _drain(executor, 0.3)
+        if not stop and recorder.failure is None:
+            _drain(executor, DRAIN_S)
     except (KeyboardInterrupt, ExternalShutdownException):
-        interrupted = True
+        pass
     finally:
-        for node in reversed(nodes):       # the recorder last: it closes the bag
-            executor.remove_node(node)
-            node.destroy_node()
+        # the publishers first (and what they added, e.g. an in-process probe propagator),
+        # then what they sent is taken, then the recorder closes the bag
         for node in list(executor.get_nodes()):
-            if node is not monitor:
+            if node is not monitor and node is not recorder:
                 executor.remove_node(node)
                 node.destroy_node()
-    return monitor.termination, interrupted or monitor.termination is None
+        if recorder is not None:
+            if rclpy.ok() and recorder.failure is None:
+                try:
+                    _drain(executor, DRAIN_S)
+                except (KeyboardInterrupt, ExternalShutdownException):
+                    pass
+            executor.remove_node(recorder)
+            recorder.destroy_node()
+        executor.shutdown()
+    if recorder is not None and recorder.failure is not None:
+        failure = f'recording_failed: {recorder.failure}'
+    return monitor.termination, failure
 
 
 def _drain(executor, seconds):
@@ -172,38 +240,82 @@ def _drain(executor, seconds):
         executor.spin_once(timeout_sec=0.02)
 
 
-def _run_processes(names, params_file, monitor, max_wall_s):
+def _parent_death_signal():
+    """A preexec_fn asking the kernel to SIGTERM the child when the launcher dies (Linux).
+
+    prctl is looked up here, in the parent: the forked child only calls it."""
+    try:
+        prctl = ctypes.CDLL(None, use_errno=True).prctl
+    except (OSError, AttributeError):
+        return None
+    pr_set_pdeathsig = 1
+    return lambda: prctl(pr_set_pdeathsig, int(signal.SIGTERM))
+
+
+def _run_processes(names, doc, params_file, monitor, max_wall_s, stop):
     children = {}
-    interrupted = False
+    failure = None
+    log = monitor.get_logger()
+    preexec = _parent_death_signal()
     try:
         for name in names:
+            if stop:
+                break
             children[name] = subprocess.Popen(
                 [sys.executable, '-m', NODE_MODULES[name], '--ros-args', '--params-file',
-                 str(params_file)], env=os.environ.copy())
+                 str(params_file)], env=os.environ.copy(), process_group=0,
+                preexec_fn=preexec)
+            log.info(f'started {name} (pid {children[name].pid})')
         deadline = time.monotonic() + max_wall_s
-        while monitor.termination is None and time.monotonic() < deadline:
+        while monitor.termination is None and not stop:
+            if time.monotonic() > deadline:
+                failure = 'timeout'
+                break
             rclpy.spin_once(monitor, timeout_sec=0.1)
             dead = [n for n, p in children.items() if p.poll() is not None]
             if dead:
-                monitor.get_logger().error(f'node process ended early: {dead}')
+                log.error('node process ended early: ' + ', '.join(
+                    f'{n} (exit status {children[n].returncode})' for n in dead))
+                failure = ('recording_failed: the recorder stopped' if 'recorder' in dead
+                           else f'node_failed: {", ".join(dead)}')
                 break
         end = time.monotonic() + 1.0
-        while time.monotonic() < end:
+        while time.monotonic() < end and not stop and failure is None:
             rclpy.spin_once(monitor, timeout_sec=0.05)
     except (KeyboardInterrupt, ExternalShutdownException):
-        interrupted = True
+        pass
     finally:
-        for name in reversed(names):           # the recorder last
-            _stop(children.get(name))
-    return monitor.termination, interrupted or monitor.termination is None
+        # the publishers first (the controller before the dynamics: it then stops idle,
+        # waiting for a command), the recorder last: it takes what was delivered, closes the bag
+        for name in [n for n in reversed(names) if n != 'recorder'] + ['recorder']:
+            if name in children:
+                status = _stop(children[name])
+                log.info(f'stopped {name} (pid {children[name].pid}, exit status {status})')
+    return monitor.termination, failure
+
+
+def _signal_group(pgid, sig) -> bool:
+    try:
+        os.killpg(pgid, sig)
+        return True
+    except (ProcessLookupError, PermissionError):
+        return False
 
 
 def _stop(proc, timeout=10.0):
-    if proc is None or proc.poll() is not None:
-        return
-    proc.send_signal(signal.SIGINT)
-    try:
-        proc.wait(timeout)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        proc.wait()
+    """SIGINT to the child's process group, SIGKILL after `timeout`; then whatever is left of
+    its group (children it spawned) is given 2 s more before SIGKILL. Returns the exit status."""
+    if proc.poll() is None:
+        _signal_group(proc.pid, signal.SIGINT)
+        try:
+            proc.wait(timeout)
+        except subprocess.TimeoutExpired:
+            _signal_group(proc.pid, signal.SIGKILL)
+            proc.wait()
+    end = time.monotonic() + 2.0
+    while _signal_group(proc.pid, 0):      # a grandchild still in the group
+        if time.monotonic() > end:
+            _signal_group(proc.pid, signal.SIGKILL)
+            break
+        time.sleep(0.05)
+    return proc.returncode

@@ -8,7 +8,16 @@ metadata, and at close a metadata record `rosbag2` holding `serialized_metadata`
 Chunks default as in rosbag2's MCAP plugin: 768 KiB (the mcap C++ DefaultChunkSize), no chunk
 compression (rosbag2_storage_mcap sets `compression = None` for its own default). A finished
 chunk is flushed to the file at once, so a crash loses at most the open chunk; `flush()` closes
-the open chunk on demand.
+the open chunk on demand (the chunk record and its message indexes are then complete in the
+file, in the kernel's page cache: a SIGKILL of the process loses nothing of them), and with
+`flush_period_s` a `write()` closes it when that much wall time has passed since the last one.
+
+Disk space: with `min_free_bytes`, after each chunk reaches the file the free space of the file
+system is checked; below the limit `write()` raises `DiskSpaceError` (the message is in the bag
+and the bag can still be closed normally: the open chunk is small then). A failing write
+(`OSError`, e.g. ENOSPC from another writer filling the disk) leaves the writer unusable;
+`abort()` then cuts the file back to the end of its last complete chunk so that
+`phobos-elevator recover` can rebuild a bag from it.
 """
 
 import json
@@ -16,6 +25,7 @@ import os
 import re
 import sys
 import threading
+import time
 from pathlib import Path
 
 import yaml
@@ -37,6 +47,16 @@ _DELIMITER = '=' * 80 + '\n'
 
 class RecordingError(ElevatorError):
     """A bag cannot be created or written."""
+
+
+class DiskSpaceError(RecordingError):
+    """The bag's file system has less free space than the writer's `min_free_bytes`."""
+
+
+def free_bytes(path) -> int:
+    """Bytes available to an unprivileged writer on the file system of `path`."""
+    st = os.statvfs(path)
+    return st.f_bavail * st.f_frsize
 
 
 def _share_dir(package: str) -> Path:
@@ -142,7 +162,8 @@ def _dump(data) -> str:
 class Rosbag2McapWriter:
     """A rosbag2 MCAP bag being written to directory `path` (which must be new or empty)."""
 
-    def __init__(self, path, *, compression: str = 'none', chunk_size: int = CHUNK_SIZE):
+    def __init__(self, path, *, compression: str = 'none', chunk_size: int = CHUNK_SIZE,
+                 flush_period_s: float | None = None, min_free_bytes: int = 0):
         self.path = Path(path)
         if self.path.exists() and (not self.path.is_dir() or any(self.path.iterdir())):
             raise RecordingError(f'{self.path} exists and is not an empty directory')
@@ -161,19 +182,26 @@ class Rosbag2McapWriter:
         self._end = None
         self._count = 0
         self._closed = False
+        self._broken = None            # the OSError that made the file unusable
+        self._flush_period_s = flush_period_s
+        self._min_free_bytes = int(min_free_bytes)
+        self._last_flush = time.monotonic()
+        self._good_offset = self._file.tell()   # end of the last complete record in the file
 
     def add_topic(self, name: str, type_name: str, offered_qos_profiles=(),
-                  type_hash: str = '') -> None:
-        """Create the channel of topic name (type `pkg/msg/Type`); a second call is ignored."""
+                  type_hash: str = '', schema_data: bytes | None = None) -> None:
+        """Create the channel of topic name (type `pkg/msg/Type`); a second call is ignored.
+
+        schema_data: the `ros2msg` schema text to store (default: from the installed .msg)."""
         with self._lock:
-            if self._closed:
-                raise RecordingError('bag is closed')
+            self._check_open()
             if name in self._topics:
                 return
             if type_name not in self._schemas:
+                data = message_definition(type_name).encode() if schema_data is None \
+                    else bytes(schema_data)
                 self._schemas[type_name] = self._writer.register_schema(
-                    name=type_name, encoding='ros2msg',
-                    data=message_definition(type_name).encode())
+                    name=type_name, encoding='ros2msg', data=data)
             qos = [qos_to_dict(q) for q in offered_qos_profiles]
             type_hash = type_hash or type_description_hash(type_name)
             channel_id = self._writer.register_channel(
@@ -190,14 +218,22 @@ class Rosbag2McapWriter:
     def message_count(self, topic=None) -> int:
         return self._count if topic is None else self._topics[topic]['count']
 
+    def _check_open(self):
+        if self._closed:
+            raise RecordingError('bag is closed')
+        if self._broken is not None:
+            raise RecordingError(f'bag is unusable after a failed write: {self._broken}')
+
     def write(self, topic: str, raw_bytes: bytes, log_time_ns: int,
-              publish_time_ns: int = None) -> None:
-        """Append one CDR-serialized message of a topic added before."""
+              publish_time_ns: int = None, sequence: int | None = None) -> None:
+        """Append one CDR-serialized message of a topic added before.
+
+        Raises OSError if the file cannot be written (the writer is then unusable: `abort()`),
+        DiskSpaceError after writing when the free space fell below `min_free_bytes`."""
         log_time_ns = int(log_time_ns)
         publish_time_ns = log_time_ns if publish_time_ns is None else int(publish_time_ns)
         with self._lock:
-            if self._closed:
-                raise RecordingError('bag is closed')
+            self._check_open()
             info = self._topics.get(topic)
             if info is None:
                 raise RecordingError(f'unknown topic {topic!r}: add_topic() first')
@@ -206,17 +242,72 @@ class Rosbag2McapWriter:
             self._start = log_time_ns if self._start is None else min(self._start, log_time_ns)
             self._end = log_time_ns if self._end is None else max(self._end, log_time_ns)
             before = self._file.tell()
-            self._writer.add_message(channel_id=info['channel_id'], log_time=log_time_ns,
-                                     data=bytes(raw_bytes), publish_time=publish_time_ns,
-                                     sequence=info['count'])
-            if self._file.tell() != before:   # a chunk was finished: get it to the disk
-                self._file.flush()
+            try:
+                self._writer.add_message(channel_id=info['channel_id'], log_time=log_time_ns,
+                                         data=bytes(raw_bytes), publish_time=publish_time_ns,
+                                         sequence=info['count'] if sequence is None
+                                         else int(sequence))
+                if self._file.tell() != before:   # a chunk was finished: get it to the disk
+                    self._file.flush()
+                    self._chunk_written()
+                elif (self._flush_period_s is not None and
+                      time.monotonic() - self._last_flush >= self._flush_period_s):
+                    self._flush_locked()
+            except OSError as error:
+                self._broken = error
+                raise
+
+    def _chunk_written(self):
+        """A complete chunk (and its message indexes) is in the file: remember where it ends,
+        check the free space."""
+        self._good_offset = self._file.tell()
+        self._last_flush = time.monotonic()
+        if self._min_free_bytes:
+            free = free_bytes(self.path)
+            if free < self._min_free_bytes:
+                raise DiskSpaceError(
+                    f'{self.path}: only {free // 1024} KiB left on its file system '
+                    f'(the recorder stops below {self._min_free_bytes // 1024} KiB)')
+
+    def _flush_locked(self):
+        before = self._file.tell()
+        self._writer.flush()              # finishes the chunk, flushes the Python file
+        if self._file.tell() != before:
+            self._chunk_written()
+        else:
+            self._last_flush = time.monotonic()
 
     def flush(self) -> None:
-        """Finish the open chunk and flush it to the file."""
+        """Finish the open chunk and flush it to the file (raises as `write()`)."""
         with self._lock:
-            if not self._closed:
-                self._writer.flush()
+            if self._closed or self._broken is not None:
+                return
+            try:
+                self._flush_locked()
+            except OSError as error:
+                self._broken = error
+                raise
+
+    @property
+    def broken(self):
+        """The OSError that made the bag unwritable, or None."""
+        return self._broken
+
+    def abort(self) -> int:
+        """After a failed write: close the file and cut it back to the end of its last complete
+        chunk (freeing the space of a partial one); no summary, no metadata.yaml. Returns the
+        file's new size. `phobos-elevator recover` rebuilds a bag from what is left."""
+        with self._lock:
+            self._closed = True
+            try:
+                self._file.close()
+            except OSError:
+                pass              # the buffered rest of the failed write
+            try:
+                os.truncate(self.path / self.file_name, self._good_offset)
+            except OSError:
+                pass
+            return self._good_offset
 
     def metadata(self) -> dict:
         """The bag's metadata (the mapping under `rosbag2_bagfile_information`)."""
@@ -247,19 +338,32 @@ class Rosbag2McapWriter:
         }
 
     def close(self) -> None:
-        """Write the `rosbag2` record, the MCAP summary and metadata.yaml; idempotent."""
+        """Write the `rosbag2` record, the MCAP summary and metadata.yaml; idempotent.
+
+        After a failed write (`broken`) it only aborts (see `abort()`); an OSError while closing
+        aborts too and is raised."""
+        if self._broken is not None:
+            self.abort()
+            return
         with self._lock:
             if self._closed:
                 return
-            self._closed = True
             metadata = self.metadata()
             try:
                 self._writer.flush()
+                self._good_offset = self._file.tell()
                 # as rosbag2's update_metadata(): the BagMetadata mapping, without the top key
                 self._writer.add_metadata('rosbag2', {'serialized_metadata': _dump(metadata)})
                 self._writer.finish()
-            finally:
                 self._file.close()
+            except OSError as error:
+                self._broken = error
+            else:
+                self._closed = True
+        if self._broken is not None:
+            self.abort()
+            raise self._broken
+        with self._lock:
             tmp = self.path / 'metadata.yaml.tmp'
             tmp.write_text(_dump({'rosbag2_bagfile_information': metadata}))
             tmp.replace(self.path / 'metadata.yaml')

@@ -1,37 +1,167 @@
-"""`phobos-elevator launch`: the scenario through the whole ROS graph, recorded to a bag."""
+"""`phobos-elevator launch`: the scenario through the whole ROS graph, recorded to a bag.
+
+Exit status: 0 for a run that ended (completed or a physical stopping event), 1 for a failed run
+(`command_timeout`, `integration_error`, `recording_failed`, `node_failed`, `timeout`), 2 for a
+bad argument (scenario, `--bag`) before any node starts, and 128 + the signal's number when the
+run was stopped by a signal (130 for SIGINT, 143 for SIGTERM), as a shell reports it. A stopped
+run still closes its bag and prints the summary of what was recorded, its end `interrupted at
+t = ...`, the stamp of the last recorded joint state.
+
+`--bag DIR` is checked before anything starts: it must not exist or be an empty folder; the
+nearest existing ancestor must be a folder (not a file) on a writable file system (os.access,
+which for root still refuses a read-only file system) with at least MIN_FREE_BYTES free (one
+chunk and 256 KiB: what the recorder needs to stop cleanly). Folders created for it are removed
+again if the run cannot start.
+"""
 
 import json
+import os
 from pathlib import Path
+import shutil
+import signal
+import sys
 
 from ..core import scenario
 from ..core.errors import ConfigurationError
 from .simulate import format_summary
 
 # ends of a run that are failures of the run, not events of the physics (slack, swing)
-FAILURES = ('command_timeout', 'integration_error')
+FAILURES = ('command_timeout', 'integration_error', 'recording_failed', 'node_failed',
+            'timeout')
+MIN_FREE_BYTES = 768 * 1024 + 256 * 1024     # writer.CHUNK_SIZE + 256 KiB, as the recorder
+
+
+def check_bag_path(bag: Path) -> None:
+    """Raise ConfigurationError('--bag', ...) if a bag cannot be created at `bag`."""
+    def refuse(reason):
+        raise ConfigurationError('--bag', str(bag), reason)
+
+    path = Path(os.path.abspath(bag))
+    if path.exists() or path.is_symlink():
+        if not path.is_dir():
+            refuse('exists and is not a folder')
+        if any(path.iterdir()):
+            refuse('exists and is not empty')
+        target = path
+    else:
+        target = path.parent
+        while not target.exists() and target != target.parent:
+            target = target.parent
+        if not target.is_dir():
+            refuse(f'{target} is a file, not a folder')
+    try:
+        st = os.statvfs(target)
+    except OSError as error:
+        refuse(f'{target}: {error.strerror}')
+    if st.f_flag & os.ST_RDONLY:
+        refuse(f'{target} is on a read-only file system')
+    if not os.access(target, os.W_OK | os.X_OK):
+        refuse(f'no permission to create files in {target}')
+    free = st.f_bavail * st.f_frsize
+    if free < MIN_FREE_BYTES:
+        refuse(f'only {free // 1024} KiB free on the file system of {target} '
+               f'(a bag needs at least {MIN_FREE_BYTES // 1024} KiB)')
+
+
+def _make_bag_dir(bag: Path) -> list[Path]:
+    """Create `bag` and its missing parents; return the folders created, outermost first."""
+    missing = []
+    path = Path(os.path.abspath(bag))
+    while not path.exists():
+        missing.append(path)
+        path = path.parent
+    created = []
+    try:
+        for folder in reversed(missing):
+            folder.mkdir()
+            created.append(folder)
+    except OSError as error:
+        _remove(created)
+        raise ConfigurationError('--bag', str(bag), f'cannot be created: {error.strerror}')
+    return created
+
+
+def _remove(created) -> None:
+    for folder in reversed(created):
+        shutil.rmtree(folder, ignore_errors=True)
+
+
+def last_joint_state_s(bag) -> float | None:
+    """The header stamp (s) of the last joint state recorded in the bag, or None."""
+    from mcap.reader import make_reader
+    from rosbags.typesys import Stores, get_typestore
+    from .. import interfaces as ifc
+    for path in sorted(Path(bag).glob('*.mcap')):
+        with open(path, 'rb') as stream:
+            for _, _, message in make_reader(stream).iter_messages(
+                    topics=[ifc.JOINT_STATES], reverse=True):
+                msg = get_typestore(Stores.ROS2_JAZZY).deserialize_cdr(
+                    message.data, 'sensor_msgs/msg/JointState')
+                return msg.header.stamp.sec + msg.header.stamp.nanosec / 1e9
+    return None
+
+
+def _end_reason(run) -> str | None:
+    """The termination reason the launcher imposes, or None to keep the bag's."""
+    if run.signal is not None:
+        return 'interrupted'
+    if run.failure:
+        return run.failure.split(':')[0]
+    return 'interrupted' if run.interrupted else None
 
 
 def handle(args) -> int:
-    from ..bag_summary import bag_summary
-    from ..graph import run_graph
     overrides = dict(scenario.parse_override(item) for item in args.set)
     sc = scenario.load(args.scenario, overrides)
     bag = args.bag or Path('runs') / f'{sc.scenario}-bag'
-    if bag.exists() and any(bag.iterdir()):
-        raise ConfigurationError('--bag', str(bag), 'exists and is not empty')
-    bag.parent.mkdir(parents=True, exist_ok=True)
-    run = run_graph(sc, bag, controller=not args.no_controller, processes=args.processes,
-                    extra_subscribers=args.wait_for_subscribers)
-    summary = bag_summary(bag)
+    check_bag_path(bag)
+    from ..bag_summary import bag_summary
+    from ..graph import run_graph
+    created = _make_bag_dir(bag)
+    try:
+        run = run_graph(sc, bag, controller=not args.no_controller, processes=args.processes,
+                        extra_subscribers=args.wait_for_subscribers)
+    except BaseException:
+        if not bag.is_dir() or not any(bag.iterdir()):
+            _remove(created)
+        raise
+    reason = _end_reason(run)
+    stopped_by = signal.Signals(run.signal).name if run.signal is not None else None
+    status = 128 + run.signal if run.signal is not None else None
+    if not (bag / 'metadata.yaml').is_file():
+        hint = (f'; `phobos-elevator recover {bag}` rebuilds a bag from what was written'
+                if any(bag.glob('*.mcap')) else '')
+        print(f'phobos-elevator: error: {bag}: the bag was not closed '
+              f'({run.failure or reason or "no data"}){hint}', file=sys.stderr)
+        if not any(bag.iterdir()):
+            _remove(created)
+        return status or 1
+    try:
+        summary = bag_summary(bag)
+    except (ValueError, IndexError) as error:   # stopped before the first state
+        print(f'phobos-elevator: {reason or "run ended"} before a state was recorded ({error}); '
+              f'bag {bag}', file=sys.stderr)
+        return status or 1
     summary['solver']['wall_s'] = run.wall_s
-    if run.interrupted:
-        summary['termination']['reason'] = 'interrupted'
+    if reason is not None:
+        summary['termination']['reason'] = reason
+        t_last = last_joint_state_s(bag)
+        if t_last is not None:
+            summary['termination']['t_s'] = t_last
+    if stopped_by:
+        summary['termination']['signal'] = stopped_by
+    if run.failure:
+        summary['termination']['failure'] = run.failure
     (bag / 'summary.json').write_text(json.dumps(summary, indent=2) + '\n')
     print(format_summary(summary))
     counts = ', '.join(f'{k} {v}' for k, v in sorted(summary['messages'].items()))
     print(f'  graph wall {run.wall_s:.1f} s; bag {bag} ({counts})')
-    if run.interrupted:
-        return 130
+    if stopped_by:
+        print(f'  stopped by {stopped_by}: the bag holds what was recorded before it')
+    if run.failure:
+        print(f'phobos-elevator: error: run failed: {run.failure}', file=sys.stderr)
+    if status is not None:
+        return status
     return 1 if summary['termination']['reason'] in FAILURES else 0
 
 
@@ -39,7 +169,8 @@ def register(subparsers) -> None:
     parser = subparsers.add_parser(
         'launch', help='run a scenario through the ROS 2 graph and record it',
         description='Start the dynamics, controller, separation (with a release) and recorder '
-                    'nodes, run the scenario to its end, close the bag, print the summary.')
+                    'nodes, run the scenario to its end, close the bag, print the summary. '
+                    'SIGINT/SIGTERM stop the run cleanly (exit status 130/143).')
     parser.add_argument('scenario', metavar='SCENARIO_OR_FILE')
     parser.add_argument('--set', action='append', default=[], metavar='NAME=VALUE')
     parser.add_argument('--bag', type=Path, default=None, metavar='DIR',

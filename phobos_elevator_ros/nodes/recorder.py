@@ -11,25 +11,40 @@ with `_`, as rosbag2 by default), which includes action and service-event topics
 Every message is stamped log_time = the node's clock at reception (sim time with
 use_sim_time: 0 until the first /clock arrives) and publish_time = the middleware's source
 timestamp from the message info (the publisher's wall clock, as rosbag2's send_timestamp).
+
+The open chunk is closed and flushed to the file every FLUSH_PERIOD_S of wall time (by the
+discovery timer and by the writes themselves), so a recorder killed by SIGKILL loses at most the
+last FLUSH_PERIOD_S of messages: `phobos-elevator recover BAG` rebuilds a bag from the rest.
+If the bag's file system gets below `min_free_bytes` free (default one chunk and 256 KiB) or a
+write fails, the recorder logs an error, stops recording and closes what it has (`failure` holds
+the reason; as a process it then exits with status 1).
+
+As a process (`main`) it stops on SIGINT or SIGTERM: it takes the messages already delivered,
+closes the bag, logs it, then shuts down.
 """
 
 import functools
 import importlib
+import signal
+import sys
 import time
 
 import rclpy
+import rclpy.executors
+import rclpy.signals
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy)
 
 from phobos_elevator_ros import interfaces
-from phobos_elevator_ros.bag.writer import Rosbag2McapWriter
+from phobos_elevator_ros.bag.writer import CHUNK_SIZE, RecordingError, Rosbag2McapWriter
 
 EXCLUDED_TOPICS = frozenset({'/rosout', '/parameter_events'})
 DISCOVERY_PERIOD_S = 0.1
 FLUSH_PERIOD_S = 2.0
 DEPTH = 1000
+MIN_FREE_BYTES = CHUNK_SIZE + 256 * 1024
 
 
 def message_class(type_name: str):
@@ -73,12 +88,15 @@ class BagRecorder(Node):
     def __init__(self, topics=None, bag_path: str = '', **node_kwargs):
         super().__init__('recorder', **node_kwargs)
         path = self.declare_parameter('bag_path', bag_path).value
+        min_free = self.declare_parameter('min_free_bytes', MIN_FREE_BYTES).value
         if not path:
             path = time.strftime('rosbag2_%Y_%m_%d-%H_%M_%S')
-        self.bag = Rosbag2McapWriter(path)
+        self.bag = Rosbag2McapWriter(path, flush_period_s=FLUSH_PERIOD_S,
+                                     min_free_bytes=min_free)
         self._subscriptions_by_topic = {}   # topic -> (subscription, type name, qos, n_pubs)
         self._failed = set()
         self._stopped = False
+        self.failure = None                 # why recording stopped early, or None
         self._ticks = 0
         for topic, spec in (topics or {}).items():
             msg_type, qos = spec if isinstance(spec, tuple) else (spec, None)
@@ -111,18 +129,35 @@ class BagRecorder(Node):
     def _on_message(self, topic, type_name, raw, info):
         if self._stopped:
             return
-        self._ensure_channel(topic, type_name)
         log_time = self.get_clock().now().nanoseconds
         publish_time = info.get('source_timestamp', log_time) if isinstance(info, dict) \
             else log_time
-        self.bag.write(topic, raw, log_time, publish_time)
+        try:
+            self._ensure_channel(topic, type_name)
+            self.bag.write(topic, raw, log_time, publish_time)
+        except (RecordingError, OSError) as error:
+            self._fail(error)
+
+    def _fail(self, error):
+        """Stop recording after a write failed or the disk is nearly full; keep what is in."""
+        self.failure = f'{type(error).__name__}: {error}'
+        self.get_logger().error(f'recording stopped: {self.failure}')
+        try:
+            self.stop()
+        except (RecordingError, OSError) as close_error:
+            self.get_logger().error(f'bag {self.bag.path} could not be closed: {close_error}; '
+                                    f'run `phobos-elevator recover {self.bag.path}`')
 
     def _discover(self):
         if self._stopped:
             return
         self._ticks += 1
         if self._ticks % round(FLUSH_PERIOD_S / DISCOVERY_PERIOD_S) == 0:
-            self.bag.flush()
+            try:
+                self.bag.flush()
+            except (RecordingError, OSError) as error:
+                self._fail(error)
+                return
         for topic, types in self.get_topic_names_and_types():
             if topic in EXCLUDED_TOPICS or _hidden(topic) or topic in self._failed:
                 continue
@@ -170,9 +205,16 @@ class BagRecorder(Node):
         """Stop recording and close the bag (idempotent)."""
         if not self._stopped:
             self._stopped = True
+            broken = self.bag.broken
             self.bag.close()
-            self.get_logger().info(
-                f'bag closed: {self.bag.path} ({self.bag.message_count()} messages)')
+            text = (f'bag closed: {self.bag.path} ({self.bag.message_count()} messages)'
+                    if broken is None else
+                    f'bag {self.bag.path} cut back to its last whole chunk after: {broken}; '
+                    f'run `phobos-elevator recover {self.bag.path}`')
+            if self.context.ok():
+                self.get_logger().info(text)
+            else:                 # rosout is gone with the context
+                print(f'[recorder] {text}', file=sys.stderr)
 
     def destroy_node(self):
         self.stop()
@@ -180,21 +222,51 @@ class BagRecorder(Node):
 
 
 def main(args=None, topics=None):
-    """Entry point: record until SIGINT/SIGTERM, then close the bag. /clock is known at start."""
+    """Entry point: record until SIGINT/SIGTERM, then close the bag. /clock is known at start.
+
+    rclpy's own signal handlers are not installed (they would shut the context down under a
+    running callback); the first SIGINT/SIGTERM ends the spin loop, the messages already
+    delivered are taken, the bag closed and logged, then rclpy shut down. Exit status 0, or 1 if
+    recording failed."""
     from rosgraph_msgs.msg import Clock as ClockMsg
-    rclpy.init(args=args)
+    stop = []
+    previous = {sig: signal.signal(sig, lambda signum, frame: stop.append(signum))
+                for sig in (signal.SIGINT, signal.SIGTERM)}
+    rclpy.init(args=args, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     node = None
+    executor = rclpy.executors.SingleThreadedExecutor()
     try:
         node = BagRecorder({interfaces.CLOCK: ClockMsg} if topics is None else topics)
-        rclpy.spin(node)
+        executor.add_node(node)
+        while not stop and node.failure is None and rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
+        _drain(executor, node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
         if node is not None:
+            node.stop()
+            executor.remove_node(node)
             node.destroy_node()
+        executor.shutdown()
         if rclpy.ok():
             rclpy.shutdown()
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+    return 1 if node is not None and node.failure else 0
+
+
+def _drain(executor, node, quiet_s=0.2, max_s=2.0):
+    """Take the messages already delivered: spin until nothing came for quiet_s."""
+    now = time.monotonic()
+    end, last_change, last = now + max_s, now, node.bag.message_count()
+    while (node.failure is None and not node._stopped and now < end and
+           now - last_change < quiet_s):
+        executor.spin_once(timeout_sec=0.02)
+        now = time.monotonic()
+        if node.bag.message_count() != last:
+            last, last_change = node.bag.message_count(), now
 
 
 if __name__ == '__main__':
-    main()
+    sys.exit(main())

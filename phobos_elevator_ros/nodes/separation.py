@@ -36,10 +36,20 @@ class Separation(Node):
         self.attached = True
         self.requested = False
         self.probe = None
+        self.probe_process = None
         self.status_pub = self.create_publisher(Header, ifc.SEPARATION_STATUS, ifc.RELIABLE)
         self.create_subscription(JointState, ifc.JOINT_STATES, self.state_callback,
                                  ifc.RELIABLE)
         self.create_service(Trigger, ifc.RELEASE_SERVICE, self.release_callback)
+
+    def destroy_node(self):
+        if self.probe_process is not None and self.probe_process.poll() is None:
+            self.probe_process.terminate()
+            try:
+                self.probe_process.wait(5.0)
+            except subprocess.TimeoutExpired:
+                self.probe_process.kill()
+        super().destroy_node()
 
     def release_callback(self, request, response):
         if not self.attached:
@@ -70,6 +80,7 @@ class Separation(Node):
             self.probe = subprocess.Popen(
                 [sys.executable, '-m', 'phobos_elevator_ros.nodes.probe_propagator',
                  '--ros-args', '--params-file', params, '-p', 'use_sim_time:=true'])
+            self.probe_process = self.probe
         else:
             self.probe = ProbePropagator(parameter_overrides=[
                 rclpy.parameter.Parameter(name, value=value) for name, value in

@@ -1,0 +1,82 @@
+"""`phobos-elevator sweep`: the core run over a grid of parameter values, in parallel.
+
+`--vary name=start:stop:count` (repeatable) gives `count` values from start to stop inclusive;
+every combination of them (the cartesian product) is one run of `simulation.run`, validated as
+`--set` is. DIR receives sweep.csv (one row per combination, in their order) and sweep.png.
+A combination that is refused or whose run fails is a row with its message in `error`; the
+command still exits 0. Unknown or malformed `--vary` / `--set` specs exit 2. The logic lives in
+`phobos_elevator_ros.sweep`.
+"""
+
+from pathlib import Path
+import sys
+
+from tqdm import tqdm
+
+from .. import sweep
+from ..core import scenario
+from ..core.errors import ConfigurationError
+from .simulate import prepare_output
+
+
+def _workers(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = None
+    if value is None or value < 1:
+        raise ConfigurationError('--workers', text, 'must be a whole number >= 1')
+    return value
+
+
+def handle(args) -> int:
+    varied = [sweep.parse_vary(item) for item in args.vary]
+    if not varied:
+        raise ConfigurationError('--vary', None, 'give at least one name=start:stop:count')
+    fixed = dict(scenario.parse_override(item) for item in args.set)
+    workers = None if args.workers is None else _workers(args.workers)
+    parameters = sweep.scenario_parameters(args.scenario)
+    sweep.check_fixed(fixed, varied)
+    name = sweep.scenario_name(parameters, fixed, Path(args.scenario).stem)
+    out = prepare_output(args.out, f'sweep-{name}', args.force)
+    total = 1
+    for v in varied:
+        total *= len(v.values)
+    with tqdm(total=total, file=sys.stderr, disable=None, unit='run', desc='sweep') as bar:
+        def progress(done, total, row):
+            bar.update(done - bar.n)
+            if row['error']:
+                bar.set_postfix_str('failures in sweep.csv', refresh=False)
+        result = sweep.run_sweep(args.scenario, fixed, varied, workers=workers,
+                                 scheduler=args.scheduler, progress=progress)
+    sweep.write_outputs(result, out)
+    print(sweep.format_table(result))
+    print(f'outputs in {out}')
+    return 0
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser(
+        'sweep', help='run a scenario over a grid of parameter values, in parallel',
+        description='Run the core for every combination of the --vary values (local processes '
+                    'or a Dask cluster) and write sweep.csv and sweep.png to --out. A refused '
+                    'or failed combination is a row with its error; the exit status is still 0.')
+    parser.add_argument('scenario', metavar='SCENARIO_OR_FILE',
+                        help='a built-in scenario name (see `phobos-elevator scenarios`) or a '
+                             'ROS 2 parameters YAML file')
+    parser.add_argument('--vary', action='append', default=[], metavar='NAME=START:STOP:COUNT',
+                        help='vary a numeric parameter over COUNT values from START to STOP '
+                             'inclusive (repeatable: all combinations are run)')
+    parser.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
+                        help='override a scenario parameter for every run (repeatable)')
+    parser.add_argument('--out', type=Path, default=None, metavar='DIR',
+                        help='output folder (default runs/sweep-<scenario>-<UTC time>)')
+    parser.add_argument('--force', action='store_true',
+                        help='replace the files of an existing, non-empty --out')
+    parser.add_argument('--workers', default=None, metavar='N',
+                        help='local worker processes (default: the number of CPUs); '
+                             'ignored with --scheduler')
+    parser.add_argument('--scheduler', default=None, metavar='ADDRESS',
+                        help='run on an existing Dask distributed cluster, e.g. '
+                             'tcp://127.0.0.1:8786, instead of local processes')
+    parser.set_defaults(func=handle)

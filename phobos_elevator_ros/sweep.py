@@ -1,0 +1,419 @@
+"""Parameter sweeps: the core run for every combination of some varied parameters, in parallel.
+
+Usable without the CLI::
+
+    from phobos_elevator_ros import sweep
+    varied = [sweep.parse_vary('release_length_m=1.3e6:1.5e6:3')]
+    result = sweep.run_sweep('probe-release', {'reel_target_m': 1.5e6}, varied, workers=2)
+    sweep.write_outputs(result, Path('out'))      # sweep.csv and sweep.png
+
+Each combination (the cartesian product of the varied values, in the order of `itertools.product`,
+the last parameter varying fastest) becomes one task for `run_case`, a module-level function so
+that local worker processes and Dask workers can import it. A task validates its parameters as
+`scenario.load(name, overrides)` does (the scenario file is read once, here, and its parameters
+travel with the task, so remote workers need the package but not the file) and runs
+`simulation.run`. A combination that is refused or whose run raises is a row with its message in
+`error`, not a failed sweep. Rows come back in the order of the combinations.
+
+Execution: local processes (`concurrent.futures.ProcessPoolExecutor`, one task per combination,
+collected with `as_completed`), or an existing Dask distributed cluster (`distributed.Client`,
+`client.map` + `distributed.as_completed`) when `scheduler` is given.
+"""
+
+from concurrent.futures import ProcessPoolExecutor, as_completed
+import csv
+from dataclasses import dataclass, field
+import itertools
+import math
+import os
+from pathlib import Path
+import shutil
+import time
+
+import numpy as np
+
+from .core import scenario as scenario_mod
+from .core.errors import ConfigurationError, ElevatorError
+from .core.simulation import run
+
+# The summary's key figures, after the varied parameters, in this order.
+SUMMARY_COLUMNS = ('termination_reason', 't_end_s', 'tension1_N_max', 'tension2_N_max',
+                   'theta1_rad_min', 'theta1_rad_max', 'theta2_rad_min', 'theta2_rad_max',
+                   'slack_events', 'probe_outcome', 'periapsis_altitude_km', 'time_of_flight_s')
+TAIL_COLUMNS = ('wall_s', 'error')
+PROBE_OUTCOMES = ('orbit', 'entry_interface', 'mars_impact', 'phobos_impact')
+_OUTCOME_STYLE = {'orbit': ('tab:blue', 'o'), 'entry_interface': ('tab:orange', 's'),
+                  'mars_impact': ('tab:red', 'v'), 'phobos_impact': ('tab:gray', 'x')}
+
+
+@dataclass(frozen=True)
+class Vary:
+    """One varied parameter: its name and its values (linspace, both ends included)."""
+
+    name: str
+    values: tuple
+
+
+@dataclass
+class SweepResult:
+    scenario: str                 # the scenario's name (its `scenario` parameter)
+    varied: list                  # [Vary]
+    rows: list                    # one dict per combination, keys = columns(varied)
+    wall_s: float                 # wall time of the whole sweep
+    workers: str                  # 'N local processes' or the scheduler address
+    parameters: dict = field(default_factory=dict)   # file parameters + fixed overrides
+
+    @property
+    def failed(self) -> list:
+        return [row for row in self.rows if row['error']]
+
+
+def columns(varied) -> list[str]:
+    return [v.name for v in varied] + list(SUMMARY_COLUMNS) + list(TAIL_COLUMNS)
+
+
+def numeric_parameters() -> list[str]:
+    return [spec.name for spec in scenario_mod.PARAMETERS if spec.kind is float]
+
+
+def parse_vary(text: str) -> Vary:
+    """`name=start:stop:count` -> Vary; `count` values from start to stop inclusive.
+
+    Raises ConfigurationError('--vary', text, ...) for an unknown or non-numeric parameter, a
+    spec that is not three numbers, a count below 1, or a count of 1 with start != stop.
+    Whether a value is in range is checked per combination, like `--set`.
+    """
+    name, sep, spec = text.partition('=')
+    name = name.strip()
+    if not sep or not name:
+        raise ConfigurationError('--vary', text, 'must look like name=start:stop:count')
+    if name not in scenario_mod.SPECS:
+        raise ConfigurationError('--vary', text, f'unknown parameter {name}; numeric '
+                                 'parameters: ' + ', '.join(numeric_parameters()))
+    if scenario_mod.SPECS[name].kind is not float:
+        raise ConfigurationError('--vary', text, f'{name} is not numeric; numeric parameters: '
+                                 + ', '.join(numeric_parameters()))
+    parts = spec.split(':')
+    if len(parts) != 3:
+        raise ConfigurationError('--vary', text, 'must look like name=start:stop:count')
+    try:
+        start, stop = float(parts[0]), float(parts[1])
+    except ValueError:
+        raise ConfigurationError('--vary', text, 'start and stop must be numbers') from None
+    if not (math.isfinite(start) and math.isfinite(stop)):
+        raise ConfigurationError('--vary', text, 'start and stop must be finite')
+    try:
+        count = int(parts[2])
+    except ValueError:
+        raise ConfigurationError('--vary', text, 'count must be a whole number >= 1') from None
+    if count < 1:
+        raise ConfigurationError('--vary', text, 'count must be a whole number >= 1')
+    if count == 1 and start != stop:
+        raise ConfigurationError('--vary', text, 'count 1 needs start == stop')
+    return Vary(name, tuple(float(v) for v in np.linspace(start, stop, count)))
+
+
+def combinations(varied) -> list[dict]:
+    """The cartesian product of the varied values, as override mappings."""
+    names = [v.name for v in varied]
+    return [dict(zip(names, values)) for values in itertools.product(*(v.values for v in varied))]
+
+
+def summary_row(summary: dict) -> dict:
+    """The key figures of a run's summary, as SUMMARY_COLUMNS (probe ones None without probe)."""
+    probe = summary.get('probe') or {}
+    return {
+        'termination_reason': summary['termination']['reason'],
+        't_end_s': summary['t_end_s'],
+        'tension1_N_max': summary['tension1_N']['max'],
+        'tension2_N_max': summary['tension2_N']['max'],
+        'theta1_rad_min': summary['theta1_rad']['min'],
+        'theta1_rad_max': summary['theta1_rad']['max'],
+        'theta2_rad_min': summary['theta2_rad']['min'],
+        'theta2_rad_max': summary['theta2_rad']['max'],
+        'slack_events': summary['slack_events'],
+        'probe_outcome': probe.get('outcome'),
+        'periapsis_altitude_km': probe.get('periapsis_altitude_km'),
+        'time_of_flight_s': probe.get('time_of_flight_s'),
+    }
+
+
+def run_case(task) -> dict:
+    """One combination: task = (index, parameters, overrides) -> {'index', 'row'}.
+
+    `parameters` are the scenario file's, `overrides` the fixed --set values and this
+    combination's; validated together as `scenario.load` does. Never raises: a refusal or a
+    failed run gives a row with `error` set.
+    """
+    index, parameters, overrides = task
+    wall0 = time.perf_counter()
+    row = dict.fromkeys(SUMMARY_COLUMNS)
+    error = ''
+    try:
+        sc = scenario_mod.from_parameters({**parameters, **overrides})
+        row.update(summary_row(run(sc).summary))
+    except ElevatorError as exc:
+        error = str(exc)
+    except Exception as exc:        # noqa: BLE001 - any failure of one run is that row's
+        error = f'{type(exc).__name__}: {exc}'
+    row['wall_s'] = time.perf_counter() - wall0
+    row['error'] = error
+    return {'index': index, 'row': row}
+
+
+def scenario_parameters(name_or_path: str) -> dict:
+    """The parameters of a built-in scenario or a scenario file (ConfigurationError if none)."""
+    path = scenario_mod.resolve(name_or_path)
+    return scenario_mod._parse_yaml(path.read_text(), str(path))
+
+
+def check_fixed(fixed: dict, varied) -> dict:
+    """Each --set value checked on its own (names, types, ranges); a parameter cannot be both
+    set and varied, nor varied twice."""
+    names = [v.name for v in varied]
+    for name in names:
+        if names.count(name) > 1:
+            raise ConfigurationError('--vary', name, 'is varied more than once')
+        if name in fixed:
+            raise ConfigurationError('--set', f'{name}={fixed[name]}', 'is also varied')
+    return {name: scenario_mod.validate_value(name, value) for name, value in fixed.items()}
+
+
+def scenario_name(parameters: dict, fixed: dict, default: str) -> str:
+    name = {**parameters, **fixed}.get('scenario', default)
+    return name if isinstance(name, str) and name else default
+
+
+def _merge_row(combo: dict, row: dict) -> dict:
+    return {**combo, **row}
+
+
+def _error_row(message: str) -> dict:
+    row = dict.fromkeys(SUMMARY_COLUMNS)
+    row.update(wall_s=None, error=message)
+    return row
+
+
+def run_sweep(name_or_path: str, fixed: dict, varied, workers: int | None = None,
+              scheduler: str | None = None, progress=None) -> SweepResult:
+    """Run every combination; `progress(done, total, row)` after each finished run.
+
+    `workers`: local processes (default os.cpu_count()); `scheduler`: the address of an
+    existing Dask distributed scheduler instead (e.g. tcp://127.0.0.1:8786).
+    """
+    if not varied:
+        raise ConfigurationError('--vary', None, 'at least one parameter must be varied')
+    parameters = scenario_parameters(name_or_path)
+    fixed = check_fixed(dict(fixed), varied)
+    combos = combinations(varied)
+    base = {**parameters, **fixed}
+    tasks = [(i, base, combo) for i, combo in enumerate(combos)]
+    rows = [None] * len(tasks)
+    wall0 = time.perf_counter()
+
+    def collect(index, row):
+        rows[index] = _merge_row(combos[index], row)
+        if progress is not None:
+            progress(sum(r is not None for r in rows), len(rows), rows[index])
+
+    if scheduler:
+        where = _run_dask(scheduler, tasks, collect)
+    else:
+        if workers is None:
+            workers = os.cpu_count() or 1
+        if workers < 1:
+            raise ConfigurationError('--workers', workers, 'must be >= 1')
+        workers = min(workers, len(tasks))
+        where = f'{workers} local process{"es" if workers > 1 else ""}'
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            futures = {pool.submit(run_case, task): task[0] for task in tasks}
+            for future in as_completed(futures):
+                try:
+                    done = future.result()
+                    collect(done['index'], done['row'])
+                except Exception as exc:   # noqa: BLE001 - e.g. a worker process killed
+                    collect(futures[future], _error_row(f'{type(exc).__name__}: {exc}'))
+    return SweepResult(scenario_name(parameters, fixed, Path(name_or_path).stem), list(varied),
+                       rows, time.perf_counter() - wall0, where, base)
+
+
+def _run_dask(address: str, tasks, collect) -> str:
+    try:
+        from distributed import Client, as_completed as dask_completed
+    except ImportError:
+        raise ConfigurationError('--scheduler', address, 'needs the `distributed` package '
+                                 '(pip install distributed)') from None
+    try:
+        client = Client(address, timeout=20)
+    except Exception as exc:   # noqa: BLE001 - OSError, TimeoutError, bad address ...
+        raise ConfigurationError('--scheduler', address,
+                                 'cannot connect to a Dask scheduler: '
+                                 + ' '.join(str(exc).split())) from None
+    with client:
+        futures = client.map(run_case, tasks, pure=False)
+        index_of = {future.key: task[0] for future, task in zip(futures, tasks)}
+        for future in dask_completed(futures):
+            try:
+                done = future.result()
+                collect(done['index'], done['row'])
+            except Exception as exc:   # noqa: BLE001 - e.g. a worker lost
+                collect(index_of[future.key], _error_row(f'{type(exc).__name__}: {exc}'))
+            future.release()
+    return address
+
+
+# --- outputs -------------------------------------------------------------------------------
+
+def _csv_value(value):
+    if value is None:
+        return ''
+    if isinstance(value, float):
+        return repr(value)          # shortest round-trip text: read back exactly
+    return value
+
+
+def write_csv(result: SweepResult, path) -> Path:
+    """sweep.csv: a header line, then one row per combination (empty cells for None)."""
+    path = Path(path)
+    names = columns(result.varied)
+    with path.open('w', newline='') as handle:
+        writer = csv.writer(handle)
+        writer.writerow(names)
+        for row in result.rows:
+            writer.writerow([_csv_value(row[name]) for name in names])
+    return path
+
+
+def read_csv(path) -> list[dict]:
+    """sweep.csv back as dicts of text (csv.DictReader)."""
+    with Path(path).open(newline='') as handle:
+        return list(csv.DictReader(handle))
+
+
+def _axis(name: str) -> tuple[str, float]:
+    """Label and scale of a varied parameter on the x axis: lengths in km."""
+    if name.endswith('_m'):
+        return f'{name[:-2]} (km)', 1e3
+    return name, 1.0
+
+
+def _groups(result: SweepResult) -> list[tuple[str, list]]:
+    """The rows grouped by the values of the varied parameters other than the first."""
+    others = [v.name for v in result.varied[1:]]
+    groups = {}
+    for row in result.rows:
+        key = tuple(row[name] for name in others)
+        groups.setdefault(key, []).append(row)
+    return [(', '.join(f'{n} = {v:g}' for n, v in zip(others, key)), rows)
+            for key, rows in groups.items()]
+
+
+def is_probe_sweep(result: SweepResult) -> bool:
+    return any(row['probe_outcome'] for row in result.rows if not row['error'])
+
+
+def figure_sweep(result: SweepResult):
+    """The sweep's figure against the first varied parameter (a matplotlib Figure, Agg).
+
+    Probe runs: the periapsis altitude against the varied value, points by outcome, with the
+    surface (0 km) and the entry interface (the picture behind the paper's Fig. 7). Otherwise
+    the largest tensions T1 and T2. Failed runs are left out (counted in the title).
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    from .plotting import SERIES_SIZE
+    first = result.varied[0].name
+    label, scale = _axis(first)
+    fig = Figure(figsize=SERIES_SIZE, layout='constrained')
+    FigureCanvasAgg(fig)
+    ax = fig.subplots()
+    ax.grid(True, alpha=0.3)
+    failed = len(result.failed)
+    note = f' ({failed} of {len(result.rows)} runs failed)' if failed else ''
+    groups = _groups(result)
+    if is_probe_sweep(result):
+        fig.suptitle(f'{result.scenario}: probe periapsis altitude vs {first}{note}')
+        seen = set()
+        for group_label, rows in groups:
+            ok = [r for r in rows if not r['error'] and r['probe_outcome']]
+            if len(ok) > 1:
+                ax.plot([r[first] / scale for r in ok],
+                        [r['periapsis_altitude_km'] for r in ok], color='0.7', lw=0.8,
+                        zorder=1)
+            for r in ok:
+                outcome = r['probe_outcome']
+                colour, marker = _OUTCOME_STYLE.get(outcome, ('black', '*'))
+                ax.scatter(r[first] / scale, r['periapsis_altitude_km'], color=colour,
+                           marker=marker, s=40, zorder=3,
+                           label=outcome.replace('_', ' ') if outcome not in seen else None)
+                seen.add(outcome)
+        entry_km = float(result.parameters.get(
+            'entry_interface_altitude_m',
+            scenario_mod.SPECS['entry_interface_altitude_m'].default)) / 1e3
+        ax.axhline(0.0, color='tab:brown', lw=1.2, label='Mars surface (0 km)')
+        ax.axhline(entry_km, color='tab:orange', ls='--', lw=1.0,
+                   label=f'entry interface ({entry_km:g} km)')
+        ax.set_ylabel('periapsis altitude (km)')
+    else:
+        fig.suptitle(f'{result.scenario}: largest tensions vs {first}{note}')
+        for i, (group_label, rows) in enumerate(groups[:10]):
+            ok = [r for r in rows if not r['error']]
+            x = [r[first] / scale for r in ok]
+            suffix = f' ({group_label})' if group_label else ''
+            colour = f'C{i}'
+            ax.plot(x, [r['tension1_N_max'] for r in ok], 'o-', color=colour,
+                    label=f'T1 max{suffix}')
+            ax.plot(x, [r['tension2_N_max'] for r in ok], 's--', color=colour,
+                    label=f'T2 max{suffix}')
+        ax.set_ylabel('largest tension (N)')
+    ax.set_xlabel(label)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize='small')
+    return fig
+
+
+def plot_sweep(result: SweepResult, path) -> Path:
+    from .plotting import DPI
+    path = Path(path)
+    figure_sweep(result).savefig(path, dpi=DPI, format='png')
+    return path
+
+
+def write_outputs(result: SweepResult, out: Path) -> Path:
+    """sweep.csv and sweep.png into `out`, written in out.partial and moved when complete."""
+    out = Path(out)
+    partial = out.with_name(out.name + '.partial')
+    shutil.rmtree(partial, ignore_errors=True)
+    partial.mkdir(parents=True)
+    write_csv(result, partial / 'sweep.csv')
+    plot_sweep(result, partial / 'sweep.png')
+    if out.exists():
+        shutil.rmtree(out)
+    partial.rename(out)
+    return out
+
+
+def format_table(result: SweepResult, limit: int = 30) -> str:
+    """A short table of the runs (the first `limit`) and a line of totals."""
+    names = [v.name for v in result.varied]
+    probe = is_probe_sweep(result)
+    head = names + ['result', 'periapsis_km' if probe else 'T2_max_N', 'wall_s', 'error']
+    lines = []
+    for row in result.rows[:limit]:
+        if row['error']:
+            outcome, figure = 'error', ''
+        else:
+            outcome = row['probe_outcome'] or row['termination_reason']
+            value = row['periapsis_altitude_km'] if probe else row['tension2_N_max']
+            figure = '' if value is None else f'{value:.4g}'
+        wall = '' if row['wall_s'] is None else f'{row["wall_s"]:.2f}'
+        lines.append([f'{row[n]:g}' for n in names] + [outcome, figure, wall, row['error']])
+    widths = [max(len(h), *(len(line[i]) for line in lines)) for i, h in enumerate(head)]
+    text = ['  '.join(h.ljust(w) for h, w in zip(head, widths)).rstrip()]
+    text += ['  '.join(c.ljust(w) for c, w in zip(line, widths)).rstrip() for line in lines]
+    if len(result.rows) > limit:
+        text.append(f'... {len(result.rows) - limit} more rows in sweep.csv')
+    busy = sum(r['wall_s'] or 0.0 for r in result.rows)
+    text.append(f'{len(result.rows)} runs, {len(result.failed)} failed, wall {result.wall_s:.1f} s '
+                f'({busy:.1f} s of runs on {result.workers})')
+    return '\n'.join(text)
