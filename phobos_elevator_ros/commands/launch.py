@@ -152,7 +152,7 @@ def handle(args) -> int:
         summary['termination']['signal'] = stopped_by
     if run.failure:
         summary['termination']['failure'] = run.failure
-    (bag / 'summary.json').write_text(json.dumps(summary, indent=2) + '\n')
+    (bag / 'summary.json').write_text(json.dumps(summary, indent=2, allow_nan=False) + '\n')
     print(format_summary(summary))
     counts = ', '.join(f'{k} {v}' for k, v in sorted(summary['messages'].items()))
     print(f'  graph wall {run.wall_s:.1f} s; bag {bag} ({counts})')

@@ -46,7 +46,8 @@ def write_outputs(result: SimulationResult, out: Path) -> Path:
     partial = out.with_name(out.name + '.partial')
     shutil.rmtree(partial, ignore_errors=True)
     partial.mkdir(parents=True)
-    (partial / 'summary.json').write_text(json.dumps(result.summary, indent=2) + '\n')
+    text = json.dumps(result.summary, indent=2, allow_nan=False)
+    (partial / 'summary.json').write_text(text + '\n')
     table = np.column_stack([result.series[c] for c in COLUMNS])
     np.savetxt(partial / 'timeseries.csv', table, delimiter=',', header=','.join(COLUMNS),
                comments='', fmt='%.12g')

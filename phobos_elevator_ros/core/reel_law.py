@@ -52,6 +52,12 @@ class ComplementLength:
         return self.total - length, -rate, -accel
 
 
+def ramps_fit(travel: float, speed: float, ramp_time: float) -> bool:
+    """Whether a travel leaves room for both ramps, |l_e - l_s| >= 4 V t_v / pi (to 1e-12,
+    so that t_v = pi |l_e - l_s| / (4 V) itself fits whatever the rounding)."""
+    return travel >= 4.0 * speed * ramp_time / math.pi * (1.0 - 1e-12)
+
+
 def _check_positive(name: str, value: float) -> float:
     if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0.0):
         raise ConfigurationError(name, value, 'must be a finite number > 0')
@@ -81,7 +87,7 @@ class ThreePhaseReel:
             raise ConfigurationError('start_time_s', self.t0, 'must be finite')
         travel = abs(target - start)
         shortest = 4.0 * speed * ramp / math.pi
-        if travel < shortest:
+        if not ramps_fit(travel, speed, ramp):
             raise ConfigurationError(
                 self.names[3], self.ramp_time,
                 f'the travel |{self.names[1]} - {self.names[0]}| = {travel:g} m is shorter than '

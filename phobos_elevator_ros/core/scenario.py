@@ -17,8 +17,10 @@ from . import constants
 from .errors import ConfigurationError
 from .libration import l1_height_above_anchor
 from .orbit import MarsPhobosOrbit
+from .reel_law import ramps_fit
 
 INF = math.inf
+MAX_SAMPLES = 1e7     # telemetry samples of one run: beyond, memory and time run out
 
 
 @dataclass(frozen=True)
@@ -194,7 +196,10 @@ def validate_value(name: str, value):
     if spec.kind is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ConfigurationError(name, value, 'must be a number')
-        value = float(value)
+        try:
+            value = float(value)
+        except OverflowError:
+            raise ConfigurationError(name, f'{str(value)[:12]}...', 'must be finite') from None
         if not math.isfinite(value):
             raise ConfigurationError(name, value, 'must be finite')
         low_ok = value > spec.low if spec.open_low else value >= spec.low
@@ -223,6 +228,15 @@ def from_parameters(values: dict) -> Scenario:
 def _check_geometry(s: Scenario) -> None:
     """Rules spanning several parameters: the tether stays between Phobos and Mars, the
     station lies beyond L1, the probe is released inside the reel travel."""
+    ratio = s.gm_phobos_m3ps2 / s.gm_mars_m3ps2
+    if not 1e-15 <= ratio <= 0.1:
+        raise ConfigurationError('gm_phobos_m3ps2', s.gm_phobos_m3ps2,
+                                 f'gm_phobos / gm_mars = {ratio:.3g} must lie in [1e-15, 0.1] '
+                                 '(a moon much lighter than its planet)')
+    for name in ('theta1_rad', 'theta2_rad'):
+        if abs(getattr(s, name)) >= s.max_swing_rad:
+            raise ConfigurationError(name, getattr(s, name),
+                                     f'|angle| must be below max_swing_rad = {s.max_swing_rad:g}')
     orbit = s.orbit
     l1_height = l1_height_above_anchor(orbit, s.anchor_radius_m)
     periapsis = orbit.semi_major_axis * (1.0 - orbit.eccentricity)
@@ -252,10 +266,13 @@ def _check_geometry(s: Scenario) -> None:
                 raise ConfigurationError('release_length_m', s.release_length_m,
                                          f'must lie in ({low:g}, {high:g}] m, the reel travel')
     if total >= reach:
-        raise ConfigurationError('reel_target_m' if s.configuration == 'hovering'
-                                 else 'total_length_m', total,
-                                 f'the tether would reach past Mars\'s surface: l1 + l2 must '
-                                 f'stay below {reach:.0f} m at periapsis')
+        if s.configuration == 'classical':
+            name = 'total_length_m'
+        else:
+            name = 'reel_start_m' if s.reel_start_m > s.reel_target_m else 'reel_target_m'
+        raise ConfigurationError(name, getattr(s, name),
+                                 f'the tether would reach past Mars\'s surface: l1 + l2 = '
+                                 f'{total:.0f} m must stay below {reach:.0f} m at periapsis')
     if s.reel_start_m == s.reel_target_m:
         raise ConfigurationError('reel_target_m', s.reel_target_m, 'must differ from '
                                  'reel_start_m')
@@ -273,11 +290,19 @@ def _check_geometry(s: Scenario) -> None:
                                  f'telemetry_rate_hz = {s.telemetry_rate_hz:g} must be a whole '
                                  'multiple of it')
     travel = abs(s.reel_target_m - s.reel_start_m)
-    longest_ramp = math.pi * travel / (4.0 * s.reel_speed_mps)
-    if s.ramp_time_s > longest_ramp:
+    if not ramps_fit(travel, s.reel_speed_mps, s.ramp_time_s):
+        longest_ramp = math.pi * travel / (4.0 * s.reel_speed_mps)
         raise ConfigurationError('ramp_time_s', s.ramp_time_s,
                                  f'the two ramps do not fit the travel of {travel:g} m at '
                                  f'{s.reel_speed_mps:g} m/s: allowed (0, {longest_ramp:g}] s')
+    t_end = (s.start_time_s + travel / s.reel_speed_mps
+             + 2.0 * s.ramp_time_s * (1.0 - 2.0 / math.pi) + s.hold_time_s)
+    samples = t_end * s.telemetry_rate_hz
+    if not samples <= MAX_SAMPLES:
+        raise ConfigurationError('telemetry_rate_hz', s.telemetry_rate_hz,
+                                 f'the run lasts {t_end:.3g} s of sim time: at this rate that is '
+                                 f'{samples:.3g} samples, more than {MAX_SAMPLES:.0e}; lower the '
+                                 'rate or shorten the run (reel_speed_mps, hold_time_s)')
 
 
 class _Loader(yaml.SafeLoader):
@@ -353,7 +378,13 @@ def parse_override(text: str) -> tuple[str, object]:
 def load(name_or_path: str, overrides: dict | None = None) -> Scenario:
     """Read a scenario file (or built-in name), apply overrides, validate everything."""
     path = resolve(name_or_path)
-    params = _parse_yaml(path.read_text(), str(path))
+    try:
+        text = path.read_text(encoding='utf-8')
+    except UnicodeDecodeError:
+        raise ConfigurationError('scenario file', str(path), 'is not UTF-8 text') from None
+    except OSError as exc:
+        raise ConfigurationError('scenario file', str(path), exc.strerror) from None
+    params = _parse_yaml(text, str(path))
     params.update(overrides or {})
     return from_parameters(params)
 

@@ -33,8 +33,9 @@ def summarize(s, series: dict, log, reason: str, l1_height: float, probe: dict |
         slack, nfev = log.slack_events, log.nfev
     t = series['t_s']
     adiabatic = None
-    if envelope and len(envelope['numeric_rad']):
-        rel = np.abs(envelope['numeric_rad'] - envelope['adiabatic_rad']) / envelope['adiabatic_rad']
+    model = envelope.get('adiabatic_rad', np.empty(0))
+    if len(model) and np.all(model > 0.0):      # A(l) = 0 without an initial swing: no ratio
+        rel = np.abs(envelope['numeric_rad'] - model) / model
         adiabatic = {'max_relative_difference': float(rel.max()),
                      'median_relative_difference': float(np.median(rel)),
                      'final_numeric_amplitude_rad': float(envelope['numeric_rad'][-1]),
