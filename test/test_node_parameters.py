@@ -25,3 +25,44 @@ def test_live_parameter_sets_are_validated_like_the_file():
         node.destroy_node()
     finally:
         rclpy.shutdown(context=context)
+
+
+def test_parameter_service_of_a_running_node_refuses_bad_values(tmp_path):
+    """As `ros2 param set` does: the parameter service of a node in another process."""
+    import os
+    import subprocess
+    import sys
+    import time
+    import rclpy.executors
+    from rclpy.parameter_client import AsyncParameterClient
+    proc = subprocess.Popen([sys.executable, '-m', 'phobos_elevator_ros.nodes.climber_controller',
+                             '--ros-args', '-p', 'use_sim_time:=true'], env=os.environ.copy(),
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    context = rclpy.context.Context()
+    rclpy.init(context=context)
+    try:
+        node = rclpy.create_node('param_tool', context=context)
+        executor = rclpy.executors.SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        client = AsyncParameterClient(node, 'climber_controller')
+        assert client.wait_for_services(timeout_sec=20.0)
+
+        def call(future):
+            deadline = time.monotonic() + 10.0
+            while not future.done() and time.monotonic() < deadline:
+                executor.spin_once(timeout_sec=0.05)
+            return future.result()
+
+        refused = call(client.set_parameters([Parameter('ramp_time_s', value=1e7)]))
+        assert not refused.results[0].successful
+        assert 'ramp_time_s' in refused.results[0].reason
+        kept = call(client.get_parameters(['ramp_time_s']))
+        assert kept.values[0].double_value == 25.0
+        accepted = call(client.set_parameters([Parameter('ramp_time_s', value=30.0)]))
+        assert accepted.results[0].successful
+        assert proc.poll() is None                       # still running
+        node.destroy_node()
+    finally:
+        rclpy.shutdown(context=context)
+        proc.terminate()
+        proc.wait(10)
