@@ -2,7 +2,8 @@
 
 The solver is imported here only, so that it can be swapped. Each call of `advance` starts a
 fresh solver (the reel law's acceleration jumps at its phase boundaries, and the ROS dynamics
-node changes the law every control period), then for every accepted step it
+node changes the law every control period), from the last accepted step size, then for every
+accepted step it
 - refuses a non-finite state (IntegrationError),
 - tracks the tensions' extremes and finds, by Brent's method on the dense output, the instants
   where a tension crosses zero (slack), where an angle rate changes sign (swing extrema, kept
@@ -68,6 +69,7 @@ class ElevatorIntegrator:
         self.y = np.array(y0, dtype=float)
         self.log = RunLog()
         self.stopped: Event | None = None
+        self._step = None
         self._slack = [False, False]
         self._observe_point(self.t, self.y)
         o = options
@@ -92,8 +94,10 @@ class ElevatorIntegrator:
             return True
         samples = [s for s in sample_times if self.t < s <= t_stop]
         fun = lambda t, y: rhs(t, y, self.elevator)  # noqa: E731
+        # a restart begins with the last accepted step size rather than a fresh guess
+        first = None if self._step is None else min(self._step, t_stop - self.t)
         solver = DOP853(fun, self.t, self.y, t_stop, rtol=self.options.rtol, atol=self._atol,
-                        max_step=self.options.max_step)
+                        max_step=self.options.max_step, first_step=first)
         k = 0
         while solver.status == 'running':
             message = solver.step()
@@ -103,6 +107,8 @@ class ElevatorIntegrator:
             if not np.all(np.isfinite(y_new)):
                 raise IntegrationError(f'non-finite state at t = {t_new:.6g} s: {y_new}')
             dense = solver.dense_output()
+            if solver.t < t_stop:          # the last step is cut short by t_stop: not typical
+                self._step = solver.step_size
             t_end = self._scan_step(solver.t_old, t_new, dense)
             while k < len(samples) and samples[k] <= t_end:
                 self.log.t.append(samples[k])

@@ -180,6 +180,16 @@ class SampledLengthLaw:
         return cls(tuple(times), *(tuple(v[i] for v in values) for i in range(3)))
 
     def __call__(self, t: float) -> tuple[float, float, float]:
+        if t == self._last[0]:
+            return self._last[1]
+        value = self._evaluate(t)
+        object.__setattr__(self, '_last', (t, value))
+        return value
+
+    def __post_init__(self):
+        object.__setattr__(self, '_last', (None, None))
+
+    def _evaluate(self, t: float) -> tuple[float, float, float]:
         ts = self.times
         if t < ts[0] or t > ts[-1]:
             return (self.lengths[0] if t < ts[0] else self.lengths[-1]), 0.0, 0.0

@@ -89,6 +89,8 @@ PARAMETERS = (
        'published state, Hz (sample instants are whole nanoseconds).', 1e-7, 1e3, True),
     _f('control_rate_hz', 1.0 / 60.0, 'Sim-time rate of the reel commands and of the lockstep '
        'handshake, Hz; telemetry_rate_hz must be a whole multiple of it.', 1e-7, 1e3, True),
+    _f('diagnostics_rate_hz', 1.0 / 600.0, 'Sim-time rate of /diagnostics (published at the '
+       'first control instant of each period, and at every event), Hz.', 1e-9, 1e3, True),
     _s('stepping', 'lockstep', 'lockstep: the dynamics node advances one control period when '
        'its command has arrived; free_run: it follows wall time, holding the last command.',
        ('lockstep', 'free_run')),
@@ -149,6 +151,7 @@ class Scenario:
     atol: float
     telemetry_rate_hz: float
     control_rate_hz: float
+    diagnostics_rate_hz: float
     stepping: str
     real_time_factor: float
     max_reel_speed_mps: float

@@ -93,6 +93,7 @@ class ElevatorDynamics(Node):
         self.finished = False
         self.published = {ifc.JOINT_STATES: 0, ifc.CLOCK: 0}
         self.rejected = 0
+        self.next_diagnostics_ns = 0
         self._slack_reported = 0
         self._logged = 0
         self.l1_height = l1_height_above_anchor(s.orbit, s.anchor_radius_m)
@@ -114,7 +115,7 @@ class ElevatorDynamics(Node):
         wall = Clock(clock_type=ClockType.STEADY_TIME)
         self.wall = wall
         self.last_progress = wall.now()
-        self.create_timer(0.02, self.startup_callback, clock=wall)
+        self.startup_timer = self.create_timer(0.02, self.startup_callback, clock=wall)
         self.create_timer(0.25, self.watchdog_callback, clock=wall)
         self.free_timer = None
         if s.stepping == 'free_run':
@@ -140,6 +141,7 @@ class ElevatorDynamics(Node):
         if wanted and not self._graph_ready(wanted):
             return
         self.started = True
+        self.startup_timer.cancel()
         self.scenario_pub.publish(String(data=yaml.safe_dump(
             {'/**': {'ros__parameters': self.scenario.as_parameters()}}, sort_keys=False)))
         self.last_progress = self.wall.now()
@@ -258,7 +260,8 @@ class ElevatorDynamics(Node):
             return
         self.t_ns = t_stop_ns
         if self.t_ns % self.control_ns == 0:
-            self._publish_diagnostics()
+            if self.t_ns >= self.next_diagnostics_ns:
+                self._publish_diagnostics()
             if self.scenario.stepping == 'lockstep':
                 self.try_step()
             else:
@@ -307,6 +310,8 @@ class ElevatorDynamics(Node):
         self.tensions = (t1, t2)
 
     def _publish_diagnostics(self):
+        period = round(1e9 / self.scenario.diagnostics_rate_hz)
+        self.next_diagnostics_ns = (self.t_ns // period + 1) * period
         s, log = self.scenario, self.integrator.log
         t1, t2 = self.tensions
         level, message = diag.OK, 'ok'
