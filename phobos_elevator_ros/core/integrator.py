@@ -5,7 +5,8 @@ fresh solver (the reel law's acceleration jumps at its phase boundaries, and the
 node changes the law every control period), from the last accepted step size, then for every
 accepted step it
 - refuses a non-finite state (IntegrationError),
-- tracks the tensions' extremes and finds, by Brent's method on the dense output, the instants
+- tracks the tensions' extremes (also inside the step, refined by a bounded Brent search where
+  a new extreme lies) and finds, by Brent's method on the dense output, the instants
   where a tension crosses zero (slack), where an angle rate changes sign (swing extrema, kept
   for the oscillation envelope) and where |theta| reaches the swing limit,
 - samples the state at the requested output times.
@@ -16,7 +17,7 @@ import math
 
 import numpy as np
 from scipy.integrate import DOP853
-from scipy.optimize import brentq
+from scipy.optimize import brentq, minimize_scalar
 
 from .elevator_dynamics import Elevator, rhs, tensions
 from .errors import IntegrationError
@@ -123,11 +124,30 @@ class ElevatorIntegrator:
         self.t, self.y = solver.t, solver.y.copy()
         return True
 
+    def _track_tension_extremes(self, t_old, t_new, dense):
+        """Tension extremes inside a step: three interior samples, and where one of them
+        beats the run's extreme so far, Brent's bounded search around it."""
+        el, log = self.elevator, self.log
+        ts = [t_old + (t_new - t_old) * q for q in (0.0, 0.25, 0.5, 0.75, 1.0)]
+        values = [tensions(t, dense(t), el) for t in ts]
+        for i in (0, 1):
+            column = [v[i] for v in values]
+            for sign, record in ((1.0, log.tension_max), (-1.0, log.tension_min)):
+                k = max(range(1, 4), key=lambda j: sign * column[j])
+                if sign * column[k] <= sign * record[i] or \
+                        sign * column[k] < max(sign * column[k - 1], sign * column[k + 1]):
+                    continue
+                best = minimize_scalar(lambda t: -sign * tensions(t, dense(t), el)[i],
+                                       bounds=(ts[k - 1], ts[k + 1]), method='bounded',
+                                       options={'xatol': 1e-6 * (t_new - t_old) + 1e-9})
+                record[i] = sign * max(sign * column[k], -best.fun)
+
     def _scan_step(self, t_old, t_new, dense) -> float:
         """Log what happens within one accepted step; return the time the run reaches."""
         el, log, opts = self.elevator, self.log, self.options
         y_old, y_new = dense(t_old), dense(t_new)
         t1, t2 = self._observe_point(t_new, y_new)
+        self._track_tension_extremes(t_old, t_new, dense)
         stop_at, stop_event = t_new, None
         # swing extrema: th_i' changes sign
         for i in (0, 1):
