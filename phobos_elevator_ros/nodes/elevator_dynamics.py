@@ -36,7 +36,8 @@ from .runner import run
 
 
 def check_command(msg: JointTrajectory, joint: str, t_ns: int, scenario) -> list:
-    """The points of a valid reel command for the period starting at t_ns, or ValueError."""
+    """The points of a valid reel command for the period starting at t_ns (any stamp when
+    t_ns is None, as in free run), or ValueError."""
     if list(msg.joint_names) != [joint]:
         raise ValueError(f'joint_names {list(msg.joint_names)}: expected [{joint!r}]')
     if not msg.points:
@@ -62,7 +63,7 @@ def check_command(msg: JointTrajectory, joint: str, t_ns: int, scenario) -> list
             raise ValueError(f'point {i}: time_from_start goes backwards')
         previous = tfs
     points = conv.command_points(msg)
-    if stamp != t_ns:
+    if t_ns is not None and stamp != t_ns:
         raise ValueError(f'stamp {stamp} ns: expected {t_ns} ns')
     return points
 
@@ -87,6 +88,7 @@ class ElevatorDynamics(Node):
         self.commands = {}
         self.separation = {}
         self.last_points = None
+        self.last_stamp = -1
         self.maneuver_complete = False
         self.probe_done = False
         self.started = False
@@ -167,10 +169,12 @@ class ElevatorDynamics(Node):
         if self.finished:
             return
         stamp = conv.to_ns(msg.header.stamp)
+        lockstep = self.scenario.stepping == 'lockstep'
         try:
-            points = check_command(msg, self.joint, self.t_ns, self.scenario)
+            points = check_command(msg, self.joint, self.t_ns if lockstep else None,
+                                   self.scenario)
         except ValueError as exc:
-            if self.scenario.stepping == 'lockstep' and stamp < self.t_ns:
+            if lockstep and stamp < self.t_ns:
                 return      # a late duplicate of a command already used
             self.rejected += 1
             self.get_logger().warning(f'reel command rejected: {exc}')
@@ -181,6 +185,10 @@ class ElevatorDynamics(Node):
                 # the period goes on with the last valid command, held at its end
                 self.commands[stamp] = self.last_points
                 self.try_step()
+            return
+        if not lockstep:
+            if stamp >= self.last_stamp:       # free run: the newest command is the law
+                self.last_points, self.last_stamp = points, stamp
             return
         self.commands[stamp] = points
         self.last_points = points
