@@ -89,6 +89,7 @@ class ElevatorDynamics(Node):
         self.separation = {}
         self.last_points = None
         self.last_stamp = -1
+        self.probe_stamp = -1
         self.maneuver_complete = False
         self.probe_done = False
         self.started = False
@@ -114,6 +115,8 @@ class ElevatorDynamics(Node):
                                  ifc.LATCHED)
         self.create_subscription(DiagnosticStatus, ifc.PROBE_OUTCOME, self.outcome_callback,
                                  ifc.LATCHED)
+        self.create_subscription(Odometry, ifc.PROBE_ODOMETRY, self.probe_callback,
+                                 ifc.RELIABLE)
         wall = Clock(clock_type=ClockType.STEADY_TIME)
         self.wall = wall
         self.last_progress = wall.now()
@@ -202,6 +205,10 @@ class ElevatorDynamics(Node):
         self.maneuver_complete = self.maneuver_complete or msg.data
         self.try_step()
 
+    def probe_callback(self, msg: Odometry):
+        self.probe_stamp = max(self.probe_stamp, conv.to_ns(msg.header.stamp))
+        self.try_step()
+
     def outcome_callback(self, msg: DiagnosticStatus):
         self.probe_done = True
         self.try_step()
@@ -210,8 +217,18 @@ class ElevatorDynamics(Node):
         if not self.started or self.finished or self.scenario.stepping != 'lockstep':
             return
         idle = (self.wall.now() - self.last_progress).nanoseconds / 1e9
+        if not self.attached and not self.probe_done and self.probe_stamp < self.t_ns \
+                and idle > 0.5:
+            # a probe propagator that started late may have missed this instant's /clock
+            self.clock_pub.publish(ClockMsg(clock=conv.to_time(self.t_ns)))
+            self.published[ifc.CLOCK] += 1
         if idle > self.scenario.command_timeout_s:
-            missing = 'reel command' if self.t_ns not in self.commands else 'separation status'
+            if self.t_ns not in self.commands:
+                missing = 'reel command'
+            elif self.attached:
+                missing = 'separation status'
+            else:
+                missing = 'probe odometry'
             self.finish('command_timeout', diag.ERROR,
                         f'no {missing} for t = {self.t_ns / 1e9:.3f} s within '
                         f'{self.scenario.command_timeout_s:g} s of wall time')
@@ -233,6 +250,8 @@ class ElevatorDynamics(Node):
             return
         if self.release_configured and self.attached and self.t_ns not in self.separation:
             return
+        if not self.attached and not self.probe_done and self.probe_stamp < self.t_ns:
+            return      # lockstep with the probe propagator too: its flight keeps pace
         if self.attached and self.separation.get(self.t_ns) == ifc.RELEASE:
             self.detach()
         self._set_law(SampledLengthLaw(*zip(*self.commands.pop(self.t_ns))))

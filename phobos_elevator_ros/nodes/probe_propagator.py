@@ -3,8 +3,8 @@ its odometry as sim time advances, its path, and the outcome (latched), then sto
 
 The release state arrives on /elevator/release_state (latched Odometry in phobos_fixed at the
 release instant); the flight itself is computed by the core in one go, then played out on the
-sim clock: /probe/odometry (pose in mars_inertial, twist in the parallel `probe` frame) at the
-telemetry rate until the outcome's time, then /probe/path and /probe/outcome.
+sim clock: /probe/odometry (pose in mars_inertial, twist in the parallel `probe` frame) at every
+/clock tick until the outcome's time, then /probe/path and /probe/outcome.
 """
 
 import sys
@@ -13,6 +13,7 @@ import numpy as np
 from rclpy.node import Node
 from diagnostic_msgs.msg import DiagnosticStatus
 from nav_msgs.msg import Odometry, Path
+from rosgraph_msgs.msg import Clock as ClockMsg
 
 from .. import conversions as conv
 from .. import interfaces as ifc
@@ -38,8 +39,7 @@ class ProbePropagator(Node):
                                                  ifc.LATCHED)
         self.create_subscription(Odometry, ifc.RELEASE_STATE, self.release_callback,
                                  ifc.LATCHED)
-        self.timer = self.create_timer(self.scenario.telemetry_period_ns / 1e9,
-                                       self.timer_callback)
+        self.create_subscription(ClockMsg, ifc.CLOCK, self.clock_callback, ifc.CLOCK_QOS)
 
     def release_callback(self, msg: Odometry):
         if self.flight is not None:
@@ -56,20 +56,30 @@ class ProbePropagator(Node):
         self.flight = propagate(target, flight_state(s, source, target, z), options)
         self.get_logger().info(f'probe released at t = {self.release_ns / 1e9:.1f} s: '
                                f'{self.flight.outcome} after {self.flight.time_of_flight:.0f} s')
+        now_ns = self.get_clock().now().nanoseconds
+        self.publish_state(min(max(0.0, (now_ns - self.release_ns) / 1e9),
+                               self.flight.time_of_flight))
 
-    def timer_callback(self):
+    def clock_callback(self, msg: ClockMsg):
+        """Every /clock tick after the release: the probe's state at that instant (the
+        dynamics node, in lockstep, waits for it before its next period)."""
         if self.flight is None or self.done:
             return
-        now_ns = self.get_clock().now().nanoseconds
+        now_ns = conv.to_ns(msg.clock)
         fl = self.flight
         tau = min((now_ns - self.release_ns) / 1e9, fl.time_of_flight)
         if tau < 0.0:
             return
+        self.publish_state(tau)
+        if tau >= fl.time_of_flight:
+            self.finish()
+
+    def publish_state(self, tau: float):
+        """/probe/odometry `tau` seconds after the release."""
+        fl = self.flight
         state = [np.interp(tau, fl.t, fl.inertial[:, i]) for i in range(4)]
         stamp = self.release_ns + round(tau * 1e9)
         self.odom_pub.publish(conv.odometry(stamp, ifc.MARS_INERTIAL, ifc.PROBE_FRAME, *state))
-        if tau >= fl.time_of_flight:
-            self.finish()
 
     def finish(self):
         fl = self.flight
@@ -85,7 +95,6 @@ class ProbePropagator(Node):
             'probe', level, fl.outcome, release_t_s=self.release_ns / 1e9,
             **{k: v for k, v in summary.items() if k != 'outcome'}))
         self.done = True
-        self.timer.cancel()
 
 
 def main(args=None):
