@@ -163,10 +163,11 @@ def test_lockstep_runs_give_identical_joint_state_payloads(tmp_path, classical_r
     assert first == second
 
 
-def test_a_release_flies_like_the_core(tmp_path):
+@pytest.mark.parametrize('mode', [[], ['--processes']], ids=['one-process', 'processes'])
+def test_a_release_flies_like_the_core(tmp_path, mode):
     overrides = ['--set', 'reel_speed_mps=10.0', '--set', 'ramp_time_s=5000.0',
                  '--set', 'reel_target_m=1450000.0', '--set', 'release_length_m=1450000.0']
-    done = launch(tmp_path / 'bag', 'probe-release', *overrides, timeout=300)
+    done = launch(tmp_path / 'bag', 'probe-release', *overrides, *mode, timeout=300)
     assert done.returncode == 0, done.stderr[-3000:]
     probe = read_run(tmp_path / 'bag')['probe']
     values = dict(scenario.parse_override(o) for o in overrides[1::2])
@@ -180,6 +181,13 @@ def test_a_release_flies_like_the_core(tmp_path):
         core.summary['probe']['periapsis_altitude_km'], abs=1e-3)
     odometry = raw_messages(tmp_path / 'bag', '/probe/odometry')
     assert len(odometry) > 5
+    # lockstep includes the probe: the run ends at the first control instant after the
+    # outcome, whether the propagator runs in the separation node's process or its own
+    run = read_run(tmp_path / 'bag')
+    release_s = 148800.0                  # the first control instant after the law's end
+    end = float(run['termination']['t_s'])
+    assert release_s + probe['time_of_flight_s'] <= end < release_s + probe[
+        'time_of_flight_s'] + 600.0
     assert raw_messages(tmp_path / 'bag', '/probe/path')
 
 
