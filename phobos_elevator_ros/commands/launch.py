@@ -23,6 +23,7 @@ import sys
 
 from ..core import scenario
 from ..core.errors import ConfigurationError
+from . import add_scenario_arguments
 from .simulate import format_summary
 
 # ends of a run that are failures of the run, not events of the physics (slack, swing)
@@ -171,8 +172,7 @@ def register(subparsers) -> None:
         description='Start the dynamics, controller, separation (with a release) and recorder '
                     'nodes, run the scenario to its end, close the bag, print the summary. '
                     'SIGINT/SIGTERM stop the run cleanly (exit status 130/143).')
-    parser.add_argument('scenario', metavar='SCENARIO_OR_FILE')
-    parser.add_argument('--set', action='append', default=[], metavar='NAME=VALUE')
+    add_scenario_arguments(parser)
     parser.add_argument('--bag', type=Path, default=None, metavar='DIR',
                         help='bag folder to create (default runs/<scenario>-bag)')
     parser.add_argument('--no-controller', action='store_true',

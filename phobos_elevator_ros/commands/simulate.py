@@ -14,6 +14,7 @@ import sys
 import numpy as np
 from tqdm import tqdm
 
+from . import add_scenario_arguments
 from ..core import scenario
 from ..core.simulation import COLUMNS, SimulationResult, run
 
@@ -132,11 +133,7 @@ def register(subparsers) -> None:
         'simulate', help='run a scenario through the physics core (no ROS)',
         description='Run a built-in scenario or a scenario file through the core and write '
                     'summary.json, timeseries.csv and PNG figures to --out.')
-    parser.add_argument('scenario', metavar='SCENARIO_OR_FILE',
-                        help='a built-in scenario name (see `phobos-elevator scenarios`) or a '
-                             'ROS 2 parameters YAML file')
-    parser.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
-                        help='override a scenario parameter (repeatable)')
+    add_scenario_arguments(parser)
     parser.add_argument('--out', type=Path, default=None, metavar='DIR',
                         help='output folder (default runs/<scenario>-<UTC time>)')
     parser.add_argument('--force', action='store_true',

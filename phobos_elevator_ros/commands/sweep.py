@@ -16,6 +16,7 @@ from tqdm import tqdm
 from .. import sweep
 from ..core import scenario
 from ..core.errors import ConfigurationError
+from . import add_scenario_arguments
 from .simulate import prepare_output
 
 
@@ -61,14 +62,10 @@ def register(subparsers) -> None:
         description='Run the core for every combination of the --vary values (local processes '
                     'or a Dask cluster) and write sweep.csv and sweep.png to --out. A refused '
                     'or failed combination is a row with its error; the exit status is still 0.')
-    parser.add_argument('scenario', metavar='SCENARIO_OR_FILE',
-                        help='a built-in scenario name (see `phobos-elevator scenarios`) or a '
-                             'ROS 2 parameters YAML file')
+    add_scenario_arguments(parser, 'override a scenario parameter for every run (repeatable)')
     parser.add_argument('--vary', action='append', default=[], metavar='NAME=START:STOP:COUNT',
                         help='vary a numeric parameter over COUNT values from START to STOP '
                              'inclusive (repeatable: all combinations are run)')
-    parser.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
-                        help='override a scenario parameter for every run (repeatable)')
     parser.add_argument('--out', type=Path, default=None, metavar='DIR',
                         help='output folder (default runs/sweep-<scenario>-<UTC time>)')
     parser.add_argument('--force', action='store_true',
