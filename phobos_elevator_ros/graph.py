@@ -124,7 +124,7 @@ def node_names(s: Scenario, controller: bool) -> list[str]:
     names = ['recorder', 'elevator_dynamics']
     if controller:
         names.append('climber_controller')
-    if s.release_length_m > 0.0:
+    if s.configuration == 'hovering':       # also for a manual /separation/release
         names.append('separation')
     return names
 

@@ -206,3 +206,41 @@ def test_free_run_follows_wall_time_at_the_real_time_factor(tmp_path):
     # at least the sim time over the factor; start-up and shut-down add a few seconds
     assert 6000.0 / 3000.0 <= wall < 6000.0 / 3000.0 + 15.0
     assert run['series']['l1_m'][-1] == pytest.approx(3000.0, abs=1e-6)
+
+
+def test_a_manual_release_through_the_trigger_service(tmp_path):
+    """`/separation/release` (std_srvs/Trigger) mid-run, in free run so that there is time."""
+    from std_srvs.srv import Trigger
+    overrides = ['--set', 'reel_target_m=200000.0', '--set', 'reel_speed_mps=10.0',
+                 '--set', 'ramp_time_s=5000.0', '--set', 'stepping=free_run',
+                 '--set', 'real_time_factor=3000.0', '--set', 'probe_max_time_s=20000.0']
+    proc = subprocess.Popen([*TOOL, 'launch', 'hovering-ascent', *overrides,
+                             '--bag', str(tmp_path / 'bag')], stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+    context = rclpy.context.Context()
+    rclpy.init(context=context)
+    try:
+        node = rclpy.create_node('operator', context=context)
+        executor = rclpy.executors.SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        client = node.create_client(Trigger, '/separation/release')
+        assert client.wait_for_service(timeout_sec=30.0)
+        time.sleep(2.0)                                   # let the reel run a while
+        future = client.call_async(Trigger.Request())
+        deadline = time.monotonic() + 10.0
+        while not future.done() and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+        assert future.result().success
+        node.destroy_node()
+    finally:
+        rclpy.shutdown(context=context)
+    out, _ = proc.communicate(timeout=120)
+    assert proc.returncode == 0, out[-3000:]
+    run = read_run(tmp_path / 'bag')
+    assert run['probe'] is not None and run['probe']['outcome'] == 'orbit'
+    assert run['termination']['reason'] == 'completed'
+    release = raw_messages(tmp_path / 'bag', '/elevator/release_state')
+    assert len(release) == 1
+    # released mid-reel: before the law's end, at a length short of the target
+    states = read_run(tmp_path / 'bag')['series']
+    assert states['l2_m'][-1] < 200000.0 - 1.0

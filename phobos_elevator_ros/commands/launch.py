@@ -169,7 +169,7 @@ def handle(args) -> int:
 def register(subparsers) -> None:
     parser = subparsers.add_parser(
         'launch', help='run a scenario through the ROS 2 graph and record it',
-        description='Start the dynamics, controller, separation (with a release) and recorder '
+        description='Start the dynamics, controller, separation (hovering runs) and recorder '
                     'nodes, run the scenario to its end, close the bag, print the summary. '
                     'SIGINT/SIGTERM stop the run cleanly (exit status 130/143).')
     add_scenario_arguments(parser)

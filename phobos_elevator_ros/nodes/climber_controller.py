@@ -13,6 +13,7 @@ time_from_start runs from 0 to T_c; an instant listed twice carries an accelerat
 import sys
 
 from rclpy.node import Node
+from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
 from trajectory_msgs.msg import JointTrajectory
@@ -35,12 +36,17 @@ class ClimberController(Node):
         self.complete = False
         # with a probe to fly, the graph goes on after the manoeuvre: hold the lengths
         self.keep_holding = s.release_length_m > 0.0
+        self.create_subscription(Odometry, ifc.RELEASE_STATE, self.release_callback,
+                                 ifc.LATCHED)
         self.last_stamp = -1
         self.command_pub = self.create_publisher(JointTrajectory, ifc.REEL_COMMAND, ifc.RELIABLE)
         self.complete_pub = self.create_publisher(Bool, ifc.MANEUVER_COMPLETE, ifc.LATCHED)
         self.complete_pub.publish(Bool(data=False))
         self.create_subscription(JointState, ifc.JOINT_STATES, self.state_callback,
                                  ifc.RELIABLE)
+
+    def release_callback(self, msg: Odometry):
+        self.keep_holding = True          # a manual release: the probe's flight goes on
 
     def state_callback(self, msg: JointState):
         t_ns = conv.to_ns(msg.header.stamp)

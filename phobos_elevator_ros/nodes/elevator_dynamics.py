@@ -236,6 +236,8 @@ class ElevatorDynamics(Node):
     def free_run_callback(self):
         if not self.started or self.finished:
             return
+        if self.attached and self.t_ns % self.control_ns == 0 and self._release_requested():
+            self.detach()
         if self.last_points is not None:
             self._set_law(SampledLengthLaw(*zip(*self.last_points)))
         self._advance(self.t_ns + self.telemetry_ns)
@@ -252,12 +254,19 @@ class ElevatorDynamics(Node):
             return
         if not self.attached and not self.probe_done and self.probe_stamp < self.t_ns:
             return      # lockstep with the probe propagator too: its flight keeps pace
-        if self.attached and self.separation.get(self.t_ns) == ifc.RELEASE:
+        if self.attached and self._release_requested():
             self.detach()
         self._set_law(SampledLengthLaw(*zip(*self.commands.pop(self.t_ns))))
-        self.separation.pop(self.t_ns, None)
         self.last_progress = self.wall.now()
         self._advance(self.t_ns + self.control_ns)
+
+    def _release_requested(self) -> bool:
+        """The separation node's verdict for this instant; without a configured release
+        length it answers only a manual /separation/release, at whatever instant it saw."""
+        if self.release_configured:
+            return self.separation.pop(self.t_ns, None) == ifc.RELEASE
+        seen = [k for k in self.separation if k <= self.t_ns]
+        return any(self.separation.pop(k) == ifc.RELEASE for k in seen)
 
     def _advance(self, t_stop_ns: int):
         log = self.integrator.log
@@ -297,7 +306,8 @@ class ElevatorDynamics(Node):
     def _complete(self) -> bool:
         """End the run once the controller reported the manoeuvre complete (it then sends no
         command for the instant that ends it) and any probe's outcome is known."""
-        if self.maneuver_complete and (not self.release_configured or self.probe_done):
+        probe_expected = self.release_configured or not self.attached
+        if self.maneuver_complete and (not probe_expected or self.probe_done):
             self.finish('completed', diag.OK, 'manoeuvre complete')
             return True
         return False
