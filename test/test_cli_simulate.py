@@ -55,6 +55,12 @@ def test_probe_release_reports_the_outcome(tmp_path):
     assert probe['outcome'] == 'mars_impact'          # above the 1441.9 km threshold
     assert 1400.0 < probe['shortest_release_to_surface_km'] < 1450.0
     assert (out / 'probe_family.png').is_file()
+    flight = np.genfromtxt(out / 'probe_trajectory.csv', delimiter=',', names=True)
+    assert flight['t_s'][0] == 0.0
+    assert flight['t_s'][-1] == pytest.approx(probe['time_of_flight_s'], rel=1e-9)
+    # the flight ends on the surface: Mars-centred radius = the equatorial radius
+    assert np.hypot(flight['x_mars_inertial_m'][-1], flight['y_mars_inertial_m'][-1]) == \
+        pytest.approx(3396.2e3, rel=1e-6)
 
 
 @pytest.mark.parametrize('args, parameter', [

@@ -1,7 +1,9 @@
 """`phobos-elevator simulate`: run a scenario through the core (no ROS) and write its outputs.
 
 DIR receives summary.json, timeseries.csv (one header line; `numpy.genfromtxt(path,
-delimiter=',', names=True)` or `pandas.read_csv(path)` loads it) and the PNG figures. The
+delimiter=',', names=True)` or `pandas.read_csv(path)` loads it), for a release
+probe_trajectory.csv (the flight in the rotating and the Mars-centred inertial frame), and the
+PNG figures. The
 files are written into DIR.partial and moved to DIR only when all are complete.
 """
 
@@ -19,6 +21,10 @@ from ..core import scenario
 from ..core.simulation import COLUMNS, SimulationResult, run
 
 FIG7_RELEASE_LENGTHS_M = (500e3, 1000e3, 1400e3)
+# the probe's flight: time since release, rotating barycentric frame, Mars-centred inertial axes
+PROBE_COLUMNS = ('t_s', 'x_rot_m', 'y_rot_m', 'vx_rot_mps', 'vy_rot_mps',
+                 'x_mars_inertial_m', 'y_mars_inertial_m', 'vx_mars_inertial_mps',
+                 'vy_mars_inertial_mps')
 
 
 def prepare_output(out: Path | None, name: str, force: bool = False) -> Path:
@@ -54,6 +60,10 @@ def write_outputs(result: SimulationResult, out: Path) -> Path:
                comments='', fmt='%.12g')
     plotting.write_figures(result, partial)
     if result.probe is not None:
+        fl = result.probe
+        np.savetxt(partial / 'probe_trajectory.csv', np.column_stack((fl.t, fl.rotating,
+                                                                      fl.inertial)),
+                   delimiter=',', header=','.join(PROBE_COLUMNS), comments='', fmt='%.12g')
         plotting.plot_probe_trajectories(
             probe_family(result), partial / 'probe_family.png', result.scenario.mars_radius_m,
             result.scenario.semi_major_axis_m, 'Probe trajectories by release length l2')
