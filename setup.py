@@ -26,7 +26,7 @@ setup(
          sorted(f for f in glob('config/*') if os.path.isfile(f))),
     ],
     install_requires=['setuptools'],
-    zip_safe=True,
+    zip_safe=False,   # Numba caches its compiled kernels next to the modules
     maintainer='Phobos Elevator Team',
     maintainer_email='phobos-elevator@example.com',
     description='ROS 2 Jazzy simulation and telemetry stack for a Phobos-anchored space elevator.',

@@ -15,17 +15,20 @@ R1 = Q1 - A'' - (l1'' - l1 th1'^2) e1 - 2 l1' th1' n1, D = Q2 - Q1 - (l2'' - l2 
     T2 = m1 m2 (D.e2 + c R1.e1) / (m1 + m2 s^2),    T1 = m1 R1.e1 + c T2,
     th1'' = (R1.n1 - s T2 / m1) / l1,                th2'' = (D.n2 + s T1 / m1) / l2.
 The state is y = (f, th1, th2, th1', th2'): true anomaly (rad), angles (rad), rates (rad/s).
+`solve` is compiled with Numba, so that the integrator's compiled step loop can call it.
 """
 
 from dataclasses import dataclass
+from functools import cached_property
 import math
 
+from numba import njit
 import numpy as np
 
 from .errors import IntegrationError
-from .orbit import MarsPhobosOrbit
-from .reel_law import LengthLaw
-from .rotating_frame import frame_terms, gravity
+from .orbit import MarsPhobosOrbit, kinematics_kernel
+from .reel_law import LengthLaw, law_eval
+from .rotating_frame import frame_terms, gravity_kernel
 
 
 @dataclass(frozen=True)
@@ -38,6 +41,13 @@ class Elevator:
     m2: float              # kg, mass at the end of segment 2
     law1: LengthLaw        # l1(t)
     law2: LengthLaw        # l2(t)
+
+    @cached_property
+    def packed(self) -> tuple:
+        """(parameters, law1.spec, law2.spec): the model as the compiled kernels take it;
+        parameters = orbit.packed followed by (R_A, m1, m2)."""
+        params = np.concatenate((self.orbit.packed, (self.anchor_radius, self.m1, self.m2)))
+        return params, self.law1.spec, self.law2.spec
 
 
 @dataclass(frozen=True)
@@ -54,37 +64,37 @@ class Kinematics:
     vy2: float
 
 
-def _solve(el: Elevator, t: float, y) -> tuple:
-    """Core of the model: (th1'', th2'', T1, T2, kinematics) at (t, y)."""
+@njit(cache=True)
+def solve(t, y, params, law1, law2):
+    """Core of the model, compiled: (th1'', th2'', T1, T2, df/dt, x1, y1, x2, y2, vx1, vy1,
+    vx2, vy2, l1, l2) at (t, y); the caller checks that l1, l2 > 0."""
     f, th1, th2, w1, w2 = y[0], y[1], y[2], y[3], y[4]
-    orbit = el.orbit
-    r, rdot, rddot, fdot, fddot = orbit.kinematics(f)
-    l1, l1d, l1dd = el.law1(t)
-    l2, l2d, l2dd = el.law2(t)
-    if not (l1 > 0.0 and l2 > 0.0):
-        raise IntegrationError(f'segment length reached {min(l1, l2):.6g} m at t = {t:.6g} s: '
-                               'the prescribed lengths must stay > 0')
+    gm_mars, gm_phobos, mu, nu = params[3], params[4], params[5], params[6]
+    anchor, m1, m2 = params[7], params[8], params[9]
+    r, rdot, rddot, fdot, fddot = kinematics_kernel(params[0], params[1], params[2], f)
+    l1, l1d, l1dd = law_eval(law1, t)
+    l2, l2d, l2dd = law_eval(law2, t)
     c1, s1 = math.cos(th1), math.sin(th1)
     c2, s2 = math.cos(th2), math.sin(th2)
     # e_i = (-c_i, -s_i), n_i = (s_i, -c_i)
-    ax = orbit.nu * r - el.anchor_radius
+    ax = nu * r - anchor
     x1 = ax - l1 * c1
     y1 = -l1 * s1
-    vx1 = orbit.nu * rdot - l1d * c1 + l1 * w1 * s1
+    vx1 = nu * rdot - l1d * c1 + l1 * w1 * s1
     vy1 = -l1d * s1 - l1 * w1 * c1
     x2 = x1 - l2 * c2
     y2 = y1 - l2 * s2
     vx2 = vx1 - l2d * c2 + l2 * w2 * s2
     vy2 = vy1 - l2d * s2 - l2 * w2 * c2
-    g1x, g1y = gravity(orbit, r, x1, y1)
-    g2x, g2y = gravity(orbit, r, x2, y2)
+    g1x, g1y = gravity_kernel(gm_mars, gm_phobos, mu, nu, r, x1, y1)
+    g2x, g2y = gravity_kernel(gm_mars, gm_phobos, mu, nu, r, x2, y2)
     k1x, k1y = frame_terms(fdot, fddot, x1, y1, vx1, vy1)
     k2x, k2y = frame_terms(fdot, fddot, x2, y2, vx2, vy2)
     q1x, q1y = g1x - k1x, g1y - k1y
     # R1 = Q1 - A'' - (l1'' - l1 w1^2) e1 - 2 l1' w1 n1
     a1 = l1dd - l1 * w1 * w1
     b1 = 2.0 * l1d * w1
-    r1x = q1x - orbit.nu * rddot + a1 * c1 - b1 * s1
+    r1x = q1x - nu * rddot + a1 * c1 - b1 * s1
     r1y = q1y + a1 * s1 + b1 * c1
     a2 = l2dd - l2 * w2 * w2
     b2 = 2.0 * l2d * w2
@@ -96,27 +106,38 @@ def _solve(el: Elevator, t: float, y) -> tuple:
     d_n2 = dx * s2 - dy * c2
     c12 = math.cos(th1 - th2)
     s12 = math.sin(th1 - th2)
-    m1, m2 = el.m1, el.m2
     t2 = m1 * m2 * (d_e2 + c12 * r1_e1) / (m1 + m2 * s12 * s12)
     t1 = m1 * r1_e1 + c12 * t2
     th1dd = (r1_n1 - s12 * t2 / m1) / l1
     th2dd = (d_n2 + s12 * t1 / m1) / l2
-    return th1dd, th2dd, t1, t2, Kinematics(x1, y1, x2, y2, vx1, vy1, vx2, vy2), fdot
+    return (th1dd, th2dd, t1, t2, fdot, x1, y1, x2, y2, vx1, vy1, vx2, vy2, l1, l2)
+
+
+def _solve(el: Elevator, t: float, y) -> tuple:
+    out = solve(float(t), np.ascontiguousarray(y, dtype=float), *el.packed)
+    if not (out[13] > 0.0 and out[14] > 0.0):
+        raise IntegrationError(length_error(min(out[13], out[14]), t))
+    return out
+
+
+def length_error(length: float, t: float) -> str:
+    return (f'segment length reached {length:.6g} m at t = {t:.6g} s: '
+            'the prescribed lengths must stay > 0')
 
 
 def rhs(t: float, y, el: Elevator) -> np.ndarray:
     """dy/dt for y = (f, th1, th2, th1', th2')."""
-    th1dd, th2dd, _, _, _, fdot = _solve(el, t, y)
-    return np.array((fdot, y[3], y[4], th1dd, th2dd))
+    out = _solve(el, t, y)
+    return np.array((out[4], y[3], y[4], out[0], out[1]))
 
 
 def tensions(t: float, y, el: Elevator) -> tuple[float, float]:
     """(T1, T2) in newtons, positive when the segment pulls."""
-    _, _, t1, t2, _, _ = _solve(el, t, y)
-    return t1, t2
+    out = _solve(el, t, y)
+    return out[2], out[3]
 
 
 def evaluate(t: float, y, el: Elevator) -> tuple[float, float, float, float, Kinematics]:
     """(th1'', th2'', T1, T2, kinematics) at (t, y), for output and checks."""
-    th1dd, th2dd, t1, t2, kin, _ = _solve(el, t, y)
-    return th1dd, th2dd, t1, t2, kin
+    out = _solve(el, t, y)
+    return out[0], out[1], out[2], out[3], Kinematics(*out[5:13])

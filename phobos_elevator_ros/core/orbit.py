@@ -7,9 +7,25 @@ d2r/dt2 = r (df/dt)^2 - GM / r^2 and d2f/dt2 = -2 (dr/dt)(df/dt) / r.
 """
 
 from dataclasses import dataclass
+from functools import cached_property
 import math
 
+from numba import njit
+import numpy as np
+
 from . import constants
+
+
+@njit(cache=True)
+def kinematics_kernel(p: float, e: float, gm: float, f: float):
+    """(r, dr/dt, d2r/dt2, df/dt, d2f/dt2) at true anomaly f, for semilatus rectum p,
+    eccentricity e and GM = G (M1 + M2); compiled, so the integrator's loop can call it."""
+    r = p / (1.0 + e * math.cos(f))
+    fdot = math.sqrt(gm * p) / (r * r)
+    rdot = e * math.sin(f) * math.sqrt(gm / p)
+    rddot = r * fdot * fdot - gm / (r * r)
+    fddot = -2.0 * rdot * fdot / r
+    return r, rdot, rddot, fdot, fddot
 
 
 @dataclass(frozen=True)
@@ -51,16 +67,15 @@ class MarsPhobosOrbit:
         """Orbital period of Phobos, s."""
         return 2.0 * math.pi / self.mean_motion
 
+    @cached_property
+    def packed(self) -> np.ndarray:
+        """(p, e, GM, GM_Mars, GM_Phobos, mu, nu): what the compiled kernels take."""
+        return np.array((self.semilatus_rectum, self.eccentricity, self.gm, self.gm_mars,
+                         self.gm_phobos, self.mu, self.nu))
+
     def kinematics(self, f: float) -> tuple[float, float, float, float, float]:
         """Return (r, dr/dt, d2r/dt2, df/dt, d2f/dt2) at true anomaly f."""
-        p = self.semilatus_rectum
-        k = 1.0 + self.eccentricity * math.cos(f)
-        r = p / k
-        fdot = math.sqrt(self.gm * p) / (r * r)
-        rdot = self.eccentricity * math.sin(f) * math.sqrt(self.gm / p)
-        rddot = r * fdot * fdot - self.gm / (r * r)
-        fddot = -2.0 * rdot * fdot / r
-        return r, rdot, rddot, fdot, fddot
+        return kinematics_kernel(self.semilatus_rectum, self.eccentricity, self.gm, float(f))
 
     def true_anomaly_at(self, t: float, f0: float = 0.0) -> float:
         """f(t) from Kepler's equation, continuous in t (f = f0 at t = 0)."""

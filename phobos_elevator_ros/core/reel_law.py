@@ -12,19 +12,107 @@ slip: the speed keeps the sign of V until it reaches zero at t_f. V carries the 
 l_e - l_s; the travel fixes t_f = t0 + |l_e - l_s| / |V| + 2 t_v (1 - 2/pi).
 """
 
-from bisect import bisect_right
 from dataclasses import dataclass, field
+from functools import cached_property
 import math
 from typing import Protocol
 
+from numba import njit
 import numpy as np
 from scipy.optimize import brentq
 
 from .errors import ConfigurationError
 
+# A law's compiled form `spec` = (params, times, values): params[0] is the kind, the value is
+# params[1] + params[2] * base(t) (a complement is the same base with another offset and sign).
+CONSTANT, THREE_PHASE, SAMPLED = 0.0, 1.0, 2.0
+_NO_SAMPLES = (np.zeros(1), np.zeros((1, 3)))
+
+
+def _spec(kind: float, *params, times=None, values=None) -> tuple:
+    head = np.zeros(9)
+    head[:3 + len(params)] = (kind, 0.0, 1.0, *params)
+    if times is None:
+        return (head, *_NO_SAMPLES)
+    return head, np.ascontiguousarray(times, dtype=float), np.ascontiguousarray(values, dtype=float)
+
+
+@njit(cache=True)
+def _three_phase(start, target, v, tv, t0, t_end, t):
+    if t <= t0:
+        return start, 0.0, 0.0
+    if t >= t_end:
+        return target, 0.0, 0.0
+    tau = t - t0
+    if tau < tv:
+        return (start + 4.0 * v * tv / math.pi * math.sin(math.pi * tau / (4.0 * tv)) ** 2,
+                v * math.sin(math.pi * tau / (2.0 * tv)),
+                math.pi * v / (2.0 * tv) * math.cos(math.pi * tau / (2.0 * tv)))
+    rest = t_end - t
+    if rest < tv:
+        return (target - 4.0 * v * tv / math.pi * math.sin(math.pi * rest / (4.0 * tv)) ** 2,
+                v * math.sin(math.pi * rest / (2.0 * tv)),
+                -math.pi * v / (2.0 * tv) * math.cos(math.pi * rest / (2.0 * tv)))
+    return start + v * (tau - tv * (1.0 - 2.0 / math.pi)), v, 0.0
+
+
+@njit(cache=True)
+def _quintic_hermite(ts, vals, t):
+    """The quintic through (l, l', l'') at the two samples around t; held outside them."""
+    n = ts.shape[0]
+    if t < ts[0]:
+        return vals[0, 0], 0.0, 0.0
+    if t > ts[n - 1]:
+        return vals[n - 1, 0], 0.0, 0.0
+    if t == ts[n - 1]:
+        return vals[n - 1, 0], vals[n - 1, 1], vals[n - 1, 2]
+    k = np.searchsorted(ts, t, side='right') - 1
+    h = ts[k + 1] - ts[k]
+    s = (t - ts[k]) / h
+    p0, v0, a0 = vals[k, 0], vals[k, 1] * h, vals[k, 2] * h * h
+    p1, v1, a1 = vals[k + 1, 0], vals[k + 1, 1] * h, vals[k + 1, 2] * h * h
+    s2, s3 = s * s, s * s * s
+    s4, s5 = s3 * s, s3 * s2
+    h00 = 1 - 10 * s3 + 15 * s4 - 6 * s5
+    h10 = s - 6 * s3 + 8 * s4 - 3 * s5
+    h20 = 0.5 * (s2 - 3 * s3 + 3 * s4 - s5)
+    h01 = 10 * s3 - 15 * s4 + 6 * s5
+    h11 = -4 * s3 + 7 * s4 - 3 * s5
+    h21 = 0.5 * (s3 - 2 * s4 + s5)
+    d00 = -30 * s2 + 60 * s3 - 30 * s4
+    d10 = 1 - 18 * s2 + 32 * s3 - 15 * s4
+    d20 = 0.5 * (2 * s - 9 * s2 + 12 * s3 - 5 * s4)
+    d11 = -12 * s2 + 28 * s3 - 15 * s4
+    d21 = 0.5 * (3 * s2 - 8 * s3 + 5 * s4)
+    e00 = -60 * s + 180 * s2 - 120 * s3
+    e10 = -36 * s + 96 * s2 - 60 * s3
+    e20 = 0.5 * (2 - 18 * s + 36 * s2 - 20 * s3)
+    e11 = -24 * s + 84 * s2 - 60 * s3
+    e21 = 0.5 * (6 * s - 24 * s2 + 20 * s3)
+    pos = h00 * p0 + h10 * v0 + h20 * a0 + h01 * p1 + h11 * v1 + h21 * a1
+    vel = (d00 * p0 + d10 * v0 + d20 * a0 - d00 * p1 + d11 * v1 + d21 * a1) / h
+    acc = (e00 * p0 + e10 * v0 + e20 * a0 - e00 * p1 + e11 * v1 + e21 * a1) / (h * h)
+    return pos, vel, acc
+
+
+@njit(cache=True)
+def law_eval(spec, t):
+    """(l, dl/dt, d2l/dt2) of a law's compiled form at t."""
+    p, ts, vals = spec
+    if p[0] == CONSTANT:
+        base = (p[3], 0.0, 0.0)
+    elif p[0] == THREE_PHASE:
+        base = _three_phase(p[3], p[4], p[5], p[6], p[7], p[8], t)
+    else:
+        base = _quintic_hermite(ts, vals, t)
+    return p[1] + p[2] * base[0], p[2] * base[1], p[2] * base[2]
+
 
 class LengthLaw(Protocol):
-    """Anything the dynamics can ask for a segment's length and its two derivatives at t."""
+    """Anything the dynamics can ask for a segment's length and its two derivatives at t;
+    `spec` is the same law in the compiled form `law_eval` reads."""
+
+    spec: tuple
 
     def __call__(self, t: float) -> tuple[float, float, float]:
         ...
@@ -36,6 +124,10 @@ class ConstantLength:
 
     length: float
 
+    @cached_property
+    def spec(self) -> tuple:
+        return _spec(CONSTANT, self.length)
+
     def __call__(self, t: float) -> tuple[float, float, float]:
         return self.length, 0.0, 0.0
 
@@ -46,6 +138,13 @@ class ComplementLength:
 
     total: float
     law: LengthLaw
+
+    @cached_property
+    def spec(self) -> tuple:
+        head, times, values = self.law.spec
+        head = head.copy()
+        head[1], head[2] = self.total - head[1], -head[2]
+        return head, times, values
 
     def __call__(self, t: float) -> tuple[float, float, float]:
         length, rate, accel = self.law(t)
@@ -103,24 +202,14 @@ class ThreePhaseReel:
         """(t0, end of acceleration, start of braking, t_f): where d2l/dt2 may jump."""
         return (self.t0, self.t0 + self.ramp_time, self.t_end - self.ramp_time, self.t_end)
 
+    @cached_property
+    def spec(self) -> tuple:
+        return _spec(THREE_PHASE, self.start, self.target, self.velocity, self.ramp_time,
+                     self.t0, self.t_end)
+
     def __call__(self, t: float) -> tuple[float, float, float]:
-        v, tv = self.velocity, self.ramp_time
-        if t <= self.t0:
-            return self.start, 0.0, 0.0
-        if t >= self.t_end:
-            return self.target, 0.0, 0.0
-        tau = t - self.t0
-        if tau < tv:
-            return (self.start + 4.0 * v * tv / math.pi * math.sin(math.pi * tau / (4.0 * tv)) ** 2,
-                    v * math.sin(math.pi * tau / (2.0 * tv)),
-                    math.pi * v / (2.0 * tv) * math.cos(math.pi * tau / (2.0 * tv)))
-        rest = self.t_end - t
-        if rest < tv:
-            return (self.target
-                    - 4.0 * v * tv / math.pi * math.sin(math.pi * rest / (4.0 * tv)) ** 2,
-                    v * math.sin(math.pi * rest / (2.0 * tv)),
-                    -math.pi * v / (2.0 * tv) * math.cos(math.pi * rest / (2.0 * tv)))
-        return self.start + v * (tau - tv * (1.0 - 2.0 / math.pi)), v, 0.0
+        return _three_phase(self.start, self.target, self.velocity, self.ramp_time, self.t0,
+                            self.t_end, float(t))
 
     def command_points(self, t_a: float, t_b: float, per_ramp: int = 8) -> list:
         """Samples (t, l, l', l'') of the law over [t_a, t_b] for a reel command.
@@ -179,47 +268,11 @@ class SampledLengthLaw:
         values = [law(t) for t in times]
         return cls(tuple(times), *(tuple(v[i] for v in values) for i in range(3)))
 
+    @cached_property
+    def spec(self) -> tuple:
+        return _spec(SAMPLED, times=self.times,
+                     values=np.column_stack((self.lengths, self.rates, self.accels)))
+
     def __call__(self, t: float) -> tuple[float, float, float]:
-        if t == self._last[0]:
-            return self._last[1]
-        value = self._evaluate(t)
-        object.__setattr__(self, '_last', (t, value))
-        return value
-
-    def __post_init__(self):
-        object.__setattr__(self, '_last', (None, None))
-
-    def _evaluate(self, t: float) -> tuple[float, float, float]:
-        ts = self.times
-        if t < ts[0] or t > ts[-1]:
-            return (self.lengths[0] if t < ts[0] else self.lengths[-1]), 0.0, 0.0
-        if t == ts[-1]:
-            return self.lengths[-1], self.rates[-1], self.accels[-1]
-        k = bisect_right(ts, t) - 1
-        h = ts[k + 1] - ts[k]
-        s = (t - ts[k]) / h
-        p0, v0, a0 = self.lengths[k], self.rates[k] * h, self.accels[k] * h * h
-        p1, v1, a1 = self.lengths[k + 1], self.rates[k + 1] * h, self.accels[k + 1] * h * h
-        # quintic Hermite basis on s in [0, 1]
-        s2, s3 = s * s, s * s * s
-        s4, s5 = s3 * s, s3 * s2
-        h00 = 1 - 10 * s3 + 15 * s4 - 6 * s5
-        h10 = s - 6 * s3 + 8 * s4 - 3 * s5
-        h20 = 0.5 * (s2 - 3 * s3 + 3 * s4 - s5)
-        h01 = 10 * s3 - 15 * s4 + 6 * s5
-        h11 = -4 * s3 + 7 * s4 - 3 * s5
-        h21 = 0.5 * (s3 - 2 * s4 + s5)
-        d00 = -30 * s2 + 60 * s3 - 30 * s4
-        d10 = 1 - 18 * s2 + 32 * s3 - 15 * s4
-        d20 = 0.5 * (2 * s - 9 * s2 + 12 * s3 - 5 * s4)
-        d11 = -12 * s2 + 28 * s3 - 15 * s4
-        d21 = 0.5 * (3 * s2 - 8 * s3 + 5 * s4)
-        e00 = -60 * s + 180 * s2 - 120 * s3
-        e10 = -36 * s + 96 * s2 - 60 * s3
-        e20 = 0.5 * (2 - 18 * s + 36 * s2 - 20 * s3)
-        e11 = -24 * s + 84 * s2 - 60 * s3
-        e21 = 0.5 * (6 * s - 24 * s2 + 20 * s3)
-        pos = h00 * p0 + h10 * v0 + h20 * a0 + h01 * p1 + h11 * v1 + h21 * a1
-        vel = (d00 * p0 + d10 * v0 + d20 * a0 - d00 * p1 + d11 * v1 + d21 * a1) / h
-        acc = (e00 * p0 + e10 * v0 + e20 * a0 - e00 * p1 + e11 * v1 + e21 * a1) / (h * h)
-        return pos, vel, acc
+        _, ts, values = self.spec
+        return _quintic_hermite(ts, values, float(t))

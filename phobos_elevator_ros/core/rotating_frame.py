@@ -10,21 +10,32 @@ Mars is at (-mu r, 0) and Phobos at (nu r, 0).
 
 import math
 
+from numba import njit
+
 from .orbit import MarsPhobosOrbit
+
+
+@njit(cache=True)
+def gravity_kernel(gm_mars: float, gm_phobos: float, mu: float, nu: float, r: float,
+                   x: float, y: float):
+    """Acceleration (m/s^2) of Mars's (at -mu r) and Phobos's (at nu r) point-mass gravity."""
+    dx1 = x + mu * r
+    dx2 = x - nu * r
+    y2 = y * y
+    d1 = dx1 * dx1 + y2
+    d2 = dx2 * dx2 + y2
+    k1 = gm_mars / (d1 * math.sqrt(d1))
+    k2 = gm_phobos / (d2 * math.sqrt(d2))
+    return -k1 * dx1 - k2 * dx2, -(k1 + k2) * y
 
 
 def gravity(orbit: MarsPhobosOrbit, r: float, x: float, y: float) -> tuple[float, float]:
     """Acceleration (m/s^2) of Mars's and Phobos's point-mass gravity at (x, y)."""
-    dx1 = x + orbit.mu * r
-    dx2 = x - orbit.nu * r
-    y2 = y * y
-    d1 = dx1 * dx1 + y2
-    d2 = dx2 * dx2 + y2
-    k1 = orbit.gm_mars / (d1 * math.sqrt(d1))
-    k2 = orbit.gm_phobos / (d2 * math.sqrt(d2))
-    return -k1 * dx1 - k2 * dx2, -(k1 + k2) * y
+    return gravity_kernel(orbit.gm_mars, orbit.gm_phobos, orbit.mu, orbit.nu, float(r),
+                          float(x), float(y))
 
 
+@njit(cache=True)
 def frame_terms(fdot: float, fddot: float, x: float, y: float,
                 vx: float, vy: float) -> tuple[float, float]:
     """Centrifugal, Coriolis and Euler terms (cx, cy) that turn (ax, ay) into inertial."""
