@@ -1,4 +1,5 @@
-"""The compiled reference of row 2: bench/rhs.c built with the system gcc and loaded by ctypes.
+"""The compiled references of row 2: bench/rhs.c built with the system gcc and loaded by
+ctypes, and the core's own Numba kernel looped inside compiled code.
 
 The shared library goes to bench/results/build/ (git-ignored) and is rebuilt when rhs.c is newer.
 """
@@ -8,8 +9,10 @@ from pathlib import Path
 import shutil
 import subprocess
 
+from numba import njit
 import numpy as np
 
+from phobos_elevator_ros.core.integrator import _derivative
 from phobos_elevator_ros.core.reel_law import ThreePhaseReel
 
 HERE = Path(__file__).resolve().parent
@@ -93,3 +96,24 @@ class CompiledRhs:
         start = time.perf_counter()
         self.lib.elevator_rhs_loop(*args)
         return (time.perf_counter() - start) / n
+
+
+@njit
+def _core_loop(n, t0, dt, y, model):
+    out = np.empty(5)
+    acc = 0.0
+    for i in range(n):
+        _derivative(t0 + i * dt, y, model, out)
+        acc += out[3]
+    return acc
+
+
+def core_loop_seconds_per_eval(el, n, t0, dt, y) -> float:
+    """Seconds per evaluation of the core's compiled right-hand side, n evaluations looped in
+    compiled code as its integrator calls it (the same loop as `elevator_rhs_loop`)."""
+    import time
+    y = np.ascontiguousarray(y, dtype=float)
+    _core_loop(10, t0, dt, y, el.packed)              # compiled outside the timing
+    start = time.perf_counter()
+    _core_loop(n, t0, dt, y, el.packed)
+    return (time.perf_counter() - start) / n

@@ -191,9 +191,12 @@ class Suite:
     # --- row 1: core vs plain SciPy ---------------------------------------------------------
 
     def row1(self):
-        raw = {}
+        raw = {'compile': self.compile_cost()}
         for name in ('hovering-ascent', 'classical-ascent'):
             sc = scenario_mod.load(name)
+            t0 = time.perf_counter()
+            simulation.run(sc)            # loads the compiled kernels: not part of the medians
+            raw[f'{name}_first_run_s'] = time.perf_counter() - t0
             base_walls = []
             for _ in range(self.args.reps):     # interleaved: load changes hit both alike
                 result, _ = self.core_run(name, sc)
@@ -237,10 +240,29 @@ class Suite:
                      {'|df|': dy[0], 'max|dth|': dy[1:3].max(), 'max|dth\'|': dy[3:].max(),
                       'max|dTmax|/T': dt_rel.max()})
             if name == 'hovering-ascent':
+                self.add(1, name, 'one-off cost of the compiled kernels, s',
+                         {'compile (empty cache)': raw['compile']['cold_s'],
+                          'load (warm cache)': raw['compile']['warm_s'],
+                          'first run in this process': raw[f'{name}_first_run_s']})
                 self.target('core_vs_scipy', 'core >= 10x faster than the SciPy baseline on '
                             'hovering-ascent (wall baseline/core)', round(ratio, 2),
                             TARGETS['core_vs_scipy'], ratio >= TARGETS['core_vs_scipy'], 'x')
         self.raw['1'] = raw
+
+    def compile_cost(self) -> dict:
+        """Wall of the first simulation.run(classical-ascent) in a fresh process, with an empty
+        Numba cache (everything compiled) and again with the cache that left (only loaded)."""
+        cache = self.tmp / 'numba-cache'
+        env = {**python_env(), 'NUMBA_CACHE_DIR': str(cache)}
+        code = ('import time; from phobos_elevator_ros.core import scenario, simulation; '
+                's = scenario.load("classical-ascent"); t0 = time.perf_counter(); '
+                'simulation.run(s); print(time.perf_counter() - t0)')
+        walls = []
+        for _ in range(2):
+            out = subprocess.run([sys.executable, '-c', code], env=env, capture_output=True,
+                                 text=True, timeout=600, check=True)
+            walls.append(float(out.stdout.split()[-1]))
+        return {'cold_s': walls[0], 'warm_s': walls[1], 'cache_dir': 'empty temporary'}
 
     # --- row 2: per-evaluation cost ---------------------------------------------------------
 
@@ -270,24 +292,31 @@ class Suite:
             worst['baseline'] = max(worst['baseline'],
                                     float((np.abs(base_fn(ti, yi) - ref) / scale).max()))
         per = {}
-        for label, fn, number in (('python_core', core, 20000), ('numpy_baseline', base, 4000),
+        for label, fn, number in (('core_python_call', core, 20000),
+                                  ('numpy_baseline', base, 4000),
                                   ('c_ctypes_call', ccall, 40000)):
             fn()
             times = timeit.repeat(fn, number=number, repeat=5)
             per[label] = median(times) / number * 1e6
         loops = [comp.loop_seconds_per_eval(2_000_000, t, 1e-3, y) for _ in range(5)]
         per['c_in_loop'] = median(loops) * 1e6
+        loops = [compiled.core_loop_seconds_per_eval(el, 2_000_000, t, 1e-3, y)
+                 for _ in range(5)]
+        per['core_in_loop'] = median(loops) * 1e6
         self.raw['2'] = {'scenario': name, 't_s': t, 'y': y.tolist(), 'us_per_eval': per,
                          'max_rel_diff_vs_core': worst, 'cflags': compiled.CFLAGS}
         self.add(2, name, 'us per rhs evaluation (median of 5)',
-                 {'python core': per['python_core'], 'numpy baseline': per['numpy_baseline'],
-                  'C via ctypes': per['c_ctypes_call'], 'C in-loop': per['c_in_loop']},
-                 per['python_core'] / per['c_ctypes_call'], 'core/C-ctypes')
+                 {'core in its compiled loop': per['core_in_loop'],
+                  'C in a C loop': per['c_in_loop'],
+                  'core called from Python': per['core_python_call'],
+                  'C via ctypes': per['c_ctypes_call'],
+                  'numpy baseline': per['numpy_baseline']},
+                 per['core_in_loop'] / per['c_in_loop'], 'core/C, both in-loop')
         self.add(2, name, 'ratios',
-                 {'baseline/core': per['numpy_baseline'] / per['python_core'],
-                  'core/C-in-loop': per['python_core'] / per['c_in_loop'],
+                 {'baseline/core in-loop': per['numpy_baseline'] / per['core_in_loop'],
+                  'core Python call/in-loop': per['core_python_call'] / per['core_in_loop'],
                   'C-ctypes/C-in-loop': per['c_ctypes_call'] / per['c_in_loop']},
-                 per['python_core'] / per['c_in_loop'], 'core/C-in-loop')
+                 per['numpy_baseline'] / per['core_in_loop'], 'baseline/core in-loop')
         self.add(2, name, 'same numbers (max rel diff vs core, 2000 random states)',
                  {'C': worst['compiled'], 'numpy': worst['baseline']})
 

@@ -32,7 +32,7 @@ import threading
 
 import rclpy
 import rclpy.signals
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from diagnostic_msgs.msg import DiagnosticStatus
@@ -40,6 +40,7 @@ import yaml
 
 from . import interfaces as ifc
 from .core.scenario import Scenario
+from .nodes.runner import make_executor
 
 NODE_MODULES = {'recorder': 'phobos_elevator_ros.nodes.recorder',
                 'elevator_dynamics': 'phobos_elevator_ros.nodes.elevator_dynamics',
@@ -189,7 +190,7 @@ def _run_in_process(names, doc, params_file, monitor, max_wall_s, stop):
     classes = {'recorder': BagRecorder, 'elevator_dynamics': ElevatorDynamics,
                'climber_controller': ClimberController, 'separation': Separation}
     known = known_topics()
-    executor = SingleThreadedExecutor()
+    executor = make_executor()
     executor.add_node(monitor)
     nodes = []
     recorder = None
@@ -214,21 +215,26 @@ def _run_in_process(names, doc, params_file, monitor, max_wall_s, stop):
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        # the publishers first (and what they added, e.g. an in-process probe propagator),
-        # then what they sent is taken, then the recorder closes the bag
-        for node in list(executor.get_nodes()):
-            if node is not monitor and node is not recorder:
-                executor.remove_node(node)
-                node.destroy_node()
+        # the publishers first (and what they added, e.g. an in-process probe propagator):
+        # the executor goes with them, so that no callback of theirs queued in it runs after
+        # their destruction; then a fresh one takes what they sent and the recorder closes
+        publishers = [n for n in executor.get_nodes() if n is not monitor and n is not recorder]
+        for node in executor.get_nodes():
+            executor.remove_node(node)
+        executor.shutdown()
+        for node in publishers:
+            node.destroy_node()
         if recorder is not None:
             if rclpy.ok() and recorder.failure is None:
+                drain = make_executor()
+                drain.add_node(recorder)
                 try:
-                    _drain(executor, DRAIN_S)
+                    _drain(drain, DRAIN_S)
                 except (KeyboardInterrupt, ExternalShutdownException):
                     pass
-            executor.remove_node(recorder)
+                drain.remove_node(recorder)
+                drain.shutdown()
             recorder.destroy_node()
-        executor.shutdown()
     if recorder is not None and recorder.failure is not None:
         failure = f'recording_failed: {recorder.failure}'
     return monitor.termination, failure

@@ -13,7 +13,7 @@ from phobos_elevator_ros.core.simulation import build_elevator, initial_state, s
 import pytest
 from scipy.integrate import DOP853, solve_ivp
 
-WINDOW = 60000.0     # s: hovering-descent through its first ramp, 4 to 8 half-swings per segment
+WINDOW = 60000.0     # s: hovering-descent through its first ramp: 16 and 7 swing extrema
 
 
 @pytest.fixture(scope='module')

@@ -66,6 +66,7 @@ def test_recorder_records_known_and_late_topics(tmp_path):
         # by discovery (publisher present from the start)
         assert _wait(executor, lambda: clock_pub.get_subscription_count() >= 2 and
                      joint_pub.get_subscription_count() >= 1), 'recorder did not subscribe'
+        time.sleep(0.5)     # matched here does not yet mean matched on the recorder's side
         for _ in range(20):          # let the recorder's clock reach sim time
             tick_clock()
         for i in range(N_JOINT_STATES):

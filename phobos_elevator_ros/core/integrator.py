@@ -341,24 +341,45 @@ def _scan_step(t_old, t_new, step, y_old, y_new, model, max_swing, stop_on_slack
 
 
 @njit(cache=True)
+def _rows(records, width):
+    """A typed list of tuples as an array (cheaper to hand back to Python than the list)."""
+    out = np.empty((len(records), width))
+    for i, record in enumerate(records):
+        for j in range(width):
+            out[i, j] = record[j]
+    return out
+
+
+@njit(cache=True)
 def _run(t, y0, t_stop, h_abs, model, rtol, atol, max_step, max_swing, stop_on_slack,
          samples, slack, tmin, tmax):
     """Integrate from (t, y0) to t_stop or a stopping event. Returns (status, t, y, next step
     size, RHS evaluations, steps, sampled states, their count, extrema, events, detail): the
     detail is the stopping event if status is STOPPED, else the failure's value first."""
+    out = np.empty((samples.shape[0], y0.shape[0]))
+    extrema = List.empty_list(_EXTREMUM)
+    events = List.empty_list(_EVENT)
+    status, t, y, h_next, nfev, steps, k, detail = _integrate(
+        t, y0, t_stop, h_abs, model, rtol, atol, max_step, max_swing, stop_on_slack, samples,
+        slack, tmin, tmax, out, extrema, events)
+    return (status, t, y, h_next, nfev, steps, out, k, _rows(extrema, 4), _rows(events, 5),
+            detail)
+
+
+@njit(cache=True)
+def _integrate(t, y0, t_stop, h_abs, model, rtol, atol, max_step, max_swing, stop_on_slack,
+               samples, slack, tmin, tmax, out, extrema, events):
+    """The step loop of `_run`, filling `out` (samples), `extrema` and `events`."""
     n = y0.shape[0]
     y = y0.copy()
     K = np.zeros((16, n))
     F = np.zeros((7, n))
     y_new, tmp, tmp2 = np.empty(n), np.empty(n), np.empty(n)
-    out = np.empty((samples.shape[0], n))
-    extrema = List.empty_list(_EXTREMUM)
-    events = List.empty_list(_EVENT)
     k, steps = 0, 0
     lmin = _derivative(t, y, model, K[0])
     nfev = 1
     if not lmin > 0.0:
-        return LENGTH, t, y, h_abs, nfev, steps, out, k, extrema, events, (lmin, 0.0, 0.0, 0.0, 0.0)
+        return LENGTH, t, y, h_abs, nfev, steps, k, (lmin, 0.0, 0.0, 0.0, 0.0)
     if not h_abs > 0.0:
         h_abs = _initial_step(t, y, K[0], t_stop, max_step, rtol, atol, model)
         nfev += 1
@@ -371,14 +392,14 @@ def _run(t, y0, t_stop, h_abs, model, rtol, atol, max_step, max_swing, stop_on_s
         rejected = False
         while True:
             if h_abs < min_step:
-                return STEP_TOO_SMALL, t, y, h_next, nfev, steps, out, k, extrema, events, (h_abs, 0.0, 0.0, 0.0, 0.0)
+                return STEP_TOO_SMALL, t, y, h_next, nfev, steps, k, (h_abs, 0.0, 0.0, 0.0, 0.0)
             t_new = min(t + h_abs, t_stop)
             h = t_new - t
             h_abs = abs(h)
             lmin, t_at = _rk_step(t, y, h, K, model, y_new, tmp)
             nfev += _N_STAGES
             if not lmin > 0.0:
-                return LENGTH, t_at, y, h_next, nfev, steps, out, k, extrema, events, (lmin, 0.0, 0.0, 0.0, 0.0)
+                return LENGTH, t_at, y, h_next, nfev, steps, k, (lmin, 0.0, 0.0, 0.0, 0.0)
             err = _error_norm(K, h, y, y_new, rtol, atol)
             if not math.isfinite(err):
                 err = math.inf
@@ -393,14 +414,15 @@ def _run(t, y0, t_stop, h_abs, model, rtol, atol, max_step, max_swing, stop_on_s
             rejected = True
         for j in range(n):
             if not math.isfinite(y_new[j]):
-                return NON_FINITE, t_new, y_new, h_next, nfev, steps, out, k, extrema, events, (0.0, 0.0, 0.0, 0.0, 0.0)
+                return NON_FINITE, t_new, y_new, h_next, nfev, steps, k, (0.0, 0.0, 0.0, 0.0, 0.0)
         if t_new < t_stop:        # the last step is cut short by t_stop: not typical
             h_next = h_abs
         _dense_coefficients(t, y, h, K, y_new, model, F, tmp)
         nfev += 3
         step = (t, h, y, F)
-        t_end, stopped, stop_event = _scan_step(t, t_new, step, y, y_new, model, max_swing, stop_on_slack,
-                                    slack, tmin, tmax, extrema, events, tmp2)
+        t_end, stopped, stop_event = _scan_step(t, t_new, step, y, y_new, model, max_swing,
+                                                stop_on_slack, slack, tmin, tmax, extrema,
+                                                events, tmp2)
         while k < samples.shape[0] and samples[k] <= t_end:
             _dense(t, h, y, F, samples[k], out[k])
             k += 1
@@ -408,12 +430,12 @@ def _run(t, y0, t_stop, h_abs, model, rtol, atol, max_step, max_swing, stop_on_s
         if stopped:
             y_end = np.empty(n)
             _dense(t, h, y, F, t_end, y_end)
-            return STOPPED, t_end, y_end, h_next, nfev, steps, out, k, extrema, events, stop_event
+            return STOPPED, t_end, y_end, h_next, nfev, steps, k, stop_event
         t = t_new
         y[:] = y_new
         K[0, :] = K[_N_STAGES, :]
         if t >= t_stop:
-            return DONE, t, y, h_next, nfev, steps, out, k, extrema, events, (0.0, 0.0, 0.0, 0.0, 0.0)
+            return DONE, t, y, h_next, nfev, steps, k, (0.0, 0.0, 0.0, 0.0, 0.0)
 
 
 class ElevatorIntegrator:
@@ -460,9 +482,9 @@ class ElevatorIntegrator:
         self._publish_extremes()
         log.t.extend(samples[:k].tolist())
         log.y.extend(out[:k])
-        for i, te, theta, length in extrema:
+        for i, te, theta, length in extrema.tolist():
             log.extrema[int(i)].append((te, theta, length))
-        for event in events:
+        for event in events.tolist():
             log.slack_events += event[0] == SLACK
             log.events.append(_event(event))
         if status == LENGTH:

@@ -8,9 +8,9 @@ Topics given to the constructor are subscribed at once, so their first messages 
 discovery. Not recorded: /rosout and /parameter_events, and hidden topics (a name part starting
 with `_`, as rosbag2 by default), which includes action and service-event topics.
 
-Every message is stamped log_time = the node's clock at reception (sim time with
-use_sim_time: 0 until the first /clock arrives) and publish_time = the middleware's source
-timestamp from the message info (the publisher's wall clock, as rosbag2's send_timestamp).
+Every message is stamped log_time = publish_time = the node's clock at reception (sim time with
+use_sim_time: 0 until the first /clock arrives), as rosbag2 did before it read send_timestamp
+from the message info: the EventsExecutor the graph spins on cannot deliver message infos.
 
 The open chunk is closed and flushed to the file every FLUSH_PERIOD_S of wall time (by the
 discovery timer and by the writes themselves), so a recorder killed by SIGKILL loses at most the
@@ -30,7 +30,6 @@ import sys
 import time
 
 import rclpy
-import rclpy.executors
 import rclpy.signals
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
@@ -39,6 +38,7 @@ from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityP
 
 from phobos_elevator_ros import interfaces
 from phobos_elevator_ros.bag.writer import CHUNK_SIZE, RecordingError, Rosbag2McapWriter
+from phobos_elevator_ros.nodes.runner import make_executor
 
 EXCLUDED_TOPICS = frozenset({'/rosout', '/parameter_events'})
 DISCOVERY_PERIOD_S = 0.1
@@ -126,7 +126,7 @@ class BagRecorder(Node):
         self.bag.add_topic(topic, type_name, [i.qos_profile for i in infos],
                            hashes[0] if hashes else '')
 
-    def _on_message(self, topic, type_name, raw, info):
+    def _on_message(self, topic, type_name, raw, info=None):
         if self._stopped:
             return
         log_time = self.get_clock().now().nanoseconds
@@ -222,21 +222,23 @@ class BagRecorder(Node):
 
 
 def main(args=None, topics=None):
-    """Entry point: record until SIGINT/SIGTERM, then close the bag. /clock is known at start.
+    """Entry point: record until SIGINT/SIGTERM, then close the bag. The graph's own topics
+    (`graph.known_topics`) are subscribed at start, so that a short-lived stream (a probe's
+    flight can take 0.1 s of wall time) is not lost to discovery; any other is discovered.
 
     rclpy's own signal handlers are not installed (they would shut the context down under a
     running callback); the first SIGINT/SIGTERM ends the spin loop, the messages already
     delivered are taken, the bag closed and logged, then rclpy shut down. Exit status 0, or 1 if
     recording failed."""
-    from rosgraph_msgs.msg import Clock as ClockMsg
+    from phobos_elevator_ros.graph import known_topics
     stop = []
     previous = {sig: signal.signal(sig, lambda signum, frame: stop.append(signum))
                 for sig in (signal.SIGINT, signal.SIGTERM)}
     rclpy.init(args=args, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     node = None
-    executor = rclpy.executors.SingleThreadedExecutor()
+    executor = make_executor()
     try:
-        node = BagRecorder({interfaces.CLOCK: ClockMsg} if topics is None else topics)
+        node = BagRecorder(known_topics() if topics is None else topics)
         executor.add_node(node)
         while not stop and node.failure is None and rclpy.ok():
             executor.spin_once(timeout_sec=0.1)

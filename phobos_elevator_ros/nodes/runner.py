@@ -3,6 +3,11 @@
 rclpy's own signal handlers shut the context down under a running callback; instead SIGINT
 and SIGTERM set a flag that the spin loop checks between callbacks, so a node always stops
 between two messages and closes down with its context still valid.
+
+Nodes spin on rclpy's EventsExecutor (C++, in rclpy.experimental since Jazzy): the
+SingleThreadedExecutor rebuilds its wait set from Python at every spin_once, ~0.1 ms per
+callback, which made it the largest cost of a lockstep run. The EventsExecutor cannot call
+subscription callbacks that take a MessageInfo (they fail with SystemError), so no node uses one.
 """
 
 import signal
@@ -10,9 +15,15 @@ import sys
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
+from rclpy.experimental import EventsExecutor
 from rclpy.signals import SignalHandlerOptions
 
 from ..core.errors import ElevatorError
+
+
+def make_executor(context=None):
+    """The executor every node of the graph spins on."""
+    return EventsExecutor(context=context)
 
 
 def run(node_class, args=None, until=None) -> int:
@@ -25,13 +36,15 @@ def run(node_class, args=None, until=None) -> int:
         signal.signal(sig, lambda number, frame: stop.append(number))
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = None
+    executor = make_executor()
     try:
         node = node_class()
+        executor.add_node(node)
         while rclpy.ok() and not stop and not (until is not None and until(node)):
-            rclpy.spin_once(node, timeout_sec=0.1)
+            executor.spin_once(timeout_sec=0.1)
         if until is not None and not stop:
             for _ in range(10):           # let latched data reach late readers
-                rclpy.spin_once(node, timeout_sec=0.05)
+                executor.spin_once(timeout_sec=0.05)
     except ExternalShutdownException:
         pass
     except ElevatorError as exc:
@@ -39,7 +52,9 @@ def run(node_class, args=None, until=None) -> int:
         return 2
     finally:
         if node is not None:
+            executor.remove_node(node)
             node.destroy_node()
+        executor.shutdown()
         if rclpy.ok():
             rclpy.shutdown()
     return 0
