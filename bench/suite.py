@@ -138,6 +138,8 @@ class Suite:
         return result, wall
 
     def core_median(self, name) -> float:
+        if name not in self.core_walls:
+            simulation.run(scenario_mod.load(name))   # loads the compiled kernels, untimed
         while len(self.core_walls.get(name, ())) < self.args.reps:
             self.core_run(name)
         return median(self.core_walls[name])
@@ -379,11 +381,37 @@ class Suite:
                       'nfev graph/core': summary['solver']['rhs_evals'] / core_nfev},
                      ratio, 'graph/core')
             shutil.rmtree(bag, ignore_errors=True)
+        self.floor(raw)
         self.raw['3'] = raw
         if worst is not None:
             self.target('graph_vs_core', 'graph/core <= 3x (graph wall of launch, worst of the '
                         'five paper scenarios)', round(worst, 2), TARGETS['graph_vs_core'],
                         worst <= TARGETS['graph_vs_core'], 'x')
+
+    def floor(self, raw):
+        """bench/floor.py: rclpy's own cost of one lockstep period, set beside the graph's and
+        the core's per period of classical-ascent (one control period per sample there)."""
+        periods = 3333
+        walls = []
+        for _ in range(self.args.reps):
+            out = subprocess.run([sys.executable, '-m', 'bench.floor', str(periods)],
+                                 env=python_env(), cwd=str(HERE.parent), capture_output=True,
+                                 text=True, timeout=120)
+            if out.returncode != 0:
+                raw['floor'] = {'error': out.stderr[-2000:]}
+                return
+            walls.append(json.loads(out.stdout.splitlines()[-1])['wall_s'])
+        floor_us = median(walls) / periods * 1e6
+        entry = raw.get('classical-ascent', {})
+        core_us = median(self.core_walls['classical-ascent']) / periods * 1e6
+        graph_us = entry.get('graph_wall_s', math.nan) / periods * 1e6
+        raw['floor'] = {'periods': periods, 'wall_s': walls, 'us_per_period': floor_us,
+                        'core_us_per_period': core_us, 'graph_us_per_period': graph_us}
+        self.add(3, 'rclpy floor, 1 period', 'bench/floor.py: 3 nodes, 4 messages per period, '
+                 'no physics (median of reps)',
+                 {'floor us/period': floor_us, 'graph us/period (classical-ascent)': graph_us,
+                  'core us/period': core_us, 'graph/floor': graph_us / floor_us},
+                 floor_us / core_us, 'floor/core')
 
     # --- row 4: recorder throughput ---------------------------------------------------------
 
