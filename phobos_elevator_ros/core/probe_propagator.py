@@ -8,6 +8,7 @@ periapsis passages (the distance to Mars passing a minimum) are recorded on the 
 """
 
 from dataclasses import dataclass, field
+from functools import lru_cache
 import math
 
 import numpy as np
@@ -175,11 +176,13 @@ def rebase(source: MarsPhobosOrbit, target: MarsPhobosOrbit, z) -> np.ndarray:
                      vx - source.nu * rdot + target.nu * rdot_new, vy))
 
 
+@lru_cache(maxsize=64)
 def shortest_release_length(orbit: MarsPhobosOrbit, anchor_radius: float, station_height: float,
                             target_radius: float, low: float, high: float,
                             options: ProbeOptions = ProbeOptions(), f: float = 0.0) -> float:
     """Shortest l2 (m) whose rest release (eq. 36) from l1 + l2 below the anchor has its first
-    periapsis at `target_radius` from Mars's centre; Brent's method on [low, high]."""
+    periapsis at `target_radius` from Mars's centre; Brent's method on [low, high]. Kept per
+    process for the same arguments: a sweep of release lengths asks the same question each run."""
     point_mars = ProbeOptions(mars_radius=1.0, entry_interface_altitude=0.0,
                               phobos_radius=options.phobos_radius, max_time=options.max_time,
                               rtol=options.rtol, atol=options.atol, samples=2)
