@@ -12,7 +12,8 @@ import subprocess
 from numba import njit
 import numpy as np
 
-from phobos_elevator_ros.core.integrator import _derivative
+from phobos_elevator_ros.core.dop853 import derivative
+import phobos_elevator_ros.core.elevator_dynamics  # noqa: F401  (registers its derivative)
 from phobos_elevator_ros.core.reel_law import ThreePhaseReel
 
 HERE = Path(__file__).resolve().parent
@@ -103,7 +104,7 @@ def _core_loop(n, t0, dt, y, model):
     out = np.empty(5)
     acc = 0.0
     for i in range(n):
-        _derivative(t0 + i * dt, y, model, out)
+        derivative(t0 + i * dt, y, model, out)
         acc += out[3]
     return acc
 

@@ -22,7 +22,9 @@ def _run(args, timeout, log):
 
 def test_external_controller_drives_the_launched_graph(tmp_path):
     bag = tmp_path / 'bag'
-    target = 3000.0
+    # ~1,000 control periods: long enough for the recorder (its own process) to have discovered
+    # the controller, which started first, before the run ends
+    target = 30000.0
     overrides = ['--set', f'reel_target_m={target}']
     controller_log = open(tmp_path / 'controller.log', 'w')
     controller = subprocess.Popen(

@@ -17,12 +17,15 @@ from rosbags.typesys import Stores, get_typestore
 
 from graph_helpers import TOOL
 
-# classical-ascent with default parameters: ~14 s of lockstep wall time, 199,980 s of sim time
+# classical-ascent with a control period of 10 s (default 60 s): 199,980 s of sim time in
+# 20,000 lockstep periods, ~16 s of wall time, so that a signal lands mid-run
 FULL_RUN_T_S = 199_980.0
+SLOWER = ('--set', 'telemetry_rate_hz=0.1', '--set', 'control_rate_hz=0.1')
 
 
 def _start(bag, *args):
-    return subprocess.Popen([*TOOL, 'launch', 'classical-ascent', '--bag', str(bag), *args],
+    return subprocess.Popen([*TOOL, 'launch', 'classical-ascent', '--bag', str(bag), *SLOWER,
+                             *args],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env={**os.environ, 'MPLBACKEND': 'Agg'})
 

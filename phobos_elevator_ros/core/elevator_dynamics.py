@@ -22,9 +22,11 @@ from dataclasses import dataclass
 from functools import cached_property
 import math
 
-from numba import njit
+from numba import njit, types
+from numba.extending import overload
 import numpy as np
 
+from . import dop853
 from .errors import IntegrationError
 from .orbit import MarsPhobosOrbit, kinematics_kernel
 from .reel_law import LengthLaw, law_eval
@@ -111,6 +113,24 @@ def solve(t, y, params, law1, law2):
     th1dd = (r1_n1 - s12 * t2 / m1) / l1
     th2dd = (d_n2 + s12 * t1 / m1) / l2
     return (th1dd, th2dd, t1, t2, fdot, x1, y1, x2, y2, vx1, vy1, vx2, vy2, l1, l2)
+
+
+@overload(dop853.derivative)
+def _derivative(t, y, model, out):
+    """dop853's right-hand side for the elevator's model = Elevator.packed; the guard it
+    returns is min(l1, l2)."""
+    if not (isinstance(model, types.BaseTuple) and len(model) == 3):
+        return None
+
+    def implementation(t, y, model, out):
+        s = solve(t, y, model[0], model[1], model[2])
+        out[0] = s[4]
+        out[1] = y[3]
+        out[2] = y[4]
+        out[3] = s[0]
+        out[4] = s[1]
+        return min(s[13], s[14])
+    return implementation
 
 
 def _solve(el: Elevator, t: float, y) -> tuple:

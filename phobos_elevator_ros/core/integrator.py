@@ -1,10 +1,4 @@
-"""Integration of the elevator by DOP853, compiled with Numba, with the run's events per step.
-
-The scheme is Dormand and Prince's 8(5,3) pair with its 7th-order dense output (Hairer,
-Norsett and Wanner, Solving ODEs I, sec. II.5 and II.6), with the coefficients of SciPy's own
-DOP853 and the same step-size control (safety 0.9, factors 0.2 to 10, error exponent -1/8,
-Hairer's initial step), so that it takes the steps `scipy.integrate.DOP853` would take; what is
-compiled is the loop around the right-hand side, which in SciPy runs in Python.
+"""Integration of the elevator with the compiled DOP853 of `dop853`, events scanned per step.
 
 Each call of `advance` starts afresh (the reel law's acceleration jumps at its phase
 boundaries, and the ROS dynamics node changes the law every control period) from the last
@@ -15,6 +9,7 @@ accepted step size, then for every accepted step it
   instants where a tension crosses zero (slack), where an angle rate changes sign (swing
   extrema, kept for the oscillation envelope) and where |theta| reaches the swing limit,
 - samples the state at the requested output times.
+The step loop and the scan are compiled too, so no Python runs between two steps.
 """
 
 from dataclasses import dataclass, field
@@ -23,25 +18,17 @@ import math
 from numba import njit, types
 from numba.typed import List
 import numpy as np
-# the Butcher tableau of DOP853 (Hairer's dop853.f), as SciPy tabulates it
-from scipy.integrate._ivp import dop853_coefficients as tableau
 
+from .dop853 import (ACCEPTED, GUARD, N_STAGES, NON_FINITE, STEP_TOO_SMALL, accepted_step,
+                     dense, dense_coefficients, derivative, initial_step, records_array)
 from .elevator_dynamics import Elevator, length_error, solve, tensions
 from .errors import IntegrationError
 from .reel_law import law_eval
 
-_N_STAGES = tableau.N_STAGES                 # 12 stages, plus f at the new point
-_A = np.ascontiguousarray(tableau.A)         # 16 x 16, the last 3 rows for the dense output
-_B = np.ascontiguousarray(tableau.B)
-_C = np.ascontiguousarray(tableau.C)
-_E3 = np.ascontiguousarray(tableau.E3)
-_E5 = np.ascontiguousarray(tableau.E5)
-_D = np.ascontiguousarray(tableau.D)
-_SAFETY, _MIN_FACTOR, _MAX_FACTOR, _EXPONENT = 0.9, 0.2, 10.0, -1.0 / 8.0
 _XTOL = 1e-9                                 # s, for the instants of events
 
-# statuses of the compiled loop
-DONE, STOPPED, STEP_TOO_SMALL, NON_FINITE, LENGTH = 0, 1, 2, 3, 4
+# statuses of the compiled loop besides dop853's: a run that reached t_stop, or was stopped
+DONE, STOPPED = 5, 1
 SLACK, SWING_LIMIT = 0.0, 1.0
 _EXTREMUM = types.UniTuple(types.float64, 4)  # (segment index, t, theta, l)
 _EVENT = types.UniTuple(types.float64, 5)     # (kind, t, segment, detail 1, detail 2)
@@ -84,126 +71,6 @@ class RunLog:
     steps: int = 0
 
 
-# -- the compiled scheme ----------------------------------------------------------------------
-@njit(cache=True)
-def _derivative(t, y, model, out):
-    """dy/dt into `out`; returns min(l1, l2) for the caller's check."""
-    s = solve(t, y, model[0], model[1], model[2])
-    out[0] = s[4]
-    out[1] = y[3]
-    out[2] = y[4]
-    out[3] = s[0]
-    out[4] = s[1]
-    return min(s[13], s[14])
-
-
-@njit(cache=True)
-def _stage(t, y, h, K, s, model, tmp):
-    """Stage s: K[s] = f(t + c_s h, y + h sum_q a_sq K[q]); returns min(l1, l2) there."""
-    for j in range(y.shape[0]):
-        acc = 0.0
-        for q in range(s):
-            acc += _A[s, q] * K[q, j]
-        tmp[j] = y[j] + h * acc
-    return _derivative(t + _C[s] * h, tmp, model, K[s])
-
-
-@njit(cache=True)
-def _rk_step(t, y, h, K, model, y_new, tmp):
-    """One DOP853 step of size h from (t, y), K[0] = f(t, y); K[12] = f(t + h, y_new).
-    Returns (min length seen, t where it was seen)."""
-    lmin, t_at = math.inf, t
-    for s in range(1, _N_STAGES):
-        ls = _stage(t, y, h, K, s, model, tmp)
-        if ls < lmin:
-            lmin, t_at = ls, t + _C[s] * h
-    for j in range(y.shape[0]):
-        acc = 0.0
-        for q in range(_N_STAGES):
-            acc += _B[q] * K[q, j]
-        y_new[j] = y[j] + h * acc
-    ls = _derivative(t + h, y_new, model, K[_N_STAGES])
-    if ls < lmin:
-        lmin, t_at = ls, t + h
-    return lmin, t_at
-
-
-@njit(cache=True)
-def _error_norm(K, h, y, y_new, rtol, atol):
-    """Hairer's combined 5th/3rd-order error estimate, RMS-scaled by atol + rtol |y|."""
-    e5, e3 = 0.0, 0.0
-    n = y.shape[0]
-    for j in range(n):
-        scale = atol[j] + max(abs(y[j]), abs(y_new[j])) * rtol
-        a5, a3 = 0.0, 0.0
-        for q in range(_N_STAGES + 1):
-            a5 += K[q, j] * _E5[q]
-            a3 += K[q, j] * _E3[q]
-        e5 += (a5 / scale) ** 2
-        e3 += (a3 / scale) ** 2
-    if e5 == 0.0 and e3 == 0.0:
-        return 0.0
-    return abs(h) * e5 / math.sqrt((e5 + 0.01 * e3) * n)
-
-
-@njit(cache=True)
-def _initial_step(t, y, f, t_stop, max_step, rtol, atol, model):
-    """Hairer's starting step (Solving ODEs I, sec. II.4), as scipy's select_initial_step."""
-    n = y.shape[0]
-    interval = abs(t_stop - t)
-    d0, d1 = 0.0, 0.0
-    for j in range(n):
-        scale = atol[j] + abs(y[j]) * rtol
-        d0 += (y[j] / scale) ** 2
-        d1 += (f[j] / scale) ** 2
-    d0, d1 = math.sqrt(d0 / n), math.sqrt(d1 / n)
-    h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
-    h0 = min(h0, interval)
-    y1 = y + h0 * f
-    f1 = np.empty(n)
-    _derivative(t + h0, y1, model, f1)
-    d2 = 0.0
-    for j in range(n):
-        scale = atol[j] + abs(y[j]) * rtol
-        d2 += ((f1[j] - f[j]) / scale) ** 2
-    d2 = math.sqrt(d2 / n) / h0
-    if d1 <= 1e-15 and d2 <= 1e-15:
-        h1 = max(1e-6, h0 * 1e-3)
-    else:
-        h1 = (0.01 / max(d1, d2)) ** (1.0 / 8.0)
-    return min(100.0 * h0, h1, interval, max_step)
-
-
-@njit(cache=True)
-def _dense_coefficients(t_old, y_old, h, K, y_new, model, F, tmp):
-    """The 7th-order interpolant of the step (three more stages), into F (7 x n)."""
-    for s in range(_N_STAGES + 1, 16):
-        _stage(t_old, y_old, h, K, s, model, tmp)
-    for j in range(y_old.shape[0]):
-        delta = y_new[j] - y_old[j]
-        F[0, j] = delta
-        F[1, j] = h * K[0, j] - delta
-        F[2, j] = 2.0 * delta - h * (K[_N_STAGES, j] + K[0, j])
-        for i in range(4):
-            acc = 0.0
-            for q in range(16):
-                acc += _D[i, q] * K[q, j]
-            F[3 + i, j] = h * acc
-
-
-@njit(cache=True)
-def _dense(t_old, h, y_old, F, t, out):
-    """The interpolant at t, into out."""
-    x = (t - t_old) / h
-    for j in range(y_old.shape[0]):
-        acc = 0.0
-        for i in range(7):
-            acc += F[6 - i, j]
-            acc *= x if i % 2 == 0 else 1.0 - x
-        out[j] = acc + y_old[j]
-    return out
-
-
 # -- the compiled event scan -------------------------------------------------------------------
 @njit(cache=True)
 def _length(law, t):
@@ -213,13 +80,13 @@ def _length(law, t):
 @njit(cache=True)
 def _tension(t, step, model, i, tmp):
     """T_i (i = 0 or 1) on the interpolant of `step` = (t_old, h, y_old, F)."""
-    _dense(step[0], step[1], step[2], step[3], t, tmp)
+    dense(step[0], step[1], step[2], step[3], t, tmp)
     return solve(t, tmp, model[0], model[1], model[2])[2 + i]
 
 
 @njit(cache=True)
 def _component(t, step, j, tmp):
-    return _dense(step[0], step[1], step[2], step[3], t, tmp)[j]
+    return dense(step[0], step[1], step[2], step[3], t, tmp)[j]
 
 
 @njit(cache=True)
@@ -341,16 +208,6 @@ def _scan_step(t_old, t_new, step, y_old, y_new, model, max_swing, stop_on_slack
 
 
 @njit(cache=True)
-def _rows(records, width):
-    """A typed list of tuples as an array (cheaper to hand back to Python than the list)."""
-    out = np.empty((len(records), width))
-    for i, record in enumerate(records):
-        for j in range(width):
-            out[i, j] = record[j]
-    return out
-
-
-@njit(cache=True)
 def _run(t, y0, t_stop, h_abs, model, rtol, atol, max_step, max_swing, stop_on_slack,
          samples, slack, tmin, tmax):
     """Integrate from (t, y0) to t_stop or a stopping event. Returns (status, t, y, next step
@@ -362,8 +219,8 @@ def _run(t, y0, t_stop, h_abs, model, rtol, atol, max_step, max_swing, stop_on_s
     status, t, y, h_next, nfev, steps, k, detail = _integrate(
         t, y0, t_stop, h_abs, model, rtol, atol, max_step, max_swing, stop_on_slack, samples,
         slack, tmin, tmax, out, extrema, events)
-    return (status, t, y, h_next, nfev, steps, out, k, _rows(extrema, 4), _rows(events, 5),
-            detail)
+    return (status, t, y, h_next, nfev, steps, out, k, records_array(extrema, 4),
+            records_array(events, 5), detail)
 
 
 @njit(cache=True)
@@ -376,66 +233,45 @@ def _integrate(t, y0, t_stop, h_abs, model, rtol, atol, max_step, max_swing, sto
     F = np.zeros((7, n))
     y_new, tmp, tmp2 = np.empty(n), np.empty(n), np.empty(n)
     k, steps = 0, 0
-    lmin = _derivative(t, y, model, K[0])
+    nothing = (0.0, 0.0, 0.0, 0.0, 0.0)
+    lmin = derivative(t, y, model, K[0])
     nfev = 1
     if not lmin > 0.0:
-        return LENGTH, t, y, h_abs, nfev, steps, k, (lmin, 0.0, 0.0, 0.0, 0.0)
+        return GUARD, t, y, h_abs, nfev, steps, k, (lmin, 0.0, 0.0, 0.0, 0.0)
     if not h_abs > 0.0:
-        h_abs = _initial_step(t, y, K[0], t_stop, max_step, rtol, atol, model)
+        h_abs = initial_step(t, y, K[0], t_stop, max_step, rtol, atol, model)
         nfev += 1
     h_next = h_abs
     while True:
-        min_step = 10.0 * abs(np.nextafter(t, math.inf) - t)
-        h_abs = min(h_abs, max_step)
-        if h_abs < min_step:
-            h_abs = min_step
-        rejected = False
-        while True:
-            if h_abs < min_step:
-                return STEP_TOO_SMALL, t, y, h_next, nfev, steps, k, (h_abs, 0.0, 0.0, 0.0, 0.0)
-            t_new = min(t + h_abs, t_stop)
-            h = t_new - t
-            h_abs = abs(h)
-            lmin, t_at = _rk_step(t, y, h, K, model, y_new, tmp)
-            nfev += _N_STAGES
-            if not lmin > 0.0:
-                return LENGTH, t_at, y, h_next, nfev, steps, k, (lmin, 0.0, 0.0, 0.0, 0.0)
-            err = _error_norm(K, h, y, y_new, rtol, atol)
-            if not math.isfinite(err):
-                err = math.inf
-            if err < 1.0:
-                factor = _MAX_FACTOR if err == 0.0 else min(_MAX_FACTOR,
-                                                           _SAFETY * err ** _EXPONENT)
-                if rejected:
-                    factor = min(1.0, factor)
-                h_abs *= factor
-                break
-            h_abs *= max(_MIN_FACTOR, _SAFETY * err ** _EXPONENT)
-            rejected = True
-        for j in range(n):
-            if not math.isfinite(y_new[j]):
-                return NON_FINITE, t_new, y_new, h_next, nfev, steps, k, (0.0, 0.0, 0.0, 0.0, 0.0)
+        status, t_new, h_abs, evaluations, detail = accepted_step(
+            t, y, h_abs, t_stop, model, rtol, atol, max_step, K, y_new, tmp)
+        nfev += evaluations
+        if status == NON_FINITE:
+            return status, t_new, y_new, h_next, nfev, steps, k, nothing
+        if status != ACCEPTED:
+            return status, t_new, y, h_next, nfev, steps, k, (detail, 0.0, 0.0, 0.0, 0.0)
         if t_new < t_stop:        # the last step is cut short by t_stop: not typical
             h_next = h_abs
-        _dense_coefficients(t, y, h, K, y_new, model, F, tmp)
+        h = t_new - t
+        dense_coefficients(t, y, h, K, y_new, model, F, tmp)
         nfev += 3
         step = (t, h, y, F)
         t_end, stopped, stop_event = _scan_step(t, t_new, step, y, y_new, model, max_swing,
                                                 stop_on_slack, slack, tmin, tmax, extrema,
                                                 events, tmp2)
         while k < samples.shape[0] and samples[k] <= t_end:
-            _dense(t, h, y, F, samples[k], out[k])
+            dense(t, h, y, F, samples[k], out[k])
             k += 1
         steps += 1
         if stopped:
             y_end = np.empty(n)
-            _dense(t, h, y, F, t_end, y_end)
+            dense(t, h, y, F, t_end, y_end)
             return STOPPED, t_end, y_end, h_next, nfev, steps, k, stop_event
         t = t_new
         y[:] = y_new
-        K[0, :] = K[_N_STAGES, :]
+        K[0, :] = K[N_STAGES, :]
         if t >= t_stop:
-            return DONE, t, y, h_next, nfev, steps, k, (0.0, 0.0, 0.0, 0.0, 0.0)
+            return DONE, t, y, h_next, nfev, steps, k, nothing
 
 
 class ElevatorIntegrator:
@@ -487,7 +323,7 @@ class ElevatorIntegrator:
         for event in events.tolist():
             log.slack_events += event[0] == SLACK
             log.events.append(_event(event))
-        if status == LENGTH:
+        if status == GUARD:
             raise IntegrationError(length_error(detail[0], t))
         if status == STEP_TOO_SMALL:
             raise IntegrationError(f'DOP853 failed at t = {t:.6g} s: Required step size is '

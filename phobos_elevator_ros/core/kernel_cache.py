@@ -2,8 +2,8 @@
 
 Numba checks a cached kernel against its own source file only: a change in a kernel it calls
 from another file goes unseen (Numba's documentation, "Notes on caching"). The integrator's
-loop (integrator.py) compiles in the model (elevator_dynamics.py), the reel laws (reel_law.py),
-the orbit and the frame terms, so an edit of any of them would leave a stale loop. `refresh`,
+loop (integrator.py) compiles in the scheme (dop853.py), the model (elevator_dynamics.py), the
+reel laws (reel_law.py), the orbit and the frame terms, so an edit of any of them would leave a stale loop. `refresh`,
 run when the core is imported, hashes the sources of every module with kernels and, when the
 digest kept beside the cache differs, deletes those modules' cache files first.
 """
@@ -12,7 +12,8 @@ import hashlib
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
-KERNEL_MODULES = ('orbit', 'rotating_frame', 'reel_law', 'elevator_dynamics', 'integrator')
+KERNEL_MODULES = ('orbit', 'rotating_frame', 'reel_law', 'elevator_dynamics', 'dop853',
+                  'integrator', 'probe_propagator')
 STAMP = 'phobos-kernels.sha256'
 
 

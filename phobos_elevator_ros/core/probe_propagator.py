@@ -5,20 +5,32 @@ obeys (x'', y'') = g(x, y) - C(x, y, vx, vy) with the primaries' kinematics from
 (circular problem: an orbit of eccentricity 0, df/dt = n). The flight stops at Mars's surface,
 at Phobos's bounding sphere or at the time limit; the entry-interface crossing and the
 periapsis passages (the distance to Mars passing a minimum) are recorded on the way.
+
+The flight is integrated by the compiled DOP853 of `dop853` (rtol 1e-11, atol 1e-6 m and m/s),
+with its events found as solve_ivp finds them: a sign change of the event function between two
+accepted steps, in the event's direction, located on the dense output (here by bisection to
+the last bits of t), the flight ending at the first terminal one.
 """
 
 from dataclasses import dataclass, field
 from functools import lru_cache
 import math
 
+from numba import njit, types
+from numba.extending import overload
+from numba.typed import List
 import numpy as np
-from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-from . import constants
+from . import constants, dop853
 from .errors import IntegrationError
-from .orbit import MarsPhobosOrbit
-from .rotating_frame import frame_terms, gravity, to_mars_inertial
+from .orbit import MarsPhobosOrbit, kinematics_kernel
+from .rotating_frame import frame_terms, gravity_kernel, to_mars_inertial
+
+# the events of a flight, in this order; the first two always end it
+MARS_SURFACE, PHOBOS_SURFACE, ENTRY_INTERFACE, PERIAPSIS = 0, 1, 2, 3
+_DIRECTION = (0.0, 0.0, -1.0, 1.0)
+_EVENT_ROW = types.UniTuple(types.float64, 7)     # (event, t, f, x, y, vx, vy)
 
 
 @dataclass(frozen=True)
@@ -53,13 +65,182 @@ class ProbeFlight:
                 'entry_interface_time_s': self.entry_interface_time}
 
 
-def probe_rhs(t, z, orbit: MarsPhobosOrbit):
-    """dz/dt for the free probe, z = (f, x, y, vx, vy)."""
-    f, x, y, vx, vy = z
-    r, _, _, fdot, fddot = orbit.kinematics(f)
-    gx, gy = gravity(orbit, r, x, y)
-    cx, cy = frame_terms(fdot, fddot, x, y, vx, vy)
-    return np.array((fdot, vx, vy, gx - cx, gy - cy))
+@njit(cache=True)
+def _probe_derivative(z, params, out):
+    """dz/dt = (df/dt, vx, vy, g - C) for params = orbit.packed."""
+    r, _, _, fdot, fddot = kinematics_kernel(params[0], params[1], params[2], z[0])
+    gx, gy = gravity_kernel(params[3], params[4], params[5], params[6], r, z[1], z[2])
+    cx, cy = frame_terms(fdot, fddot, z[1], z[2], z[3], z[4])
+    out[0] = fdot
+    out[1] = z[3]
+    out[2] = z[4]
+    out[3] = gx - cx
+    out[4] = gy - cy
+
+
+@overload(dop853.derivative)
+def _derivative(t, y, model, out):
+    """dop853's right-hand side for the probe's model = orbit.packed (no guard)."""
+    if not isinstance(model, types.Array):
+        return None
+
+    def implementation(t, y, model, out):
+        _probe_derivative(y, model, out)
+        return math.inf
+    return implementation
+
+
+@njit(cache=True)
+def _event_values(z, params, radii, out):
+    """The event functions at z: distance to Mars's surface, to Phobos's bounding sphere, to
+    the entry interface (radii = Mars, Phobos, entry interface), and the rate of the distance
+    to Mars (times that distance; zero at a periapsis)."""
+    r, rdot, _, _, _ = kinematics_kernel(params[0], params[1], params[2], z[0])
+    mu, nu = params[5], params[6]
+    px, py = z[1] + mu * r, z[2]
+    d_mars = math.hypot(px, py)
+    out[0] = d_mars - radii[0]
+    out[1] = math.hypot(z[1] - nu * r, z[2]) - radii[1]
+    out[2] = d_mars - radii[2]
+    out[3] = px * (z[3] + mu * rdot) + py * z[4]
+
+
+@njit(cache=True)
+def _event_root(i, a, b, ga, step, params, radii, values, tmp):
+    """Bisection on the step's interpolant for where event i changes sign in [a, b]."""
+    while b - a > 4.0 * 2.220446049250313e-16 * max(abs(a), abs(b), 1.0):
+        m = 0.5 * (a + b)
+        _event_values(dop853.dense(step[0], step[1], step[2], step[3], m, tmp), params, radii,
+                      values)
+        if (values[i] > 0.0) == (ga > 0.0) and values[i] != 0.0:
+            a, ga = m, values[i]
+        else:
+            b = m
+    return b
+
+
+@njit(cache=True)
+def _grow(array, size):
+    bigger = np.empty((2 * array.shape[0],) + array.shape[1:])
+    bigger[:size] = array[:size]
+    return bigger
+
+
+@njit(cache=True)
+def _fly(t0, z0, t_max, params, rtol, atol, radii, active, terminal):
+    """One flight from (t0, z0) until a terminal event or t_max. `active` and `terminal` flag
+    the four events. Returns (status, t_end, z_end, events (n, 7), the steps' interpolants
+    (t_old, h, y_old, F) and their count, evaluations)."""
+    status, t, z, found, steps_t, steps_h, steps_y, steps_f, count, nfev = _fly_loop(
+        t0, z0, t_max, params, rtol, atol, radii, active, terminal)
+    return (status, t, z, dop853.records_array(found, 7), steps_t, steps_h, steps_y, steps_f,
+            count, nfev)
+
+
+@njit(cache=True)
+def _fly_loop(t0, z0, t_max, params, rtol, atol, radii, active, terminal):
+    """The step loop of `_fly`, with the events as a typed list."""
+    n = z0.shape[0]
+    z = z0.copy()
+    K = np.zeros((16, n))
+    F = np.zeros((7, n))
+    z_new, tmp = np.empty(n), np.empty(n)
+    g_old, g_new, values = np.empty(4), np.empty(4), np.empty(4)
+    steps_t, steps_h = np.empty(64), np.empty(64)
+    steps_y, steps_f = np.empty((64, n)), np.empty((64, 7, n))
+    count = 0
+    found = List.empty_list(_EVENT_ROW)
+    t = t0
+    dop853.derivative(t, z, params, K[0])
+    h_abs = dop853.initial_step(t, z, K[0], t_max, math.inf, rtol, atol, params)
+    nfev = 2
+    _event_values(z, params, radii, g_old)
+    while True:
+        status, t_new, h_abs, evaluations, _ = dop853.accepted_step(
+            t, z, h_abs, t_max, params, rtol, atol, math.inf, K, z_new, tmp)
+        nfev += evaluations
+        if status != dop853.ACCEPTED:
+            return status, t, z, found, steps_t, steps_h, steps_y, steps_f, count, nfev
+        h = t_new - t
+        dop853.dense_coefficients(t, z, h, K, z_new, params, F, tmp)
+        nfev += 3
+        if count == steps_t.shape[0]:
+            steps_t, steps_h = _grow(steps_t, count), _grow(steps_h, count)
+            steps_y, steps_f = _grow(steps_y, count), _grow(steps_f, count)
+        steps_t[count], steps_h[count] = t, h
+        steps_y[count], steps_f[count] = z, F
+        count += 1
+        step = (t, h, z, F)
+        _event_values(z_new, params, radii, g_new)
+        t_stop, stop = t_new, False
+        roots = np.full(4, math.inf)
+        for i in range(4):
+            if not active[i]:
+                continue
+            up = g_old[i] <= 0.0 <= g_new[i]
+            down = g_old[i] >= 0.0 >= g_new[i]
+            if (_DIRECTION[i] > 0.0 and up) or (_DIRECTION[i] < 0.0 and down) or \
+                    (_DIRECTION[i] == 0.0 and (up or down)):
+                roots[i] = _event_root(i, t, t_new, g_old[i], step, params, radii, values,
+                                       tmp)
+                if terminal[i] and roots[i] <= t_stop:
+                    t_stop, stop = roots[i], True
+        for i in np.argsort(roots):
+            if roots[i] <= t_stop:
+                ze = dop853.dense(t, h, z, F, roots[i], np.empty(n))
+                found.append((float(i), roots[i], ze[0], ze[1], ze[2], ze[3], ze[4]))
+        if stop:
+            z_end = dop853.dense(t, h, z, F, t_stop, np.empty(n))
+            return dop853.ACCEPTED, t_stop, z_end, found, steps_t, steps_h, steps_y, steps_f, \
+                count, nfev
+        t = t_new
+        z[:] = z_new
+        K[0, :] = K[dop853.N_STAGES, :]
+        g_old[:] = g_new
+        if t >= t_max:
+            return dop853.ACCEPTED, t, z, found, steps_t, steps_h, steps_y, steps_f, count, nfev
+
+
+@njit(cache=True)
+def _sample(times, steps_t, steps_h, steps_y, steps_f, count):
+    """The flight's states at `times` (within its steps), from the steps' interpolants."""
+    out = np.empty((times.shape[0], steps_y.shape[1]))
+    for k in range(times.shape[0]):
+        i = max(min(np.searchsorted(steps_t[:count], times[k], side='right') - 1, count - 1), 0)
+        dop853.dense(steps_t[i], steps_h[i], steps_y[i], steps_f[i], times[k], out[k])
+    return out
+
+
+@dataclass
+class _Leg:
+    """One solver run of a flight: its end, its events by kind, and its interpolants."""
+
+    t0: float
+    t_end: float
+    z_end: np.ndarray
+    events: list        # per event kind: [(t, z), ...]
+    steps: tuple
+
+    def sample(self, times):
+        return _sample(np.asarray(times, dtype=float), *self.steps)
+
+
+def _leg(orbit, t0, z0, options, active, terminal) -> _Leg:
+    o = options
+    atol = np.full(5, o.atol)
+    radii = np.array((o.mars_radius, o.phobos_radius,
+                      o.mars_radius + o.entry_interface_altitude))
+    status, t_end, z_end, found, *steps = _fly(
+        float(t0), np.array(z0, dtype=float), float(o.max_time), orbit.packed, o.rtol, atol,
+        radii, np.array(active), np.array(terminal))
+    if status != dop853.ACCEPTED:
+        raise IntegrationError(f'probe flight failed at t = {t_end:.6g} s: '
+                               + ('step size collapsed' if status == dop853.STEP_TOO_SMALL
+                                  else 'non-finite state'))
+    events = [[], [], [], []]
+    for row in found:
+        events[int(row[0])].append((float(row[1]), row[2:].copy()))
+    return _Leg(float(t0), float(t_end), z_end, events, tuple(steps[:-1]))
 
 
 def _mars_distance(orbit, z):
@@ -76,7 +257,7 @@ def _mars_radial_rate(orbit, z):
 def osculating_periapsis(orbit: MarsPhobosOrbit, z) -> float:
     """Periapsis radius (m) of the Mars-centred two-body orbit through state z."""
     r, rdot, _, fdot, _ = orbit.kinematics(z[0])
-    x, y, vx, vy = to_mars_inertial(orbit, z[0], r, rdot, fdot, *z[1:])
+    x, y, vx, vy = to_mars_inertial(orbit.mu, z[0], r, rdot, fdot, *map(float, z[1:]))
     gm = orbit.gm_mars
     rad = math.hypot(x, y)
     h = x * vy - y * vx
@@ -89,73 +270,51 @@ def propagate(orbit: MarsPhobosOrbit, z0, options: ProbeOptions = ProbeOptions()
               stop_at_periapsis: bool = False) -> ProbeFlight:
     """Fly the probe from z0 = (f, x, y, vx, vy) at t = 0 until an end event."""
     o = options
-    ei_radius = o.mars_radius + o.entry_interface_altitude
-
-    def mars_surface(t, z):
-        return _mars_distance(orbit, z) - o.mars_radius
-
-    def entry_interface(t, z):
-        return _mars_distance(orbit, z) - ei_radius
-
-    def phobos_surface(t, z):
-        r = orbit.kinematics(z[0])[0]
-        return math.hypot(z[1] - orbit.nu * r, z[2]) - o.phobos_radius
-
-    def periapsis(t, z):
-        return _mars_radial_rate(orbit, z)
-
-    mars_surface.terminal = True
-    phobos_surface.terminal = True
-    entry_interface.direction = -1.0
-    entry_interface.terminal = True
-    periapsis.direction = 1.0
-    periapsis.terminal = stop_at_periapsis
-    events = [mars_surface, phobos_surface, entry_interface, periapsis]
-
-    def fly(t0, z, events):
-        sol = solve_ivp(lambda t, z: probe_rhs(t, z, orbit), (t0, o.max_time), z,
-                        method='DOP853', rtol=o.rtol, atol=o.atol, dense_output=True,
-                        events=events)
-        if not sol.success:
-            raise IntegrationError(f'probe flight failed: {sol.message}')
-        return sol
-
-    sols = [fly(0.0, np.asarray(z0, dtype=float), events)]
-    t_ei = sols[0].t_events[2]
+    terminal = [True, True, True, stop_at_periapsis]
+    legs = [_leg(orbit, 0.0, z0, o, [True] * 4, terminal)]
+    ei = legs[0].events[ENTRY_INTERFACE]
     # at the entry interface the flight ends unless its two-body periapsis lies below the
     # surface: then it goes on (no atmosphere is modelled) to the impact point
-    if len(t_ei) and osculating_periapsis(orbit, sols[0].y_events[2][0]) < o.mars_radius:
-        events[2] = lambda t, z: 1.0
-        sols.append(fly(float(t_ei[0]), sols[0].y_events[2][0], events))
-    last = sols[-1]
-    t_impact, t_phobos = last.t_events[0], last.t_events[1]
-    if len(t_impact):
-        outcome, tof = 'mars_impact', float(t_impact[0])
-    elif len(t_phobos):
-        outcome, tof = 'phobos_impact', float(t_phobos[0])
-    elif len(t_ei):
-        outcome, tof = 'entry_interface', float(t_ei[0])
+    if ei and osculating_periapsis(orbit, ei[0][1]) < o.mars_radius:
+        legs.append(_leg(orbit, ei[0][0], ei[0][1], o, [True, True, False, True], terminal))
+    last = legs[-1]
+    impact, phobos = last.events[MARS_SURFACE], last.events[PHOBOS_SURFACE]
+    if impact:
+        outcome, tof = 'mars_impact', impact[0][0]
+    elif phobos:
+        outcome, tof = 'phobos_impact', phobos[0][0]
+    elif ei:
+        outcome, tof = 'entry_interface', ei[0][0]
     else:
-        outcome, tof = 'orbit', float(last.t[-1])
-    passes = [z for sol in sols for z in sol.y_events[3]]
+        outcome, tof = 'orbit', last.t_end
+    passes = [z for leg in legs for _, z in leg.events[PERIAPSIS]]
     if passes:
         peri_radius = min(_mars_distance(orbit, z) for z in passes)
         source = 'trajectory'
     else:
-        peri_radius = osculating_periapsis(orbit, last.y[:, -1])
+        peri_radius = osculating_periapsis(orbit, last.z_end)
         source = 'osculating'
-    times = np.linspace(0.0, last.t[-1], o.samples)
-    states = np.array([(sols[0] if len(sols) == 1 or t <= sols[1].t[0] else sols[1]).sol(t)
-                       for t in times])
-    inertial = np.array([to_mars_inertial(orbit, s[0], *_r_rdot_fdot(orbit, s[0]), *s[1:])
-                         for s in states])
-    return ProbeFlight(outcome, tof, float(peri_radius) - o.mars_radius, source,
-                       float(t_ei[0]) if len(t_ei) else None, times, states[:, 1:], inertial)
+    times = np.linspace(0.0, last.t_end, o.samples)
+    if len(legs) == 1:
+        states = legs[0].sample(times)
+    else:
+        split = times <= legs[1].t0
+        states = np.vstack((legs[0].sample(times[split]), legs[1].sample(times[~split])))
+    inertial = _inertial(states, orbit.packed)
+    return ProbeFlight(outcome, float(tof), float(peri_radius) - o.mars_radius, source,
+                       ei[0][0] if ei else None, times, states[:, 1:], inertial)
 
 
-def _r_rdot_fdot(orbit, f):
-    r, rdot, _, fdot, _ = orbit.kinematics(f)
-    return r, rdot, fdot
+@njit(cache=True)
+def _inertial(states, params):
+    """Rows (f, x, y, vx, vy) to Mars-centred inertial (x, y, vx, vy)."""
+    out = np.empty((states.shape[0], 4))
+    for k in range(states.shape[0]):
+        f = states[k, 0]
+        r, rdot, _, fdot, _ = kinematics_kernel(params[0], params[1], params[2], f)
+        out[k] = to_mars_inertial(params[5], f, r, rdot, fdot, states[k, 1], states[k, 2],
+                                  states[k, 3], states[k, 4])
+    return out
 
 
 def rest_release_state(orbit: MarsPhobosOrbit, f: float, anchor_radius: float,

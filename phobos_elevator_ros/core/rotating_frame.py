@@ -44,18 +44,18 @@ def frame_terms(fdot: float, fddot: float, x: float, y: float,
             -w2 * y + 2.0 * fdot * vx + fddot * x)
 
 
-def to_mars_inertial(orbit: MarsPhobosOrbit, f: float, r: float, rdot: float, fdot: float,
-                     x: float, y: float, vx: float, vy: float
-                     ) -> tuple[float, float, float, float]:
+@njit(cache=True)
+def to_mars_inertial(mu: float, f: float, r: float, rdot: float, fdot: float,
+                     x: float, y: float, vx: float, vy: float):
     """Rotating-frame state to Mars-centred, non-rotating axes (x towards Phobos's periapsis).
 
     Mars sits at (-mu r, 0), so it moves along the primary line at -mu dr/dt; the point's
     velocity relative to Mars in rotating axes is (vx + mu rdot - fdot y, vy + fdot (x + mu r)),
     and both vectors are then turned by the true anomaly f.
     """
-    px = x + orbit.mu * r
+    px = x + mu * r
     py = y
-    wx = vx + orbit.mu * rdot - fdot * py
+    wx = vx + mu * rdot - fdot * py
     wy = vy + fdot * px
     c, s = math.cos(f), math.sin(f)
     return c * px - s * py, s * px + c * py, c * wx - s * wy, s * wx + c * wy
