@@ -277,7 +277,8 @@ def _integrate(t, y0, t_stop, h_abs, model, rtol, atol, max_step, max_swing, sto
 class ElevatorIntegrator:
     """Advances (t, y) of an `Elevator`, logging events into `log`."""
 
-    def __init__(self, elevator: Elevator, t0: float, y0, options: SolverOptions = SolverOptions()):
+    def __init__(self, elevator: Elevator, t0: float, y0,
+                 options: SolverOptions = SolverOptions()):
         self.elevator = elevator
         self.options = options
         self.t = float(t0)
@@ -287,7 +288,8 @@ class ElevatorIntegrator:
         self._step = 0.0                 # 0: no step taken yet, start from Hairer's guess
         self._slack = np.zeros(2)
         o = options
-        self._atol = np.array((o.atol, o.atol, o.atol, o.atol * o.rate_scale, o.atol * o.rate_scale))
+        rates = o.atol * o.rate_scale
+        self._atol = np.array((o.atol, o.atol, o.atol, rates, rates))
         self._tmin = np.full(2, math.inf)
         self._tmax = np.full(2, -math.inf)
         t1, t2 = tensions(self.t, self.y, elevator)

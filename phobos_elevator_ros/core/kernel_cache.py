@@ -3,9 +3,9 @@
 Numba checks a cached kernel against its own source file only: a change in a kernel it calls
 from another file goes unseen (Numba's documentation, "Notes on caching"). The integrator's
 loop (integrator.py) compiles in the scheme (dop853.py), the model (elevator_dynamics.py), the
-reel laws (reel_law.py), the orbit and the frame terms, so an edit of any of them would leave a stale loop. `refresh`,
-run when the core is imported, hashes the sources of every module with kernels and, when the
-digest kept beside the cache differs, deletes those modules' cache files first.
+reel laws (reel_law.py), the orbit and the frame terms, so an edit of any of them would leave
+a stale loop. `refresh`, run when the core is imported, hashes the sources of every module
+with kernels and, when the digest kept beside the cache differs, deletes their cache files.
 """
 
 import hashlib
