@@ -615,11 +615,15 @@ class Suite:
                 f'row 6: {runs} release lengths (--sweep-runs)')
         varied = [sweep.Vary('release_length_m',
                              tuple(float(v) for v in np.linspace(*SWEEP_RANGE, runs)))]
-        results = {}
-        for workers in (2, 1):
-            results[workers] = sweep.run_sweep('probe-release', SWEEP_FIXED, varied,
-                                               workers=workers)
-        w2, w1 = results[2].wall_s, results[1].wall_s
+        results, walls = {}, {2: [], 1: []}
+        repeats = self.args.reps if not scaled and estimate_200 * self.args.reps <= remaining \
+            else 1
+        for _ in range(repeats):               # interleaved, as row 1
+            for workers in (2, 1):
+                results[workers] = sweep.run_sweep('probe-release', SWEEP_FIXED, varied,
+                                                   workers=workers)
+                walls[workers].append(results[workers].wall_s)
+        w2, w1 = median(walls[2]), median(walls[1])
         keys = ('probe_outcome', 'periapsis_altitude_km', 'termination_reason', 'error')
         identical = all(tuple(a[k] for k in keys) == tuple(b[k] for k in keys)
                         for a, b in zip(results[1].rows, results[2].rows))
@@ -627,20 +631,24 @@ class Suite:
         for row in results[1].rows:
             key = row['probe_outcome'] or ('error' if row['error'] else 'none')
             outcomes[key] = outcomes.get(key, 0) + 1
-        run_walls = [row['wall_s'] for row in results[1].rows if row['wall_s'] is not None]
+        run_walls = {w: sum(row['wall_s'] for row in results[w].rows if row['wall_s'] is not None)
+                     for w in (1, 2)}
         ratio = w2 / w1
         self.raw['6'] = {'runs': runs, 'scaled_from_200': scaled, 'fixed': SWEEP_FIXED,
-                         'release_length_range_m': SWEEP_RANGE, 'wall_s': {'1': w1, '2': w2},
+                         'release_length_range_m': SWEEP_RANGE, 'repeats': repeats,
+                         'wall_s': {'1': walls[1], '2': walls[2]},
                          'calibration_s_per_run': per_run, 'estimate_200_both_s': estimate_200,
                          'outcomes': outcomes, 'failed_runs': len(results[1].failed),
                          'rows_identical_1_vs_2_workers': identical,
-                         'sum_of_run_walls_1_worker_s': float(sum(run_walls)),
+                         'sum_of_run_walls_s': {'1': run_walls[1], '2': run_walls[2]},
                          'first_last_outcome': [results[1].rows[0]['probe_outcome'],
                                                 results[1].rows[-1]['probe_outcome']]}
         label = (f'{runs} release lengths 100-2000 km' +
                  (' (SCALED: 40 of the asked 200)' if scaled else ''))
-        self.add(6, label, 'sweep wall s (one sweep each)',
+        self.add(6, label, f'sweep wall s (median of {repeats} sweeps each)',
                  {'1 worker': w1, '2 workers': w2, 's/run (1 worker)': w1 / runs,
+                  'sum of the runs\' own walls, 1 / 2 workers':
+                      f'{run_walls[1]:.2f} / {run_walls[2]:.2f} s',
                   'outcomes': ', '.join(f'{k} {v}' for k, v in sorted(outcomes.items())),
                   'same rows': 'yes' if identical else 'NO'},
                  ratio, '2 workers/1 worker')

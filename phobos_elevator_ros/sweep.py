@@ -161,6 +161,20 @@ def run_case(task) -> dict:
     return {'index': index, 'row': row}
 
 
+_WORKER_BASE = {}
+
+
+def _set_worker_base(base: dict) -> None:
+    """Pool initializer: the parameters every task of the sweep shares, sent once per worker."""
+    _WORKER_BASE.clear()
+    _WORKER_BASE.update(base)
+
+
+def _run_batch(batch) -> list:
+    """`run_case` of each (index, overrides) in a worker, with the shared parameters."""
+    return [run_case((index, _WORKER_BASE, overrides)) for index, overrides in batch]
+
+
 def scenario_parameters(name_or_path: str) -> dict:
     """The parameters of a built-in scenario or a scenario file (ConfigurationError if none)."""
     path = scenario_mod.resolve(name_or_path)
@@ -225,14 +239,20 @@ def run_sweep(name_or_path: str, fixed: dict, varied, workers: int | None = None
             raise ConfigurationError('--workers', workers, 'must be >= 1')
         workers = min(workers, len(tasks))
         where = f'{workers} local process{"es" if workers > 1 else ""}'
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            futures = {pool.submit(run_case, task): task[0] for task in tasks}
+        # the shared parameters go once to each worker, the combinations in small batches
+        size = max(1, len(tasks) // (25 * workers))
+        batches = [[(i, combo) for i, _, combo in tasks[k:k + size]]
+                   for k in range(0, len(tasks), size)]
+        with ProcessPoolExecutor(max_workers=workers, initializer=_set_worker_base,
+                                 initargs=(base,)) as pool:
+            futures = {pool.submit(_run_batch, batch): batch for batch in batches}
             for future in as_completed(futures):
                 try:
-                    done = future.result()
-                    collect(done['index'], done['row'])
+                    for done in future.result():
+                        collect(done['index'], done['row'])
                 except Exception as exc:   # noqa: BLE001 - e.g. a worker process killed
-                    collect(futures[future], _error_row(f'{type(exc).__name__}: {exc}'))
+                    for index, _ in futures[future]:
+                        collect(index, _error_row(f'{type(exc).__name__}: {exc}'))
     return SweepResult(scenario_name(parameters, fixed, Path(name_or_path).stem), list(varied),
                        rows, time.perf_counter() - wall0, where, base)
 
