@@ -133,6 +133,24 @@ def _derivative(t, y, model, out):
     return implementation
 
 
+@njit(cache=True)
+def sampled_columns(ts, ys, params, law1, law2):
+    """For states ys (N, 5) at times ts: rows (t, y, l1, l1', l2, l2', T1, T2, x1, y1, x2, y2)
+    and the shortest length met (the caller checks it is > 0)."""
+    out = np.empty((ts.shape[0], 16))
+    shortest = np.inf
+    for k in range(ts.shape[0]):
+        s = solve(ts[k], ys[k], params, law1, law2)
+        out[k, 0] = ts[k]
+        out[k, 1:6] = ys[k]
+        out[k, 6:8] = law_eval(law1, ts[k])[:2]
+        out[k, 8:10] = law_eval(law2, ts[k])[:2]
+        out[k, 10], out[k, 11] = s[2], s[3]
+        out[k, 12], out[k, 13], out[k, 14], out[k, 15] = s[5], s[6], s[7], s[8]
+        shortest = min(shortest, s[13], s[14])
+    return out, shortest
+
+
 def _solve(el: Elevator, t: float, y) -> tuple:
     out = solve(float(t), np.ascontiguousarray(y, dtype=float), *el.packed)
     if not (out[13] > 0.0 and out[14] > 0.0):

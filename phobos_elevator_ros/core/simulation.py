@@ -11,7 +11,8 @@ import time
 import numpy as np
 
 from . import adiabatic
-from .elevator_dynamics import Elevator, evaluate
+from .elevator_dynamics import Elevator, evaluate, length_error, sampled_columns
+from .errors import IntegrationError
 from .integrator import ElevatorIntegrator, RunLog, SolverOptions
 from .libration import l1_height_above_anchor
 from .orbit import MarsPhobosOrbit
@@ -65,13 +66,11 @@ class SimulationResult:
 
 def time_series(el: Elevator, t, y) -> dict:
     """The sampled columns of COLUMNS from states y (N, 5) at times t."""
-    rows = []
-    for ti, yi in zip(t, y):
-        _, _, t1, t2, k = evaluate(ti, yi, el)
-        l1, l1d, _ = el.law1(ti)
-        l2, l2d, _ = el.law2(ti)
-        rows.append((ti, *yi, l1, l1d, l2, l2d, t1, t2, k.x1, k.y1, k.x2, k.y2))
-    data = np.array(rows, dtype=float).reshape(-1, len(COLUMNS))
+    t = np.ascontiguousarray(t, dtype=float)
+    y = np.ascontiguousarray(np.reshape(y, (-1, 5)), dtype=float)
+    data, shortest = sampled_columns(t, y, *el.packed)
+    if len(t) and not shortest > 0.0:
+        raise IntegrationError(length_error(shortest, float(t[-1])))
     return {name: data[:, i] for i, name in enumerate(COLUMNS)}
 
 
