@@ -290,10 +290,8 @@ class ElevatorIntegrator:
         o = options
         rates = o.atol * o.rate_scale
         self._atol = np.array((o.atol, o.atol, o.atol, rates, rates))
-        self._tmin = np.full(2, math.inf)
-        self._tmax = np.full(2, -math.inf)
-        t1, t2 = tensions(self.t, self.y, elevator)
-        self._tmin[:] = self._tmax[:] = (t1, t2)
+        self._tmin = np.array(tensions(self.t, self.y, elevator))   # the run's extremes so far
+        self._tmax = self._tmin.copy()
         self._publish_extremes()
 
     def _publish_extremes(self):
