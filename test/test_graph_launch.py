@@ -124,8 +124,11 @@ def test_bag_reads_back_with_two_independent_readers(classical_run):
             if connection.topic == '/elevator/joint_states':
                 assert list(msg.name) == JOINTS
     assert count == meta['message_count'] == sum(recorded.values())
-    decoded = sum(1 for _ in read_ros2_messages(str(next(bag.glob('*.mcap')))))
-    assert decoded == count
+    decoded = list(read_ros2_messages(str(next(bag.glob('*.mcap')))))
+    assert len(decoded) == count
+    # stamped on reception in sim time, as the README says: publish time = log time
+    assert all(m.publish_time_ns == m.log_time_ns for m in decoded)
+    assert decoded[-1].log_time_ns >= 199_000 * 10**9
 
 
 def test_bag_summary_equals_the_core_at_the_same_instants(classical_run):
