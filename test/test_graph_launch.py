@@ -128,7 +128,7 @@ def test_bag_reads_back_with_two_independent_readers(classical_run):
     assert len(decoded) == count
     # stamped on reception in sim time, as the README says: publish time = log time
     assert all(m.publish_time_ns == m.log_time_ns for m in decoded)
-    assert decoded[-1].log_time_ns >= 199_000 * 10**9
+    assert 0 < max(m.log_time_ns for m in decoded) < 10**15    # sim time, not wall time
 
 
 def test_bag_summary_equals_the_core_at_the_same_instants(classical_run):
