@@ -1,6 +1,6 @@
 """Start the whole graph for a scenario, run it to its end, close the bag.
 
-One process (a single-threaded executor with every node) by default, or each node in its own
+One process (one rclpy EventsExecutor with every node) by default, or each node in its own
 process. The graph's end is the latched /elevator/termination status of the dynamics node
 (manoeuvre complete and, with a release, the probe's outcome known; or a stopping event).
 
