@@ -28,8 +28,12 @@ def digest(sources) -> str:
 def cache_folder() -> Path | None:
     """Where Numba caches this folder's kernels: the first locator Numba itself would use
     (NUMBA_CACHE_DIR, the in-tree __pycache__, the user-wide cache)."""
-    from numba.core.caching import CacheImpl
-    for locator_class in CacheImpl._locator_classes:
+    try:        # numba's own (private) list of locators, in the order it tries them
+        from numba.core.caching import CacheImpl
+        locators = CacheImpl._locator_classes
+    except (ImportError, AttributeError):
+        return None
+    for locator_class in locators:
         locator = locator_class.from_function(cache_folder, __file__)
         if locator is not None:
             return Path(locator.get_cache_path())
