@@ -15,7 +15,7 @@ from mcap.reader import make_reader
 from mcap.stream_reader import StreamReader
 from mcap.records import Channel, Schema
 from rclpy.executors import SingleThreadedExecutor
-from rclpy.serialization import serialize_message
+from rclpy.serialization import deserialize_message, serialize_message
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 from sensor_msgs.msg import JointState
@@ -121,11 +121,14 @@ def test_a_killed_recorder_s_bag_is_recovered(tmp_path):
     assert counts[interfaces.JOINT_STATES] == len(recovered)
     assert f'{interfaces.JOINT_STATES}: {len(recovered)}' in done.stdout
 
-    # every message published MARGIN_S before the kill is there, in order, identical bytes
-    must = [data for t, data in sent if t < killed_at - MARGIN_S]
+    # every message published MARGIN_S before the kill is there, in order, the same message
+    # (compared decoded: rclpy's serialize_message leaves the CDR padding bytes uninitialised)
+    recovered = [deserialize_message(data, JointState) for data in recovered]
+    sent = [(t, deserialize_message(data, JointState)) for t, data in sent]
+    must = [msg for t, msg in sent if t < killed_at - MARGIN_S]
     assert len(must) > 200
     assert recovered[:len(must)] == must, (len(recovered), len(must), len(sent))
-    assert recovered == [data for _, data in sent[:len(recovered)]]
+    assert recovered == [msg for _, msg in sent[:len(recovered)]]
     print(f'published {len(sent)}, recovered {len(recovered)}, required {len(must)}')
 
     # the same schemas, channels and QoS metadata
