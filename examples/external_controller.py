@@ -27,8 +27,7 @@ when the dynamics publishes the latched /elevator/termination. The launcher's dy
 wait for an external controller, so this node copes with joining late: the latched
 /elevator/scenario (published just before the state at t = 0) stands for a missed first state,
 and a command not followed by a newer state within RESEND_S wall seconds is sent again (the
-dynamics silently drops late duplicates). Commands wait until both the dynamics and the
-recorder read them (at most READERS_WAIT_S), so the bag holds every one. The scenario's parameters are read and validated
+dynamics silently drops late duplicates). The scenario's parameters are read and validated
 with the package's `core.scenario`; everything else is plain ROS.
 """
 
@@ -60,8 +59,6 @@ LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
 SAMPLES_PER_PERIOD = 4          # intervals of each command (the quintic is exact with 1)
 FRAME_ID = 'external_controller'
 RESEND_S = 0.5                  # wall seconds before a command is sent again
-READERS = 2                     # the dynamics and the recorder read the commands
-READERS_WAIT_S = 10.0           # wall seconds to wait for both before sending anyway
 
 
 class QuinticReel:
@@ -99,7 +96,6 @@ class ExternalController(Node):
         self.termination = None     # the run's end, as the dynamics reports it
         self.last_ns = -1
         self.last_command, self.sent_at = None, 0.0
-        self.created_at = time.monotonic()
         self.command_pub = self.create_publisher(JointTrajectory, '/elevator/reel_command',
                                                  RELIABLE)
         self.complete_pub = self.create_publisher(Bool, '/elevator/maneuver_complete', LATCHED)
@@ -147,24 +143,13 @@ class ExternalController(Node):
                 positions=[l], velocities=[v], accelerations=[a],
                 time_from_start=Duration(sec=dt_ns // 1_000_000_000,
                                          nanosec=dt_ns % 1_000_000_000)))
-        self.last_command, self.sent_at = msg, -RESEND_S
-        if self.readers_matched():
-            self.command_pub.publish(msg)
-            self.sent_at = time.monotonic()
-
-    def readers_matched(self) -> bool:
-        """Whether the dynamics and the recorder both read our commands: a volatile publisher
-        sends only to the readers matched when it publishes, and the graph does not wait for
-        the recorder to match an outside publisher. After READERS_WAIT_S, send anyway."""
-        return (self.command_pub.get_subscription_count() >= READERS or
-                time.monotonic() - self.created_at > READERS_WAIT_S)
+        self.command_pub.publish(msg)
+        self.last_command, self.sent_at = msg, time.monotonic()
 
     def resend(self):
-        """A command held for the readers, or published before the dynamics' subscription
-        matched, is sent (again) while no newer state comes (the dynamics drops late
-        duplicates)."""
-        if self.last_command is not None and time.monotonic() - self.sent_at > RESEND_S \
-                and self.readers_matched():
+        """A command published before the dynamics' subscription matched is lost: send it
+        again while no newer state comes (the dynamics drops late duplicates)."""
+        if self.last_command is not None and time.monotonic() - self.sent_at > RESEND_S:
             self.command_pub.publish(self.last_command)
             self.sent_at = time.monotonic()
 
