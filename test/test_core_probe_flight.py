@@ -14,7 +14,7 @@ from scipy.integrate import solve_ivp
 from phobos_elevator_ros.core.orbit import MarsPhobosOrbit
 from phobos_elevator_ros.core.probe_propagator import (ProbeOptions, osculating_periapsis,
                                                        propagate, rest_release_state)
-from phobos_elevator_ros.core.rotating_frame import frame_terms, gravity
+from phobos_elevator_ros.core.rotating_frame import frame_terms, gravity_kernel
 
 OPTIONS = ProbeOptions()
 
@@ -23,7 +23,8 @@ def reference(orbit, z0, o=OPTIONS):
     """(outcome, time of flight, periapsis radius or None, entry-interface time or None)."""
     def rhs(t, z):
         r, _, _, fdot, fddot = orbit.kinematics(z[0])
-        gx, gy = gravity(orbit, r, z[1], z[2])
+        gx, gy = gravity_kernel(orbit.gm_mars, orbit.gm_phobos, orbit.mu, orbit.nu, r,
+                                float(z[1]), float(z[2]))
         cx, cy = frame_terms(fdot, fddot, *map(float, z[1:]))
         return np.array((fdot, z[3], z[4], gx - cx, gy - cy))
 

@@ -108,6 +108,13 @@ def law_eval(spec, t):
     return p[1] + p[2] * base[0], p[2] * base[1], p[2] * base[2]
 
 
+class _CompiledLaw:
+    """A law evaluated through its compiled form, so Python and the integrator agree exactly."""
+
+    def __call__(self, t: float) -> tuple[float, float, float]:
+        return law_eval(self.spec, float(t))
+
+
 class LengthLaw(Protocol):
     """Anything the dynamics can ask for a segment's length and its two derivatives at t;
     `spec` is the same law in the compiled form `law_eval` reads."""
@@ -119,7 +126,7 @@ class LengthLaw(Protocol):
 
 
 @dataclass(frozen=True)
-class ConstantLength:
+class ConstantLength(_CompiledLaw):
     """A segment of fixed length."""
 
     length: float
@@ -128,12 +135,10 @@ class ConstantLength:
     def spec(self) -> tuple:
         return _spec(CONSTANT, self.length)
 
-    def __call__(self, t: float) -> tuple[float, float, float]:
-        return self.length, 0.0, 0.0
 
 
 @dataclass(frozen=True)
-class ComplementLength:
+class ComplementLength(_CompiledLaw):
     """total - law(t): the other segment of a classical elevator of constant total length."""
 
     total: float
@@ -146,9 +151,6 @@ class ComplementLength:
         head[1], head[2] = self.total - head[1], -head[2]
         return head, times, values
 
-    def __call__(self, t: float) -> tuple[float, float, float]:
-        length, rate, accel = self.law(t)
-        return self.total - length, -rate, -accel
 
 
 def ramps_fit(travel: float, speed: float, ramp_time: float) -> bool:
@@ -164,7 +166,7 @@ def _check_positive(name: str, value: float) -> float:
 
 
 @dataclass(frozen=True)
-class ThreePhaseReel:
+class ThreePhaseReel(_CompiledLaw):
     """Three-phase reel law from `start` to `target` at speed magnitude `speed` (m/s)."""
 
     start: float
@@ -207,9 +209,6 @@ class ThreePhaseReel:
         return _spec(THREE_PHASE, self.start, self.target, self.velocity, self.ramp_time,
                      self.t0, self.t_end)
 
-    def __call__(self, t: float) -> tuple[float, float, float]:
-        return _three_phase(self.start, self.target, self.velocity, self.ramp_time, self.t0,
-                            self.t_end, float(t))
 
     def command_points(self, t_a: float, t_b: float, per_ramp: int = 8) -> list:
         """Samples (t, l, l', l'') of the law over [t_a, t_b] for a reel command.
@@ -249,7 +248,7 @@ class ThreePhaseReel:
 
 
 @dataclass(frozen=True)
-class SampledLengthLaw:
+class SampledLengthLaw(_CompiledLaw):
     """A length law through samples (t, l, dl/dt, d2l/dt2), as a reel command carries them.
 
     Between two samples the law is the quintic Hermite polynomial matching l, l' and l'' at
@@ -273,6 +272,3 @@ class SampledLengthLaw:
         return _spec(SAMPLED, times=self.times,
                      values=np.column_stack((self.lengths, self.rates, self.accels)))
 
-    def __call__(self, t: float) -> tuple[float, float, float]:
-        _, ts, values = self.spec
-        return _quintic_hermite(ts, values, float(t))

@@ -12,7 +12,6 @@ import math
 
 from numba import njit
 
-from .orbit import MarsPhobosOrbit
 
 
 @njit(cache=True)
@@ -27,12 +26,6 @@ def gravity_kernel(gm_mars: float, gm_phobos: float, mu: float, nu: float, r: fl
     k1 = gm_mars / (d1 * math.sqrt(d1))
     k2 = gm_phobos / (d2 * math.sqrt(d2))
     return -k1 * dx1 - k2 * dx2, -(k1 + k2) * y
-
-
-def gravity(orbit: MarsPhobosOrbit, r: float, x: float, y: float) -> tuple[float, float]:
-    """Acceleration (m/s^2) of Mars's and Phobos's point-mass gravity at (x, y)."""
-    return gravity_kernel(orbit.gm_mars, orbit.gm_phobos, orbit.mu, orbit.nu, float(r),
-                          float(x), float(y))
 
 
 @njit(cache=True)
