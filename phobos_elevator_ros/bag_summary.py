@@ -11,6 +11,7 @@ import yaml
 from . import interfaces as ifc
 from .bag.reader import read_messages, topic_counts
 from .core import scenario as core_scenario
+from .core.integrator import RunLog
 from .core.libration import l1_height_above_anchor
 from .core.simulation import COLUMNS
 from .core.summary import summarize
@@ -22,9 +23,9 @@ _FLOAT_KEYS = ('periapsis_altitude_km', 'time_of_flight_s', 'entry_interface_tim
 def read_run(bag_dir) -> dict:
     """{'scenario', 'series', 'termination', 'probe', 'counts'} of a recorded run."""
     topics = [ifc.SCENARIO, ifc.JOINT_STATES, ifc.POSITIONS, ifc.TERMINATION,
-              ifc.PROBE_OUTCOME]
+              ifc.PROBE_OUTCOME, ifc.DIAGNOSTICS]
     rows, xy, counts = [], {}, {}
-    sc, termination, probe = None, None, None
+    sc, termination, probe, progress = None, None, None, None
     for topic, _, _, _, msg in read_messages(bag_dir, topics):
         counts[topic] = counts.get(topic, 0) + 1
         if topic == ifc.SCENARIO:
@@ -36,6 +37,11 @@ def read_run(bag_dir) -> dict:
         elif topic == ifc.POSITIONS and len(msg.poses) == 2:
             ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
             xy[ns] = [(p.position.x, p.position.y) for p in msg.poses]
+        elif topic == ifc.DIAGNOSTICS:
+            for status in msg.status:       # the dynamics node's running counts and extremes
+                values = {kv.key: kv.value for kv in status.values}
+                if status.name == 'elevator_dynamics' and 'rhs_evals' in values:
+                    progress = values
         elif topic == ifc.TERMINATION:
             termination = {'reason': msg.message, **{kv.key: kv.value for kv in msg.values}}
         elif topic == ifc.PROBE_OUTCOME:
@@ -64,7 +70,23 @@ def read_run(bag_dir) -> dict:
                                 for t in series['t_s']])
     series = {c: series[c] for c in COLUMNS}
     return {'scenario': sc, 'series': series, 'termination': termination, 'probe': probe,
-            'counts': counts}
+            'counts': counts, 'extremes': _extremes(termination or progress or {})}
+
+
+def _extremes(values: dict) -> RunLog | None:
+    """The run's slack count, evaluations and extremes inside the integrator's steps, as the
+    dynamics node reports them (termination, else its latest diagnostics), in a RunLog."""
+    try:
+        log = RunLog(slack_events=int(values['slack_events']), nfev=int(values['rhs_evals']))
+        for i in (0, 1):
+            log.tension_min[i] = float(values[f'tension{i + 1}_min_N'])
+            log.tension_max[i] = float(values[f'tension{i + 1}_max_N'])
+            low, high = (float(values[f'theta{i + 1}_{end}_rad']) for end in ('min', 'max'))
+            log.extrema[i].extend([(np.nan, theta, np.nan) for theta in (low, high)
+                                   if np.isfinite(theta)])
+    except (KeyError, ValueError):
+        return None          # a bag of an older recorder: the samples alone
+    return log
 
 
 def count_slack(series) -> int:
@@ -77,15 +99,17 @@ def count_slack(series) -> int:
 
 
 def bag_summary(bag_dir) -> dict:
-    """summary.json's mapping computed from a bag (extremes over the recorded samples)."""
+    """summary.json's mapping computed from a bag: extremes over the recorded samples and over
+    what the dynamics node found between them (its termination or latest diagnostics)."""
     run = read_run(bag_dir)
     sc, series, term = run['scenario'], run['series'], run['termination'] or {}
     reason = term.get('reason', 'interrupted')
-    summary = summarize(sc, series, None, reason,
+    log = run['extremes']
+    summary = summarize(sc, series, log, reason,
                         l1_height_above_anchor(sc.orbit, sc.anchor_radius_m), run['probe'],
                         {}, 0.0)
-    summary['slack_events'] = count_slack(series)
-    summary['solver']['rhs_evals'] = int(term.get('rhs_evals', 0))
+    if log is None:
+        summary['slack_events'] = count_slack(series)
     if 't_s' in term:
         summary['termination']['t_s'] = float(term['t_s'])
     summary['messages'] = topic_counts(bag_dir)

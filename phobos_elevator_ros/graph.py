@@ -39,8 +39,14 @@ from diagnostic_msgs.msg import DiagnosticStatus
 import yaml
 
 from . import interfaces as ifc
+from .core.errors import ConfigurationError
 from .core.scenario import Scenario
+from .nodes.readiness import graph_conflict
 from .nodes.runner import make_executor
+
+
+class GraphConflictError(ConfigurationError):
+    """Another elevator graph already runs on this ROS domain."""
 
 NODE_MODULES = {'recorder': 'phobos_elevator_ros.nodes.recorder',
                 'elevator_dynamics': 'phobos_elevator_ros.nodes.elevator_dynamics',
@@ -50,6 +56,7 @@ NODE_MODULES = {'recorder': 'phobos_elevator_ros.nodes.recorder',
 
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 DRAIN_S = 0.3            # spin time for the recorder to take what was delivered
+DISCOVERY_WINDOW_S = 1.0  # wall time the launcher watches the domain for another graph
 
 
 @dataclass
@@ -89,15 +96,58 @@ class _StopRequest:
 
 
 class _Monitor(Node):
-    """The launcher's own node: waits for the dynamics node's termination status."""
+    """The launcher's own node: waits for the dynamics node's termination status. Its name
+    carries its start (ms since the epoch) and pid, so that of two launchers started together
+    the later one knows to give way."""
 
     def __init__(self, **kwargs):
-        super().__init__('launcher', **kwargs)
+        self.started_ms = time.time_ns() // 1_000_000
+        super().__init__(f'{ifc.LAUNCHER_PREFIX}{self.started_ms}_{os.getpid()}', **kwargs)
         self.termination = None
         self.create_subscription(DiagnosticStatus, ifc.TERMINATION, self._callback, ifc.LATCHED)
 
     def _callback(self, msg):
         self.termination = {'reason': msg.message, **{kv.key: kv.value for kv in msg.values}}
+
+    def _rank(self, name: str) -> tuple[int, int]:
+        started, _, pid = name[len(ifc.LAUNCHER_PREFIX):].partition('_')
+        return int(started), int(pid)
+
+    def conflict(self) -> str | None:
+        """Another elevator graph on the domain (readiness.graph_conflict) or a launcher that
+        started before this one."""
+        found = graph_conflict(self)
+        if found is not None:
+            return found
+        me = self._rank(self.get_name())
+        for name, _ in self.get_node_names_and_namespaces():
+            if name.startswith(ifc.LAUNCHER_PREFIX) and name != self.get_name():
+                try:
+                    if self._rank(name) < me:
+                        return f'launcher {name} started first'
+                except ValueError:
+                    continue
+        return None
+
+
+def check_domain_free(monitor, window_s: float, stop) -> None:
+    """Watch the domain's graph for `window_s` of wall time (discovery of what already runs);
+    raise GraphConflictError if another elevator graph shows itself."""
+    executor = make_executor()
+    executor.add_node(monitor)
+    try:
+        end = time.monotonic() + window_s
+        while time.monotonic() < end and not stop:
+            executor.spin_once(timeout_sec=0.05)
+            found = monitor.conflict()
+            if found is not None:
+                raise GraphConflictError(
+                    'ROS_DOMAIN_ID', os.environ.get('ROS_DOMAIN_ID', '0'),
+                    f'another elevator graph is on this domain ({found}): run each graph in its '
+                    'own ROS_DOMAIN_ID (see the README, "Several graphs at once")')
+    finally:
+        executor.remove_node(monitor)
+        executor.shutdown()
 
 
 def known_topics() -> dict:
@@ -133,13 +183,17 @@ def node_names(s: Scenario, controller: bool) -> list[str]:
 def parameters_document(s: Scenario, bag: Path, names, params_file: Path,
                         processes: bool, extra_subscribers: int = 0) -> dict:
     """The ROS 2 parameters YAML of the whole graph: the scenario for every node plus the
-    node-specific settings."""
-    watchers = sum(n in names for n in ('recorder', 'climber_controller', 'separation'))
-    # an external controller (launch --no-controller) is one more reader to wait for
-    watchers += extra_subscribers + ('climber_controller' not in names)
-    doc = {'/**': {'ros__parameters': {**s.as_parameters(), 'use_sim_time': True}},
-           'elevator_dynamics': {'ros__parameters': {'use_sim_time': False,
-                                                     'wait_for_subscribers': watchers}},
+    node-specific settings. The dynamics node starts once the recorder and the graph's own
+    readers of the joint states are matched, and `extra_subscribers` more readers besides
+    them (an external controller, with launch --no-controller, is one more)."""
+    readers = [n for n in (ifc.CONTROLLER_NODE, ifc.SEPARATION_NODE) if n in names]
+    extra = extra_subscribers + (ifc.CONTROLLER_NODE not in names)
+    doc = {'/**': {'ros__parameters': {**s.as_parameters(), 'use_sim_time': True,
+                                       'recorder_node': ifc.RECORDER_NODE}},
+           'elevator_dynamics': {'ros__parameters': {
+               'use_sim_time': False, 'wait_for_subscribers': extra,
+               'reader_nodes': ','.join(readers),
+               'discovery_window_s': 0.0}},      # the launcher watched the domain already
            'recorder': {'ros__parameters': {'bag_path': str(bag)}},
            'separation': {'ros__parameters': {'spawn': 'process' if processes else 'in_process',
                                               'params_file': str(params_file)}}}
@@ -170,6 +224,7 @@ def run_graph(s: Scenario, bag: Path, controller: bool = True, processes: bool =
             rclpy.init(args=[], signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
         monitor = _Monitor()
         try:
+            check_domain_free(monitor, DISCOVERY_WINDOW_S, stop)
             run = _run_processes if processes else _run_in_process
             termination, failure = run(names, doc, params_file, monitor, max_wall_s, stop)
         finally:
@@ -215,6 +270,13 @@ def _run_in_process(names, doc, params_file, monitor, max_wall_s, stop):
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        dynamics = next((n for n in nodes if hasattr(n, 'interrupt')), None)
+        if dynamics is not None and monitor.termination is None and rclpy.ok():
+            dynamics.interrupt()          # its termination, with the run's counts, goes in
+            try:
+                _drain(executor, DRAIN_S)
+            except (KeyboardInterrupt, ExternalShutdownException):
+                pass
         # the publishers first (and what they added, e.g. an in-process probe propagator):
         # the executor goes with them, so that no callback of theirs queued in it runs after
         # their destruction; then a fresh one takes what they sent and the recorder closes

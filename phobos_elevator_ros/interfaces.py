@@ -23,6 +23,14 @@ PROBE_OUTCOME = '/probe/outcome'
 # services
 RELEASE_SERVICE = '/separation/release'
 
+# node names of the graph
+DYNAMICS_NODE = 'elevator_dynamics'
+CONTROLLER_NODE = 'climber_controller'
+SEPARATION_NODE = 'separation'
+PROBE_NODE = 'probe_propagator'
+RECORDER_NODE = 'recorder'
+LAUNCHER_PREFIX = 'phobos_launcher_'     # + start time in ms + '_' + pid
+
 # joints of /elevator/joint_states: angles (position rad, velocity rad/s) and lengths
 # (position m, velocity m/s, effort = tension N)
 TETHER1_ANGLE = 'tether1_angle'

@@ -1,5 +1,6 @@
 """Faults in a running graph, provoked for real: a controller that dies, a controller that sends
-malformed commands, a slack segment. Each ends in a diagnostic and an intact bag."""
+malformed, jumping or stale commands, a slack segment. Each ends in a diagnostic and an intact
+bag."""
 
 import os
 from pathlib import Path
@@ -164,29 +165,46 @@ def test_a_slack_segment_is_an_error_diagnostic_with_time_and_segment(tmp_path):
     assert raw_messages(tmp_path / 'bag', '/elevator/termination')
 
 
-DIPPING_CONTROLLER = textwrap.dedent('''
+JUMPING_CONTROLLER = textwrap.dedent('''
     import rclpy
     from rclpy.node import Node
     from sensor_msgs.msg import JointState
     from phobos_elevator_ros import conversions as conv, interfaces as ifc
+    from phobos_elevator_ros.core import scenario, simulation
 
+    sc = scenario.load('classical-ascent', {'reel_target_m': 2000.0, 'start_time_s': 600.0})
+    _, law = simulation.build_elevator(sc)
+    period = sc.control_period_ns
     rclpy.init()
-    node = Node('careless_controller')
+    node = Node('jumping_controller')
     pub = node.create_publisher(type(conv.reel_command(0, 'x', [(0, 1, 0, 0)])),
                                 ifc.REEL_COMMAND, ifc.RELIABLE)
 
     def answer(msg):
         t = conv.to_ns(msg.header.stamp)
-        s = t / 1e9
-        if t % 60_000_000_000:
+        if t % period:
             return
-        if s < 120.0:
-            points = [(s, 10.0, 0.0, 0.0), (s + 60.0, 10.0, 0.0, 0.0)]
-        else:
-            # every point is valid, but the length between them dips through zero
-            points = [(s, 0.01, -10.0, 0.0), (s + 60.0, 10.0, 10.0, 0.0)]
-        pub.publish(conv.reel_command(t, ifc.TETHER1_LENGTH, points))
+        k, s = t // period, t / 1e9
+        good = law.command_points(s, s + period / 1e9)
+        bad = {1: [(s, 10.0 + 1e6, 0.0, 0.0), (s + 60.0, 10.0 + 1e6, 0.0, 0.0)],  # a jump
+               2: [(s, 10.0, 0.0, 0.0), (s + 600.0, 200e3, 0.0, 0.0)],   # 625 m/s between
+               3: [(s, 10.0, 0.0, 0.0), (s + 1e5, 150e3, 0.0, 0.0)],     # past the station
+               4: [(s, 10.0, 0.0, 0.0), (s, 20.0, 0.0, 0.0), (s + 60.0, 20.0, 0.0, 0.0)]}
+        if k in bad:
+            pub.publish(conv.reel_command(t, ifc.TETHER1_LENGTH, bad[k]))
+            return
+        if k == 5:       # a command without a header first: stamp 0, long past
+            stale = conv.reel_command(t, ifc.TETHER1_LENGTH, good)
+            stale.header.stamp = conv.to_time(0)
+            pub.publish(stale)
+        if s >= law.t_end:
+            from std_msgs.msg import Bool
+            done.publish(Bool(data=True))
+            return
+        pub.publish(conv.reel_command(t, ifc.TETHER1_LENGTH, good))
 
+    from std_msgs.msg import Bool
+    done = node.create_publisher(Bool, ifc.MANEUVER_COMPLETE, ifc.LATCHED)
     node.create_subscription(JointState, ifc.JOINT_STATES, answer, ifc.RELIABLE)
     try:
         rclpy.spin(node)
@@ -195,23 +213,33 @@ DIPPING_CONTROLLER = textwrap.dedent('''
 ''')
 
 
-def test_an_integrator_failure_is_reported_and_the_bag_closed(tmp_path):
-    script = tmp_path / 'careless_controller.py'
-    script.write_text(DIPPING_CONTROLLER)
+def test_commands_that_jump_or_come_stale_are_rejected_with_a_reason(tmp_path):
+    script = tmp_path / 'jumping_controller.py'
+    script.write_text(JUMPING_CONTROLLER)
+    overrides = ['--set', 'reel_target_m=2000.0', '--set', 'start_time_s=600.0']
     controller = subprocess.Popen([sys.executable, str(script)], env=os.environ.copy(),
-                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                                  stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     try:
-        done = launch(tmp_path / 'bag', 'classical-ascent', '--no-controller',
-                      '--set', 'max_swing_rad=3.14159', '--set', 'on_slack=continue',
+        done = launch(tmp_path / 'bag', 'classical-ascent', '--no-controller', *overrides,
                       timeout=120)
     finally:
         controller.kill()
-    assert done.returncode == 1, done.stderr[-3000:]
-    assert 'integration_error' in done.stdout
+    assert done.returncode == 0, done.stderr[-3000:]
     run = read_run(tmp_path / 'bag')
-    assert run['termination']['reason'] == 'integration_error'
-    # the step size collapses as the length runs to zero (or the length check fires first)
-    detail = run['termination']['detail']
-    assert 'Required step size' in detail or 'must stay > 0' in detail
-    assert run['series']['t_s'][-1] == 120.0        # the states before the failure are kept
-    assert any(level(s) == 2 and s.message == detail for s in diagnostics(tmp_path / 'bag'))
+    assert run['termination']['reason'] == 'completed'
+    rejected = [s for s in diagnostics(tmp_path / 'bag')
+                if s.name == 'elevator_dynamics/reel_command']
+    assert all(level(s) == 1 for s in rejected)                     # WARN
+    reasons = [s.message for s in rejected]
+    assert len(reasons) == 5 == int(run['termination']['rejected_commands'])
+    assert 'does not continue the current length' in reasons[0]
+    assert 'max_reel_speed_mps' in reasons[1]
+    assert 'total_length_m' in reasons[2]
+    assert 'same instant' in reasons[3]
+    assert reasons[4] == 'rejected: stale command: stamp 0 ns, expected 300000000000 ns'
+    stale = {kv.key: kv.value for kv in rejected[4].values}
+    assert stale['stamp_ns'] == '0'
+    # nothing rejected was integrated: the climber waited at the anchor, then climbed
+    series = run['series']
+    assert set(series['l1_m'][series['t_s'] <= 600.0]) == {10.0}
+    assert series['l1_m'][-1] == pytest.approx(2000.0, abs=1e-6)

@@ -74,8 +74,9 @@ def test_launch_completes_and_prints_the_summary(classical_run):
 def test_a_users_subscriber_sees_the_documented_topics(classical_run):
     _, _, seen = classical_run
     states, clocks, diags = seen['states'], seen['clock'], seen['diagnostics']
-    # the run waited for this tool (--wait-for-subscribers 1): it saw every state
-    assert len(states) == 101 and len(clocks) > 50 and diags
+    # the run waited for this tool (--wait-for-subscribers 1) to read the (reliable) states:
+    # it saw every one; its best-effort /clock reader is promised no count, only what it gets
+    assert len(states) == 101 and diags
     for msg in states:
         assert list(msg.name) == JOINTS
         assert msg.header.frame_id == 'phobos_fixed'
@@ -90,7 +91,7 @@ def test_a_users_subscriber_sees_the_documented_topics(classical_run):
     stamps = [m.header.stamp.sec for m in states]
     assert stamps == sorted(stamps)
     ticks = [c.clock.sec + c.clock.nanosec * 1e-9 for c in clocks]
-    assert ticks == sorted(ticks) and ticks[-1] >= 5940.0
+    assert ticks == sorted(ticks) and set(ticks) <= {float(s) for s in stamps}
     statuses = [d.status[0] for d in diags]
     assert {s.name for s in statuses} == {'elevator_dynamics'}
     assert all(s.level == b'\x00' for s in statuses)          # OK throughout
@@ -146,12 +147,11 @@ def test_bag_summary_equals_the_core_at_the_same_instants(classical_run):
                      ('tension1_N', 1e-7), ('tension2_N', 1e-7)):
         assert np.max(np.abs(core.series[key] - run['series'][key])) < tol, key
     bag_sum = bag_summary(bag)
-    from phobos_elevator_ros.core.summary import summarize
-    core_sum = summarize(s, core.series, None, 'completed', bag_sum['l1_point_above_anchor_m'],
-                         None, {}, 0.0)
+    core_sum = core.summary          # extremes inside the steps, as the dynamics node reports
     for key in ('theta1_rad', 'theta2_rad', 'tension1_N', 'tension2_N'):
         for stat in ('min', 'max', 'final'):
-            assert bag_sum[key][stat] == pytest.approx(core_sum[key][stat], abs=1e-7)
+            assert bag_sum[key][stat] == pytest.approx(core_sum[key][stat], abs=1e-7), key
+    assert bag_sum['slack_events'] == core_sum['slack_events'] == 0
     assert bag_sum['l1_m'] == core_sum['l1_m']
     assert bag_sum['t_end_s'] == core_sum['t_end_s']
 

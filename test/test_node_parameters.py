@@ -1,33 +1,74 @@
-"""Scenario parameters on a live node: declared with descriptors, refused when invalid."""
+"""Scenario parameters on a live node: fixed ones are read-only, live ones are validated like
+the file and take effect; `use_sim_time` cannot turn the /clock owner onto its own clock."""
 
 import rclpy
 import rclpy.context
 from rclpy.parameter import Parameter
 
+from phobos_elevator_ros import conversions as conv
 from phobos_elevator_ros.nodes.climber_controller import ClimberController
+from phobos_elevator_ros.nodes.elevator_dynamics import ElevatorDynamics
 
 
-def test_live_parameter_sets_are_validated_like_the_file():
+def _with_node(node_class, check):
     context = rclpy.context.Context()
     rclpy.init(context=context)
     try:
-        node = ClimberController(context=context)
-        descriptor = node.describe_parameter('m1_kg')
-        assert 'kg' in descriptor.description
-        assert descriptor.additional_constraints.startswith('(0')
-        bad = node.set_parameters([Parameter('m1_kg', value=-1.0)])[0]
-        assert not bad.successful and 'm1_kg' in bad.reason
-        assert node.get_parameter('m1_kg').value == 10.0           # old value kept
-        cross = node.set_parameters([Parameter('reel_target_m', value=2e5)])[0]
-        assert not cross.successful and 'total_length_m' in cross.reason
-        good = node.set_parameters([Parameter('command_timeout_s', value=3.0)])[0]
-        assert good.successful and node.scenario.command_timeout_s == 3.0
-        node.destroy_node()
+        node = node_class(context=context)
+        try:
+            check(node)
+        finally:
+            node.destroy_node()
     finally:
         rclpy.shutdown(context=context)
 
 
-def test_parameter_service_of_a_running_node_refuses_bad_values(tmp_path):
+def test_fixed_scenario_parameters_are_read_only_with_the_reason():
+    def check(node):
+        descriptor = node.describe_parameter('m1_kg')
+        assert 'kg' in descriptor.description and descriptor.read_only
+        assert descriptor.additional_constraints.startswith('(0')
+        for name, value in (('telemetry_rate_hz', 0.02), ('m2_kg', 12), ('m1_kg', -1.0)):
+            result = node.set_parameters([Parameter(name, value=value)])[0]
+            assert not result.successful and 'read-only' in result.reason and name in result.reason
+        assert node.get_parameter('m2_kg').value == 100.0 and node.scenario.m2_kg == 100.0
+        assert node.get_parameter('telemetry_rate_hz').value == 1.0 / 60.0
+    _with_node(ClimberController, check)
+    _with_node(ElevatorDynamics, check)
+
+
+def test_live_parameters_are_validated_and_take_effect():
+    def check(node):
+        refused = node.set_parameters([Parameter('max_reel_speed_mps', value=0.1)])[0]
+        assert not refused.successful and 'reel_speed_mps' in refused.reason
+        assert node.scenario.max_reel_speed_mps == 10.0
+        # a whole number stays a double
+        whole = node.set_parameters([Parameter('command_timeout_s', value=12)])[0]
+        assert whole.successful and node.get_parameter('command_timeout_s').value == 12.0
+        assert node.get_parameter('command_timeout_s').type_ == Parameter.Type.DOUBLE
+        assert node.scenario.command_timeout_s == 12.0
+        # a command at 3 m/s passes a 10 m/s limit, not the 2 m/s one set live
+        command = conv.reel_command(0, 'tether1_length', [(0.0, 10.0, 0.0, 0.0),
+                                                          (60.0, 100.0, 3.0, 0.0)])
+        node.command_callback(command)
+        assert node.rejected == 0 and 0 in node.commands
+        node.commands.clear()
+        assert node.set_parameters([Parameter('max_reel_speed_mps', value=2.0)])[0].successful
+        node.command_callback(command)
+        assert node.rejected == 1            # the period goes on with the last valid command
+    _with_node(ElevatorDynamics, check)
+
+
+def test_the_clock_owner_refuses_sim_time():
+    def check(node):
+        result = node.set_parameters([Parameter('use_sim_time', value=True)])[0]
+        assert not result.successful and 'use_sim_time' in result.reason
+        assert node.get_parameter('use_sim_time').value is False
+        assert not node.get_clock().ros_time_is_active
+    _with_node(ElevatorDynamics, check)
+
+
+def test_parameter_service_of_a_running_node_refuses_fixed_values():
     """As `ros2 param set` does: the parameter service of a node in another process."""
     import os
     import subprocess
@@ -35,16 +76,16 @@ def test_parameter_service_of_a_running_node_refuses_bad_values(tmp_path):
     import time
     import rclpy.executors
     from rclpy.parameter_client import AsyncParameterClient
-    proc = subprocess.Popen([sys.executable, '-m', 'phobos_elevator_ros.nodes.climber_controller',
-                             '--ros-args', '-p', 'use_sim_time:=true'], env=os.environ.copy(),
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen([sys.executable, '-m', 'phobos_elevator_ros.nodes.elevator_dynamics'],
+                            env=os.environ.copy(), stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, text=True)
     context = rclpy.context.Context()
     rclpy.init(context=context)
     try:
         node = rclpy.create_node('param_tool', context=context)
         executor = rclpy.executors.SingleThreadedExecutor(context=context)
         executor.add_node(node)
-        client = AsyncParameterClient(node, 'climber_controller')
+        client = AsyncParameterClient(node, 'elevator_dynamics')
         assert client.wait_for_services(timeout_sec=20.0)
 
         def call(future):
@@ -53,13 +94,16 @@ def test_parameter_service_of_a_running_node_refuses_bad_values(tmp_path):
                 executor.spin_once(timeout_sec=0.05)
             return future.result()
 
-        refused = call(client.set_parameters([Parameter('ramp_time_s', value=1e7)]))
+        refused = call(client.set_parameters([Parameter('ramp_time_s', value=30.0)]))
         assert not refused.results[0].successful
+        assert 'read-only' in refused.results[0].reason
         assert 'ramp_time_s' in refused.results[0].reason
         kept = call(client.get_parameters(['ramp_time_s']))
         assert kept.values[0].double_value == 25.0
-        accepted = call(client.set_parameters([Parameter('ramp_time_s', value=30.0)]))
+        accepted = call(client.set_parameters([Parameter('max_reel_accel_mps2', value=0.5)]))
         assert accepted.results[0].successful
+        now = call(client.get_parameters(['max_reel_accel_mps2']))
+        assert now.values[0].double_value == 0.5
         assert proc.poll() is None                       # still running
         node.destroy_node()
     finally:

@@ -60,7 +60,8 @@ def test_reel_command_round_trip_reproduces_the_law():
 def test_bad_reel_commands_are_refused_with_a_reason(mutate, reason):
     law = ThreePhaseReel(10.0, 5000.0, 0.5, 25.0)
     msg = conv.reel_command(60 * 10**9, 'tether1_length', law.command_points(60.0, 120.0))
-    assert check_command(msg, 'tether1_length', 60 * 10**9, from_parameters({})) is not None
+    assert check_command(msg, 'tether1_length', 60 * 10**9, from_parameters({}), law) \
+        is not None
     mutate(msg)
     with pytest.raises(ValueError, match=reason):
-        check_command(msg, 'tether1_length', 60 * 10**9, from_parameters({}))
+        check_command(msg, 'tether1_length', 60 * 10**9, from_parameters({}), law)

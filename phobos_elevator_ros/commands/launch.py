@@ -1,8 +1,9 @@
 """`phobos-elevator launch`: the scenario through the whole ROS graph, recorded to a bag.
 
 Exit status: 0 for a run that ended (completed or a physical stopping event), 1 for a failed run
-(`command_timeout`, `integration_error`, `recording_failed`, `node_failed`, `timeout`), 2 for a
-bad argument (scenario, `--bag`) before any node starts, and 128 + the signal's number when the
+(`command_timeout`, `integration_error`, `recording_failed`, `node_failed`, `timeout`,
+`graph_conflict`, `startup_timeout`), 2 for a bad argument (scenario, `--bag`, another elevator
+graph already on the ROS domain) before any node starts, and 128 + the signal's number when the
 run was stopped by a signal (130 for SIGINT, 143 for SIGTERM), as a shell reports it. A stopped
 run still closes its bag and prints the summary of what was recorded, its end `interrupted at
 t = ...`, the stamp of the last recorded joint state.
@@ -28,7 +29,8 @@ from .simulate import format_summary
 
 # ends of a run that are failures of the run, not events of the physics (slack, swing)
 FAILURES = ('command_timeout', 'integration_error', 'recording_failed', 'node_failed',
-            'timeout')
+            'timeout', 'graph_conflict', 'startup_timeout')
+DISCOVERY_RANGES = ('localhost', 'subnet', 'off', 'system_default')
 MIN_FREE_BYTES = 768 * 1024 + 256 * 1024     # writer.CHUNK_SIZE + 256 KiB, as the recorder
 
 
@@ -118,6 +120,8 @@ def handle(args) -> int:
     check_bag_path(bag)
     from ..bag_summary import bag_summary
     from ..graph import run_graph
+    from ..nodes.runner import restrict_discovery
+    restrict_discovery(args.discovery_range.upper())      # for every node process too
     created = _make_bag_dir(bag)
     try:
         run = run_graph(sc, bag, controller=not args.no_controller, processes=args.processes,
@@ -181,4 +185,8 @@ def register(subparsers) -> None:
                         help='run each node in its own process')
     parser.add_argument('--wait-for-subscribers', type=int, default=0, metavar='N',
                         help='start only when N more nodes (your tools) read the joint states')
+    parser.add_argument('--discovery-range', choices=DISCOVERY_RANGES, default='localhost',
+                        help='ROS_AUTOMATIC_DISCOVERY_RANGE of every node (default localhost: '
+                             'no other host can see or drive the graph; subnet opens it to the '
+                             'local network)')
     parser.set_defaults(func=handle)

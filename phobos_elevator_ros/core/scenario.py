@@ -101,6 +101,9 @@ PARAMETERS = (
        0.0, 1e4, True),
     _f('command_timeout_s', 10.0, 'lockstep: wall seconds to wait for a command before the '
        'run stops with an error.', 0.0, 3600.0, True),
+    _f('startup_timeout_s', 60.0, 'Wall seconds the graph may wait at start-up for its readers '
+       '(the recorder, the controller, your tools) before the run ends with startup_timeout.',
+       0.0, 3600.0, True),
     _s('on_slack', 'stop', 'What a slack segment (tension <= 0) does to the run.',
        ('stop', 'continue')),
     _f('max_swing_rad', math.pi / 2.0, 'The run ends when |theta1| or |theta2| reaches this; '
@@ -157,6 +160,7 @@ class Scenario:
     max_reel_speed_mps: float
     max_reel_accel_mps2: float
     command_timeout_s: float
+    startup_timeout_s: float
     on_slack: str
     max_swing_rad: float
     release_length_m: float
@@ -228,6 +232,23 @@ def from_parameters(values: dict) -> Scenario:
     return scenario
 
 
+def _reach(s: Scenario) -> float:
+    """Distance from the anchor to Mars's surface along the primary line at periapsis, m."""
+    return (s.orbit.semi_major_axis * (1.0 - s.orbit.eccentricity) - s.anchor_radius_m
+            - s.mars_radius_m)
+
+
+def reel_length_bounds(s: Scenario) -> tuple[float, float, str]:
+    """(low, high, rule): the open interval the reeled segment's length must stay in, and why:
+    classical, both segments longer than zero within total_length_m; hovering, the end-mass
+    short of Mars's surface at periapsis (the same rules `_check_geometry` applies)."""
+    if s.configuration == 'classical':
+        return 0.0, s.total_length_m, f'0 < l1 < total_length_m = {s.total_length_m:g} m'
+    reach = _reach(s)
+    return 0.0, reach - s.l1_m, (f'l1 + l2 below {reach:.0f} m, Mars\'s surface at '
+                                 'periapsis')
+
+
 def _check_geometry(s: Scenario) -> None:
     """Rules spanning several parameters: the tether stays between Phobos and Mars, the
     station lies beyond L1, the probe is released inside the reel travel."""
@@ -242,8 +263,7 @@ def _check_geometry(s: Scenario) -> None:
                                      f'|angle| must be below max_swing_rad = {s.max_swing_rad:g}')
     orbit = s.orbit
     l1_height = l1_height_above_anchor(orbit, s.anchor_radius_m)
-    periapsis = orbit.semi_major_axis * (1.0 - orbit.eccentricity)
-    reach = periapsis - s.anchor_radius_m - s.mars_radius_m
+    reach = _reach(s)
     if s.configuration == 'classical':
         total = s.total_length_m
         for name in ('reel_start_m', 'reel_target_m'):

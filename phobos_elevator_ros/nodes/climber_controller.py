@@ -22,12 +22,13 @@ from .. import conversions as conv
 from .. import interfaces as ifc
 from ..core.simulation import build_elevator
 from .parameters import declare_scenario
+from .readiness import HeldPublisher, graph_readers
 from .runner import run
 
 
 class ClimberController(Node):
     def __init__(self, **kwargs):
-        super().__init__('climber_controller', **kwargs)
+        super().__init__(ifc.CONTROLLER_NODE, **kwargs)
         s = declare_scenario(self)
         _, self.law = build_elevator(s)
         self.joint = ifc.TETHER1_LENGTH if s.reeled_segment == 1 else ifc.TETHER2_LENGTH
@@ -39,7 +40,9 @@ class ClimberController(Node):
         self.create_subscription(Odometry, ifc.RELEASE_STATE, self.release_callback,
                                  ifc.LATCHED)
         self.last_stamp = -1
-        self.command_pub = self.create_publisher(JointTrajectory, ifc.REEL_COMMAND, ifc.RELIABLE)
+        # the first command waits until the dynamics and the recorder read the topic
+        self.command_pub = HeldPublisher(self, JointTrajectory, ifc.REEL_COMMAND, ifc.RELIABLE,
+                                         graph_readers(self), s.startup_timeout_s)
         self.complete_pub = self.create_publisher(Bool, ifc.MANEUVER_COMPLETE, ifc.LATCHED)
         self.complete_pub.publish(Bool(data=False))
         self.create_subscription(JointState, ifc.JOINT_STATES, self.state_callback,

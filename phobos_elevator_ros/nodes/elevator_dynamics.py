@@ -9,8 +9,10 @@ period / real_time_factor seconds with the last command received.
 
 from dataclasses import replace
 import math
+import os
 import sys
 
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
@@ -26,45 +28,56 @@ from .. import conversions as conv
 from .. import interfaces as ifc
 from ..core.elevator_dynamics import evaluate
 from ..core.errors import ElevatorError
+from ..core.reel_command import CommandError, check_points
 from ..core.libration import l1_height_above_anchor
 from ..core.reel_law import ComplementLength, SampledLengthLaw
 from ..core.integrator import ElevatorIntegrator
 from ..core.simulation import build_elevator, initial_state, release_state, solver_options
 from . import diagnostics as diag
 from .parameters import declare_scenario
+from .readiness import graph_conflict, missing_readers
 from .runner import run
 
+LIVE_PARAMETERS = ('command_timeout_s', 'startup_timeout_s', 'max_reel_speed_mps',
+                   'max_reel_accel_mps2', 'diagnostics_rate_hz')
+STARTUP_LOG_PERIOD_S = 5.0
 
-def check_command(msg: JointTrajectory, joint: str, t_ns: int, scenario) -> list:
-    """The points of a valid reel command for the period starting at t_ns (any stamp when
-    t_ns is None, as in free run), or ValueError."""
+
+def check_command(msg: JointTrajectory, joint: str, t_ns: int | None, scenario, law) -> list:
+    """The points (t, l, l', l'') of a valid reel command for the period starting at t_ns (any
+    stamp when t_ns is None, as in free run), where `law` is the reeled segment's law in force
+    (its length and rate at the first point must continue); else CommandError (a ValueError)."""
     if list(msg.joint_names) != [joint]:
-        raise ValueError(f'joint_names {list(msg.joint_names)}: expected [{joint!r}]')
+        raise CommandError(f'joint_names {list(msg.joint_names)}: expected [{joint!r}]')
     if not msg.points:
-        raise ValueError('no points')
+        raise CommandError('no points')
     stamp = conv.to_ns(msg.header.stamp)
+    if t_ns is not None and stamp != t_ns:
+        raise CommandError(f'stamp {stamp} ns: expected {t_ns} ns')
     previous = -1
     for i, p in enumerate(msg.points):
         if len(p.positions) != 1 or len(p.velocities) != 1 or len(p.accelerations) != 1:
-            raise ValueError(f'point {i}: needs one position, velocity and acceleration')
+            raise CommandError(f'point {i}: needs one position, velocity and acceleration')
         values = (p.positions[0], p.velocities[0], p.accelerations[0])
         if not all(math.isfinite(v) for v in values):
-            raise ValueError(f'point {i}: non-finite value {values}')
+            raise CommandError(f'point {i}: non-finite value {values}')
         if values[0] <= 0.0:
-            raise ValueError(f'point {i}: length {values[0]} m must be > 0')
+            raise CommandError(f'point {i}: length {values[0]} m must be > 0')
         if abs(values[1]) > scenario.max_reel_speed_mps:
-            raise ValueError(f'point {i}: rate {values[1]} m/s beyond max_reel_speed_mps = '
-                             f'{scenario.max_reel_speed_mps:g}')
+            raise CommandError(f'point {i}: rate {values[1]} m/s beyond max_reel_speed_mps = '
+                               f'{scenario.max_reel_speed_mps:g}')
         if abs(values[2]) > scenario.max_reel_accel_mps2:
-            raise ValueError(f'point {i}: acceleration {values[2]} m/s^2 beyond '
-                             f'max_reel_accel_mps2 = {scenario.max_reel_accel_mps2:g}')
+            raise CommandError(f'point {i}: acceleration {values[2]} m/s^2 beyond '
+                               f'max_reel_accel_mps2 = {scenario.max_reel_accel_mps2:g}')
         tfs = conv.to_ns(p.time_from_start)
         if tfs < previous:
-            raise ValueError(f'point {i}: time_from_start goes backwards')
+            raise CommandError(f'point {i}: time_from_start goes backwards')
         previous = tfs
+    if conv.to_ns(msg.points[0].time_from_start) != 0:
+        raise CommandError('point 0: time_from_start must be 0 (the command starts at its '
+                           'stamp)')
     points = conv.command_points(msg)
-    if t_ns is not None and stamp != t_ns:
-        raise ValueError(f'stamp {stamp} ns: expected {t_ns} ns')
+    check_points(points, law(points[0][0])[:2], scenario)
     return points
 
 
@@ -72,9 +85,15 @@ class ElevatorDynamics(Node):
     """Integrates the elevator; publishes /clock, the joint states, positions, diagnostics."""
 
     def __init__(self, **kwargs):
-        super().__init__('elevator_dynamics', **kwargs)
-        s = declare_scenario(self)
-        self.declare_parameter('wait_for_subscribers', 0)
+        super().__init__(ifc.DYNAMICS_NODE, **kwargs)
+        s = declare_scenario(self, live=LIVE_PARAMETERS)
+        fixed = ParameterDescriptor(read_only=True)
+        self.declare_parameter('wait_for_subscribers', 0, fixed)
+        self.declare_parameter('recorder_node', '', fixed)
+        self.declare_parameter('reader_nodes', '', fixed)
+        self.declare_parameter('discovery_window_s', 1.0, fixed)
+        self.add_on_set_parameters_callback(self.sim_time_callback)
+        self.exit_status = None         # set when a lone node refuses to start
         self.elevator, law = build_elevator(s)
         self.joint = ifc.TETHER1_LENGTH if s.reeled_segment == 1 else ifc.TETHER2_LENGTH
         self._set_law(SampledLengthLaw((0.0,), (s.reel_start_m,), (0.0,), (0.0,)))
@@ -98,6 +117,7 @@ class ElevatorDynamics(Node):
         self.rejected = 0
         self.next_diagnostics_ns = 0
         self._slack_reported = 0
+        self.theta_range = [[math.inf, -math.inf], [math.inf, -math.inf]]   # swing extrema
         self._logged = 0
         self.l1_height = l1_height_above_anchor(s.orbit, s.anchor_radius_m)
         self.clock_pub = self.create_publisher(ClockMsg, ifc.CLOCK, ifc.CLOCK_QOS)
@@ -111,15 +131,18 @@ class ElevatorDynamics(Node):
                                  ifc.RELIABLE)
         self.create_subscription(Header, ifc.SEPARATION_STATUS, self.separation_callback,
                                  ifc.RELIABLE)
+        # volatile: matches a user's plain publisher as well as the controller's latched one
         self.create_subscription(Bool, ifc.MANEUVER_COMPLETE, self.complete_callback,
-                                 ifc.LATCHED)
+                                 ifc.RELIABLE)
         self.create_subscription(DiagnosticStatus, ifc.PROBE_OUTCOME, self.outcome_callback,
                                  ifc.LATCHED)
         self.create_subscription(Odometry, ifc.PROBE_ODOMETRY, self.probe_callback,
                                  ifc.RELIABLE)
         wall = Clock(clock_type=ClockType.STEADY_TIME)
         self.wall = wall
-        self.last_progress = wall.now()
+        self.created = wall.now()
+        self.last_progress = self.created
+        self.next_startup_log_s = STARTUP_LOG_PERIOD_S
         self.startup_timer = self.create_timer(0.02, self.startup_callback, clock=wall)
         self.create_timer(0.25, self.watchdog_callback, clock=wall)
         self.free_timer = None
@@ -138,12 +161,41 @@ class ElevatorDynamics(Node):
         if hasattr(self, 'integrator'):
             self.integrator.elevator = el
 
+    def _reeled_law(self):
+        el = self.elevator
+        return el.law1 if self.joint == ifc.TETHER1_LENGTH else el.law2
+
     # -- callbacks ----------------------------------------------------------------------
+    def sim_time_callback(self, params) -> SetParametersResult:
+        """This node owns /clock and runs on wall time: it must not follow /clock itself."""
+        for p in params:
+            if p.name == 'use_sim_time' and p.value is True:
+                return SetParametersResult(successful=False, reason=(
+                    'use_sim_time = True: elevator_dynamics publishes /clock and runs on '
+                    'wall time; only the other nodes use sim time'))
+        return SetParametersResult(successful=True)
+
     def startup_callback(self):
-        if self.started:
+        if self.started or self.finished:
             return
-        wanted = self.get_parameter('wait_for_subscribers').value
-        if wanted and not self._graph_ready(wanted):
+        conflict = graph_conflict(self)
+        if conflict is not None:
+            self._conflict(conflict)
+            return
+        waited = (self.wall.now() - self.created).nanoseconds / 1e9
+        missing = self._missing_readers()
+        if missing is None and waited < self.get_parameter('discovery_window_s').value:
+            missing = 'the discovery window for other elevator graphs'
+        if missing is not None:
+            timeout = self.scenario.startup_timeout_s
+            if waited > timeout:
+                self.finish('startup_timeout', diag.ERROR, f'the run did not start within '
+                            f'{timeout:g} s of wall time (startup_timeout_s): waiting for '
+                            f'{missing}')
+            elif waited >= self.next_startup_log_s:
+                self.next_startup_log_s += STARTUP_LOG_PERIOD_S
+                self.get_logger().info(f'waiting to start ({waited:.0f} s of at most '
+                                       f'{timeout:g} s): {missing}')
             return
         self.started = True
         self.startup_timer.cancel()
@@ -153,38 +205,53 @@ class ElevatorDynamics(Node):
         self._publish_sample(0, self.integrator.y)
         self._publish_diagnostics()
 
-    def _graph_ready(self, wanted: int) -> bool:
-        """Every topic of ours has its readers (the recorder reads them all) and the joint
-        states have `wanted` of them, so that nothing is published into the void."""
-        own = [self.clock_pub, self.pos_pub, self.diag_pub, self.term_pub, self.release_pub,
-               self.scenario_pub]
-        if self.state_pub.get_subscription_count() < wanted:
-            return False
-        if any(pub.get_subscription_count() < 1 for pub in own):
-            return False
-        # topics we read: their writers' other readers (the recorder) must be there too
-        shared = [ifc.REEL_COMMAND, ifc.MANEUVER_COMPLETE]
-        if self.release_configured:
-            shared.append(ifc.SEPARATION_STATUS)
-        return all(self.count_subscribers(topic) >= 2 for topic in shared)
+    def _missing_readers(self) -> str | None:
+        """What the start waits for: the recorder reading and matched on every topic this node
+        publishes; the graph's own nodes and `wait_for_subscribers` more reading the states."""
+        recorder = self.get_parameter('recorder_node').value
+        required = [recorder] if recorder else []
+        readers = [n for n in self.get_parameter('reader_nodes').value.split(',') if n]
+        for pub in (self.state_pub, self.clock_pub, self.pos_pub, self.diag_pub, self.term_pub,
+                    self.release_pub, self.scenario_pub):
+            if pub is self.state_pub:
+                missing = missing_readers(self, pub, [*required, *readers],
+                                          self.get_parameter('wait_for_subscribers').value)
+            else:
+                missing = missing_readers(self, pub, required)
+            if missing is not None:
+                return missing
+        return None
+
+    def _conflict(self, what: str):
+        """Another elevator graph on this domain: end the run; a lone node (no recorder to
+        keep in step) refuses to start at all, with one line and exit status 2."""
+        message = (f'another elevator graph is on ROS domain '
+                   f'{os.environ.get("ROS_DOMAIN_ID", "0")} ({what}); run each graph in its '
+                   'own ROS_DOMAIN_ID')
+        if not self.started and not self.get_parameter('recorder_node').value:
+            print(f'elevator_dynamics: error: {message}', file=sys.stderr)
+            self.exit_status = 2
+        self.finish('graph_conflict', diag.ERROR, message)
 
     def command_callback(self, msg: JointTrajectory):
         if self.finished:
             return
         stamp = conv.to_ns(msg.header.stamp)
         lockstep = self.scenario.stepping == 'lockstep'
+        if lockstep and stamp < self.t_ns:
+            # a missing header (stamp 0), or an answer to an instant already integrated
+            self._reject(stamp, f'stale command: stamp {stamp} ns, expected {self.t_ns} ns')
+            return
+        # a command continues the law in force; in free run, the newest accepted command,
+        # which the integration takes up at its next telemetry period
+        law = (self._reeled_law() if lockstep or self.last_points is None else
+               SampledLengthLaw(*zip(*self.last_points)))
         try:
             points = check_command(msg, self.joint, self.t_ns if lockstep else None,
-                                   self.scenario)
+                                   self.scenario, law)
         except ValueError as exc:
-            if lockstep and stamp < self.t_ns:
-                return      # a late duplicate of a command already used
-            self.rejected += 1
-            self.get_logger().warning(f'reel command rejected: {exc}')
-            self.diag_pub.publish(diag.array(self.t_ns, diag.status(
-                'elevator_dynamics/reel_command', diag.WARN, f'rejected: {exc}',
-                stamp_ns=stamp, rejected=self.rejected)))
-            if stamp == self.t_ns and self.last_points is not None:
+            self._reject(stamp, str(exc))
+            if lockstep and stamp == self.t_ns and self.last_points is not None:
                 # the period goes on with the last valid command, held at its end
                 self.commands[stamp] = self.last_points
                 self.try_step()
@@ -196,6 +263,13 @@ class ElevatorDynamics(Node):
         self.commands[stamp] = points
         self.last_points = points
         self.try_step()
+
+    def _reject(self, stamp: int, reason: str):
+        self.rejected += 1
+        self.get_logger().warning(f'reel command rejected: {reason}')
+        self.diag_pub.publish(diag.array(self.t_ns, diag.status(
+            'elevator_dynamics/reel_command', diag.WARN, f'rejected: {reason}',
+            stamp_ns=stamp, rejected=self.rejected)))
 
     def separation_callback(self, msg: Header):
         self.separation[conv.to_ns(msg.stamp)] = msg.frame_id
@@ -214,7 +288,13 @@ class ElevatorDynamics(Node):
         self.try_step()
 
     def watchdog_callback(self):
-        if not self.started or self.finished or self.scenario.stepping != 'lockstep':
+        if not self.started or self.finished:
+            return
+        conflict = graph_conflict(self)
+        if conflict is not None:
+            self._conflict(conflict)
+            return
+        if self.scenario.stepping != 'lockstep':
             return
         idle = (self.wall.now() - self.last_progress).nanoseconds / 1e9
         if not self.attached and not self.probe_done and self.probe_stamp < self.t_ns \
@@ -281,6 +361,11 @@ class ElevatorDynamics(Node):
             self.t_ns = round(t * 1e9)
             self._publish_sample(self.t_ns, y)
         del log.t[:], log.y[:]
+        for i in (0, 1):
+            for _, theta, _ in log.extrema[i]:
+                self.theta_range[i] = [min(self.theta_range[i][0], theta),
+                                       max(self.theta_range[i][1], theta)]
+            del log.extrema[i][:]
         for event in log.events[self._slack_reported:]:
             if event.kind == 'slack':
                 self.diag_pub.publish(diag.array(round(event.t * 1e9), diag.status(
@@ -363,30 +448,42 @@ class ElevatorDynamics(Node):
             level, message = diag.WARN, f'{log.slack_events} slack events so far'
         self.diag_pub.publish(diag.array(self.t_ns, diag.status(
             'elevator_dynamics', level, message, t_s=self.t_ns / 1e9, tension1_N=t1,
-            tension2_N=t2, slack_events=log.slack_events, rhs_evals=log.nfev,
-            attached=self.attached)))
+            tension2_N=t2, attached=self.attached, **self._run_extremes())))
+
+    def _run_extremes(self) -> dict:
+        """The run's counts and extremes so far, found inside the integrator's steps (the
+        samples miss what lies between them), for the diagnostics and the termination."""
+        log = self.integrator.log
+        return {'slack_events': log.slack_events, 'rhs_evals': log.nfev,
+                'tension1_min_N': log.tension_min[0], 'tension1_max_N': log.tension_max[0],
+                'tension2_min_N': log.tension_min[1], 'tension2_max_N': log.tension_max[1],
+                'theta1_min_rad': self.theta_range[0][0],
+                'theta1_max_rad': self.theta_range[0][1],
+                'theta2_min_rad': self.theta_range[1][0],
+                'theta2_max_rad': self.theta_range[1][1]}
+
+    def interrupt(self):
+        """Stopped from outside (a signal): end the run here, with its counts and extremes."""
+        self.finish('interrupted', diag.WARN,
+                    f'stopped by a signal at t = {self.t_ns / 1e9:.3f} s')
 
     def finish(self, reason: str, level: int, message: str):
         if self.finished:
             return
         self.finished = True
-        log = self.integrator.log
         self.diag_pub.publish(diag.array(self.t_ns, diag.status(
             'elevator_dynamics', level, message, t_s=self.t_ns / 1e9)))
         self.term_pub.publish(diag.status(
             'elevator_dynamics', level, reason, t_s=self.t_ns / 1e9, detail=message,
             joint_states=self.published[ifc.JOINT_STATES], clock=self.published[ifc.CLOCK],
-            rejected_commands=self.rejected,
-            slack_events=log.slack_events, rhs_evals=log.nfev,
-            tension1_min_N=log.tension_min[0], tension1_max_N=log.tension_max[0],
-            tension2_min_N=log.tension_min[1], tension2_max_N=log.tension_max[1]))
+            rejected_commands=self.rejected, **self._run_extremes()))
         if self.free_timer is not None:
             self.free_timer.cancel()
         self.get_logger().info(f'run ended: {reason} ({message})')
 
 
 def main(args=None):
-    return run(ElevatorDynamics, args)
+    return run(ElevatorDynamics, args, until=lambda node: node.exit_status is not None)
 
 
 if __name__ == '__main__':

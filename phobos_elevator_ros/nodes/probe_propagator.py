@@ -21,6 +21,7 @@ from ..core.probe_propagator import ProbeOptions, propagate
 from ..core.simulation import flight_state, probe_options, probe_orbit
 from . import diagnostics as diag
 from .parameters import declare_scenario
+from .readiness import HeldPublisher, graph_readers
 from .runner import run
 
 PATH_POSES = 1000
@@ -28,12 +29,13 @@ PATH_POSES = 1000
 
 class ProbePropagator(Node):
     def __init__(self, **kwargs):
-        super().__init__('probe_propagator', **kwargs)
-        declare_scenario(self)
+        super().__init__(ifc.PROBE_NODE, **kwargs)
+        s = declare_scenario(self)
         self.flight = None
         self.release_ns = None
         self.done = False
-        self.odom_pub = self.create_publisher(Odometry, ifc.PROBE_ODOMETRY, ifc.RELIABLE)
+        self.odom_pub = HeldPublisher(self, Odometry, ifc.PROBE_ODOMETRY, ifc.RELIABLE,
+                                      graph_readers(self), s.startup_timeout_s)
         self.path_pub = self.create_publisher(Path, ifc.PROBE_PATH, ifc.LATCHED)
         self.outcome_pub = self.create_publisher(DiagnosticStatus, ifc.PROBE_OUTCOME,
                                                  ifc.LATCHED)

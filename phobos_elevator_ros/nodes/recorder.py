@@ -191,14 +191,18 @@ class BagRecorder(Node):
             return
         self._ensure_channel(topic, type_name)
         offers = [i.qos_profile for i in self.get_publishers_info_by_topic(topic)]
+        weaker = []
         if qos.reliability == ReliabilityPolicy.RELIABLE and any(
                 q.reliability == ReliabilityPolicy.BEST_EFFORT for q in offers):
-            self.get_logger().warning(f'{topic}: a publisher offers best effort; '
-                                   'resubscribing best effort')
+            weaker.append('best effort')
+        if qos.durability == DurabilityPolicy.TRANSIENT_LOCAL and any(
+                q.durability == DurabilityPolicy.VOLATILE for q in offers):
+            weaker.append('volatile')       # a user's plain `ros2 topic pub` of a latched topic
+        if weaker:
+            self.get_logger().warning(f'{topic}: a publisher offers {" and ".join(weaker)}; '
+                                      'resubscribing to match it')
             self.destroy_subscription(sub)
-            qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=DEPTH,
-                             reliability=ReliabilityPolicy.BEST_EFFORT,
-                             durability=DurabilityPolicy.VOLATILE)
+            qos = adapted_qos(offers)
             self._subscribe(topic, type_name, sub.msg_type, qos)
 
     def stop(self) -> None:

@@ -10,6 +10,7 @@ callback, which made it the largest cost of a lockstep run. The EventsExecutor c
 subscription callbacks that take a MessageInfo (they fail with SystemError), so no node uses one.
 """
 
+import os
 import signal
 import sys
 
@@ -21,6 +22,19 @@ from rclpy.signals import SignalHandlerOptions
 from ..core.errors import ElevatorError
 
 
+DISCOVERY_RANGE = 'ROS_AUTOMATIC_DISCOVERY_RANGE'
+INTERRUPT_DRAIN_S = 0.3
+
+
+def restrict_discovery(value: str | None = None) -> None:
+    """Discovery on this host only, unless the environment (or `value`) says otherwise:
+    ROS 2's default range is the whole subnet, whose participants could drive the reel."""
+    if value is None:
+        os.environ.setdefault(DISCOVERY_RANGE, 'LOCALHOST')
+    else:
+        os.environ[DISCOVERY_RANGE] = value
+
+
 def make_executor(context=None):
     """The executor every node of the graph spins on."""
     return EventsExecutor(context=context)
@@ -29,11 +43,14 @@ def make_executor(context=None):
 def run(node_class, args=None, until=None) -> int:
     """Spin a `node_class()` until SIGINT/SIGTERM, or until `until(node)` holds.
 
-    A bad parameter at start-up is one line on stderr and exit status 2.
+    A bad parameter at start-up is one line on stderr and exit status 2; a node may set its own
+    `exit_status`. Stopped by a signal, a node with an `interrupt()` method is asked to wind up
+    (the dynamics node publishes its termination) and given INTERRUPT_DRAIN_S to send it.
     """
     stop = []
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda number, frame: stop.append(number))
+    restrict_discovery()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     executor = make_executor()
@@ -44,6 +61,10 @@ def run(node_class, args=None, until=None) -> int:
             executor.spin_once(timeout_sec=0.1)
         if until is not None and not stop:
             for _ in range(10):           # let latched data reach late readers
+                executor.spin_once(timeout_sec=0.05)
+        if stop and hasattr(node, 'interrupt') and rclpy.ok():
+            node.interrupt()
+            for _ in range(round(INTERRUPT_DRAIN_S / 0.05)):
                 executor.spin_once(timeout_sec=0.05)
     except ExternalShutdownException:
         pass
@@ -57,4 +78,4 @@ def run(node_class, args=None, until=None) -> int:
         executor.shutdown()
         if rclpy.ok():
             rclpy.shutdown()
-    return 0
+    return getattr(node, 'exit_status', None) or 0

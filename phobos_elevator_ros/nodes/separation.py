@@ -22,13 +22,14 @@ from std_srvs.srv import Trigger
 from .. import conversions as conv
 from .. import interfaces as ifc
 from .parameters import declare_scenario
+from .readiness import HeldPublisher, graph_readers
 from .runner import run
 from .probe_propagator import ProbePropagator
 
 
 class Separation(Node):
     def __init__(self, **kwargs):
-        super().__init__('separation', **kwargs)
+        super().__init__(ifc.SEPARATION_NODE, **kwargs)
         s = declare_scenario(self)
         self.declare_parameter('spawn', 'in_process')
         self.declare_parameter('params_file', '')
@@ -37,7 +38,8 @@ class Separation(Node):
         self.requested = False
         self.probe = None
         self.probe_process = None
-        self.status_pub = self.create_publisher(Header, ifc.SEPARATION_STATUS, ifc.RELIABLE)
+        self.status_pub = HeldPublisher(self, Header, ifc.SEPARATION_STATUS, ifc.RELIABLE,
+                                        graph_readers(self), s.startup_timeout_s)
         self.create_subscription(JointState, ifc.JOINT_STATES, self.state_callback,
                                  ifc.RELIABLE)
         self.create_service(Trigger, ifc.RELEASE_SERVICE, self.release_callback)
@@ -85,7 +87,9 @@ class Separation(Node):
             self.probe = ProbePropagator(parameter_overrides=[
                 rclpy.parameter.Parameter(name, value=value) for name, value in
                 self.scenario.as_parameters().items()] + [
-                rclpy.parameter.Parameter('use_sim_time', value=True)])
+                rclpy.parameter.Parameter('use_sim_time', value=True),
+                rclpy.parameter.Parameter('recorder_node',
+                                          value=self.get_parameter('recorder_node').value)])
             self.executor.add_node(self.probe)
         self.get_logger().info(f'probe propagator spawned ({mode})')
 
