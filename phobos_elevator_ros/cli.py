@@ -7,12 +7,19 @@ Add such modules to ``_COMMANDS``.
 """
 
 import argparse
+import signal
 import sys
 
-from phobos_elevator_ros import __version__
-from phobos_elevator_ros.commands import (launch, plot, recover, replay, scenarios, simulate,
-                                           summarize, sweep)
-from phobos_elevator_ros.core.errors import ElevatorError
+# Loading the commands (NumPy, Numba, the core) takes a second or more: a Ctrl-C meanwhile is
+# noted here and answered by `main` once they are loaded, rather than lost inside an import.
+_EARLY_SIGNALS = []
+for _sig in (signal.SIGINT, signal.SIGTERM):
+    signal.signal(_sig, lambda number, frame: _EARLY_SIGNALS.append(number))
+
+from phobos_elevator_ros import __version__  # noqa: E402
+from phobos_elevator_ros.commands import (  # noqa: E402
+    launch, plot, recover, replay, scenarios, simulate, summarize, sweep)
+from phobos_elevator_ros.core.errors import ElevatorError  # noqa: E402
 
 # Sub-command modules, each exposing register(subparsers).
 _COMMANDS = [simulate, launch, summarize, plot, scenarios, replay, recover, sweep]
@@ -32,6 +39,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    if _EARLY_SIGNALS:
+        print('phobos-elevator: interrupted while starting; nothing was started',
+              file=sys.stderr)
+        return 128 + _EARLY_SIGNALS[0]
     parser = build_parser()
     args_list = sys.argv[1:] if argv is None else list(argv)
     if not args_list:
@@ -40,6 +53,9 @@ def main(argv=None) -> int:
     args = parser.parse_args(args_list)
     try:
         return int(args.func(args) or 0)
+    except KeyboardInterrupt:
+        print('phobos-elevator: interrupted', file=sys.stderr)
+        return 128 + signal.SIGINT
     except ElevatorError as exc:
         print(f'phobos-elevator: error: {exc}', file=sys.stderr)
         return 2 if isinstance(exc, ValueError) else 1

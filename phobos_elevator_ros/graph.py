@@ -19,6 +19,7 @@ if the launcher itself dies (PR_SET_PDEATHSIG). The children's PIDs are logged a
 (`started recorder (pid 1234)`).
 """
 
+import contextlib
 import ctypes
 from dataclasses import dataclass
 import os
@@ -69,7 +70,7 @@ class GraphRun:
     failure: str | None = None      # 'recording_failed: ...', 'node_failed: ...', 'timeout'
 
 
-class _StopRequest:
+class StopRequest:
     """The first SIGINT/SIGTERM received while installed (only from the main thread)."""
 
     def __init__(self):
@@ -207,7 +208,7 @@ def _overrides(doc: dict, name: str) -> list[Parameter]:
 
 def run_graph(s: Scenario, bag: Path, controller: bool = True, processes: bool = False,
               max_wall_s: float = 3600.0, params_dir: Path | None = None,
-              extra_subscribers: int = 0) -> GraphRun:
+              extra_subscribers: int = 0, stop: StopRequest | None = None) -> GraphRun:
     """Run the scenario through the graph, recording into `bag` (must not exist).
 
     The dynamics node starts once the joint states have their readers: the recorder, the
@@ -219,7 +220,7 @@ def run_graph(s: Scenario, bag: Path, controller: bool = True, processes: bool =
     doc = parameters_document(s, bag, names, params_file, processes, extra_subscribers)
     params_file.write_text(yaml.safe_dump(doc, sort_keys=False))
     start = time.monotonic()
-    with _StopRequest() as stop:
+    with contextlib.nullcontext(stop) if stop is not None else StopRequest() as stop:
         if not rclpy.ok():
             rclpy.init(args=[], signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
         monitor = _Monitor()

@@ -104,6 +104,15 @@ def last_joint_state_s(bag) -> float | None:
     return None
 
 
+def _termination(bag) -> dict:
+    """The recorded /elevator/termination status's reason and values, or {}."""
+    from ..bag.reader import read_messages
+    from .. import interfaces as ifc
+    for _, _, _, _, msg in read_messages(bag, [ifc.TERMINATION]):
+        return {'reason': msg.message, **{kv.key: kv.value for kv in msg.values}}
+    return {}
+
+
 def _end_reason(run) -> str | None:
     """The termination reason the launcher imposes, or None to keep the bag's."""
     if run.signal is not None:
@@ -114,6 +123,12 @@ def _end_reason(run) -> str | None:
 
 
 def handle(args) -> int:
+    from ..graph import StopRequest
+    with StopRequest() as stop:       # a signal from here on stops the run in order
+        return _launch(args, stop)
+
+
+def _launch(args, stop) -> int:
     overrides = dict(scenario.parse_override(item) for item in args.set)
     sc = scenario.load(args.scenario, overrides)
     bag = args.bag or Path('runs') / f'{sc.scenario}-bag'
@@ -125,7 +140,7 @@ def handle(args) -> int:
     created = _make_bag_dir(bag)
     try:
         run = run_graph(sc, bag, controller=not args.no_controller, processes=args.processes,
-                        extra_subscribers=args.wait_for_subscribers)
+                        extra_subscribers=args.wait_for_subscribers, stop=stop)
     except BaseException:
         if not bag.is_dir() or not any(bag.iterdir()):
             _remove(created)
@@ -133,19 +148,24 @@ def handle(args) -> int:
     reason = _end_reason(run)
     stopped_by = signal.Signals(run.signal).name if run.signal is not None else None
     status = 128 + run.signal if run.signal is not None else None
+    if not any(bag.glob('*.mcap')):
+        _remove(created)
+        print(f'phobos-elevator: {"stopped by " + stopped_by if stopped_by else "error"}: '
+              f'{run.failure or reason or "the run ended"} before anything was recorded; '
+              f'{bag} not kept', file=sys.stderr)
+        return status or 1
     if not (bag / 'metadata.yaml').is_file():
-        hint = (f'; `phobos-elevator recover {bag}` rebuilds a bag from what was written'
-                if any(bag.glob('*.mcap')) else '')
+        hint = f'; `phobos-elevator recover {bag}` rebuilds a bag from what was written'
         print(f'phobos-elevator: error: {bag}: the bag was not closed '
               f'({run.failure or reason or "no data"}){hint}', file=sys.stderr)
-        if not any(bag.iterdir()):
-            _remove(created)
         return status or 1
     try:
         summary = bag_summary(bag)
-    except (ValueError, IndexError) as error:   # stopped before the first state
-        print(f'phobos-elevator: {reason or "run ended"} before a state was recorded ({error}); '
-              f'bag {bag}', file=sys.stderr)
+    except (ValueError, IndexError):   # ended before the first state
+        end = _termination(bag)
+        print(f'phobos-elevator: error: {reason or end.get("reason", "run ended")} before a state '
+              f'was recorded{": " + end["detail"] if "detail" in end else ""}; bag {bag}',
+              file=sys.stderr)
         return status or 1
     summary['solver']['wall_s'] = run.wall_s
     if reason is not None:
