@@ -40,14 +40,9 @@ from diagnostic_msgs.msg import DiagnosticStatus
 import yaml
 
 from . import interfaces as ifc
-from .core.errors import ConfigurationError
 from .core.scenario import Scenario
-from .nodes.readiness import graph_conflict
+from .nodes.readiness import check_domain_free, launcher_name
 from .nodes.runner import make_executor
-
-
-class GraphConflictError(ConfigurationError):
-    """Another elevator graph already runs on this ROS domain."""
 
 NODE_MODULES = {'recorder': 'phobos_elevator_ros.nodes.recorder',
                 'elevator_dynamics': 'phobos_elevator_ros.nodes.elevator_dynamics',
@@ -98,57 +93,15 @@ class StopRequest:
 
 class _Monitor(Node):
     """The launcher's own node: waits for the dynamics node's termination status. Its name
-    carries its start (ms since the epoch) and pid, so that of two launchers started together
-    the later one knows to give way."""
+    (readiness.launcher_name) orders it among launchers started together."""
 
     def __init__(self, **kwargs):
-        self.started_ms = time.time_ns() // 1_000_000
-        super().__init__(f'{ifc.LAUNCHER_PREFIX}{self.started_ms}_{os.getpid()}', **kwargs)
+        super().__init__(launcher_name(), **kwargs)
         self.termination = None
         self.create_subscription(DiagnosticStatus, ifc.TERMINATION, self._callback, ifc.LATCHED)
 
     def _callback(self, msg):
         self.termination = {'reason': msg.message, **{kv.key: kv.value for kv in msg.values}}
-
-    def _rank(self, name: str) -> tuple[int, int]:
-        started, _, pid = name[len(ifc.LAUNCHER_PREFIX):].partition('_')
-        return int(started), int(pid)
-
-    def conflict(self) -> str | None:
-        """Another elevator graph on the domain (readiness.graph_conflict) or a launcher that
-        started before this one."""
-        found = graph_conflict(self)
-        if found is not None:
-            return found
-        me = self._rank(self.get_name())
-        for name, _ in self.get_node_names_and_namespaces():
-            if name.startswith(ifc.LAUNCHER_PREFIX) and name != self.get_name():
-                try:
-                    if self._rank(name) < me:
-                        return f'launcher {name} started first'
-                except ValueError:
-                    continue
-        return None
-
-
-def check_domain_free(monitor, window_s: float, stop) -> None:
-    """Watch the domain's graph for `window_s` of wall time (discovery of what already runs);
-    raise GraphConflictError if another elevator graph shows itself."""
-    executor = make_executor()
-    executor.add_node(monitor)
-    try:
-        end = time.monotonic() + window_s
-        while time.monotonic() < end and not stop:
-            executor.spin_once(timeout_sec=0.05)
-            found = monitor.conflict()
-            if found is not None:
-                raise GraphConflictError(
-                    'ROS_DOMAIN_ID', os.environ.get('ROS_DOMAIN_ID', '0'),
-                    f'another elevator graph is on this domain ({found}): run each graph in its '
-                    'own ROS_DOMAIN_ID (see the README, "Several graphs at once")')
-    finally:
-        executor.remove_node(monitor)
-        executor.shutdown()
 
 
 def known_topics() -> dict:
@@ -193,8 +146,7 @@ def parameters_document(s: Scenario, bag: Path, names, params_file: Path,
                                        'recorder_node': ifc.RECORDER_NODE}},
            'elevator_dynamics': {'ros__parameters': {
                'use_sim_time': False, 'wait_for_subscribers': extra,
-               'reader_nodes': ','.join(readers),
-               'discovery_window_s': 0.0}},      # the launcher watched the domain already
+               'reader_nodes': ','.join(readers)}},
            'recorder': {'ros__parameters': {'bag_path': str(bag)}},
            'separation': {'ros__parameters': {'spawn': 'process' if processes else 'in_process',
                                               'params_file': str(params_file)}}}

@@ -163,6 +163,20 @@ def test_a_slack_segment_is_an_error_diagnostic_with_time_and_segment(tmp_path):
     assert run['termination']['reason'] == 'completed'          # on_slack: continue
     assert int(run['termination']['slack_events']) == 1
     assert raw_messages(tmp_path / 'bag', '/elevator/termination')
+    # the bag's summary tells what the core tells, the slack between samples included (the
+    # graph restarts its integration every control period: extremes agree to 1e-5)
+    from phobos_elevator_ros.bag_summary import bag_summary
+    from phobos_elevator_ros.core import scenario, simulation
+    bag_sum = bag_summary(tmp_path / 'bag')
+    core = simulation.run(scenario.load('hovering-ascent', {'reel_target_m': 20000.0})).summary
+    assert bag_sum['slack_events'] == core['slack_events'] == 1
+    assert bag_sum['tension2_N']['min'] < 0.0 < min(run['series']['tension2_N'])
+    for key in ('theta1_rad', 'theta2_rad', 'tension1_N', 'tension2_N'):
+        for stat in ('min', 'max'):
+            assert bag_sum[key][stat] == pytest.approx(core[key][stat], rel=1e-5, abs=1e-9), \
+                (key, stat)
+    assert bag_sum['termination']['reason'] == core['termination']['reason'] == 'completed'
+    assert bag_sum['solver']['rhs_evals'] == int(run['termination']['rhs_evals']) > 0
 
 
 JUMPING_CONTROLLER = textwrap.dedent('''

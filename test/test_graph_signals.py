@@ -122,6 +122,32 @@ def test_a_signal_mid_run_stops_every_node_and_closes_the_bag(tmp_path, processe
                       [c for c in reader.connections if c.topic == '/elevator/joint_states'])]
     assert t_s == pytest.approx(max(s.sec + s.nanosec * 1e-9 for s in stamps))
     assert f'interrupted at t = {t_s:.1f} s' in out, out
+    # the dynamics node ended the run itself: its termination carries the evaluations made
+    assert summary['solver']['rhs_evals'] > 10 * read['/elevator/joint_states']
+    assert read['/elevator/termination'] == 1
+
+
+@pytest.mark.parametrize('delay_s', [0.2, 1.5])
+def test_a_signal_during_start_up_is_one_line_and_leaves_nothing(tmp_path, delay_s):
+    """SIGINT while the commands load, or while the graph waits for a reader that never
+    comes (--wait-for-subscribers 1): exit 130, one line, no bag folder left."""
+    bag = tmp_path / 'bag'
+    proc = subprocess.Popen([*TOOL, 'launch', 'classical-ascent', '--wait-for-subscribers', '1',
+                             '--bag', str(bag)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+    try:
+        time.sleep(delay_s)           # lands the signal in start-up; the pass waits on exit
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    assert proc.returncode == 130, err[-3000:]
+    lines = [line for line in err.splitlines() if not line.startswith('[')]
+    assert len(lines) == 1 and lines[0].startswith('phobos-elevator: '), err[-3000:]
+    assert 'Traceback' not in err
+    assert not bag.exists()
 
 
 def _launch_quick(bag, timeout=60):

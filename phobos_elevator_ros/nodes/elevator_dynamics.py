@@ -35,12 +35,13 @@ from ..core.integrator import ElevatorIntegrator
 from ..core.simulation import build_elevator, initial_state, release_state, solver_options
 from . import diagnostics as diag
 from .parameters import declare_scenario
-from .readiness import graph_conflict, missing_readers
+from .readiness import check_domain_free, graph_conflict, launcher_name, missing_readers
 from .runner import run
 
 LIVE_PARAMETERS = ('command_timeout_s', 'startup_timeout_s', 'max_reel_speed_mps',
                    'max_reel_accel_mps2', 'diagnostics_rate_hz')
 STARTUP_LOG_PERIOD_S = 5.0
+DISCOVERY_WINDOW_S = 1.0       # wall time a lone node watches the domain before it starts
 
 
 def check_command(msg: JointTrajectory, joint: str, t_ns: int | None, scenario, law) -> list:
@@ -91,9 +92,7 @@ class ElevatorDynamics(Node):
         self.declare_parameter('wait_for_subscribers', 0, fixed)
         self.declare_parameter('recorder_node', '', fixed)
         self.declare_parameter('reader_nodes', '', fixed)
-        self.declare_parameter('discovery_window_s', 1.0, fixed)
         self.add_on_set_parameters_callback(self.sim_time_callback)
-        self.exit_status = None         # set when a lone node refuses to start
         self.elevator, law = build_elevator(s)
         self.joint = ifc.TETHER1_LENGTH if s.reeled_segment == 1 else ifc.TETHER2_LENGTH
         self._set_law(SampledLengthLaw((0.0,), (s.reel_start_m,), (0.0,), (0.0,)))
@@ -184,8 +183,6 @@ class ElevatorDynamics(Node):
             return
         waited = (self.wall.now() - self.created).nanoseconds / 1e9
         missing = self._missing_readers()
-        if missing is None and waited < self.get_parameter('discovery_window_s').value:
-            missing = 'the discovery window for other elevator graphs'
         if missing is not None:
             timeout = self.scenario.startup_timeout_s
             if waited > timeout:
@@ -223,15 +220,11 @@ class ElevatorDynamics(Node):
         return None
 
     def _conflict(self, what: str):
-        """Another elevator graph on this domain: end the run; a lone node (no recorder to
-        keep in step) refuses to start at all, with one line and exit status 2."""
-        message = (f'another elevator graph is on ROS domain '
-                   f'{os.environ.get("ROS_DOMAIN_ID", "0")} ({what}); run each graph in its '
-                   'own ROS_DOMAIN_ID')
-        if not self.started and not self.get_parameter('recorder_node').value:
-            print(f'elevator_dynamics: error: {message}', file=sys.stderr)
-            self.exit_status = 2
-        self.finish('graph_conflict', diag.ERROR, message)
+        """Another elevator graph on this domain: end the run (its bag holds this run only
+        up to here)."""
+        self.finish('graph_conflict', diag.ERROR, f'another elevator graph is on ROS domain '
+                    f'{os.environ.get("ROS_DOMAIN_ID", "0")} ({what}); run each graph in its '
+                    'own ROS_DOMAIN_ID')
 
     def command_callback(self, msg: JointTrajectory):
         if self.finished:
@@ -482,8 +475,18 @@ class ElevatorDynamics(Node):
         self.get_logger().info(f'run ended: {reason} ({message})')
 
 
+def _domain_free():
+    """Before a lone node starts: watch the domain for DISCOVERY_WINDOW_S (as `launch` does)
+    and refuse with GraphConflictError if another elevator graph runs there."""
+    node = Node(launcher_name())
+    try:
+        check_domain_free(node, DISCOVERY_WINDOW_S)
+    finally:
+        node.destroy_node()
+
+
 def main(args=None):
-    return run(ElevatorDynamics, args, until=lambda node: node.exit_status is not None)
+    return run(ElevatorDynamics, args, before=_domain_free)
 
 
 if __name__ == '__main__':

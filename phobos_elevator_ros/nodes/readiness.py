@@ -9,10 +9,14 @@ matched every discovered reader whose QoS can match it: a reader that cannot (sa
 transient-local reader of a volatile topic) is not waited for.
 """
 
+import os
+import time
+
 from rclpy.clock import Clock, ClockType
 from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
 
 from .. import interfaces as ifc
+from ..core.errors import ConfigurationError
 
 HOLD_RETRY_S = 0.01
 
@@ -46,16 +50,67 @@ def missing_readers(node, publisher, required=(), extra: int = 0) -> str | None:
     return None
 
 
-def graph_conflict(node) -> str | None:
-    """What shows another elevator graph on this domain (a second /clock or joint-state
-    publisher, a second elevator_dynamics node), as seen by `node`, part of one graph."""
+class GraphConflictError(ConfigurationError):
+    """Another elevator graph already runs on this ROS domain."""
+
+
+def launcher_name() -> str:
+    """A node name for what starts a graph: the prefix, its start (ms since the epoch) and pid,
+    so that of two started together the later one knows to give way."""
+    return f'{ifc.LAUNCHER_PREFIX}{time.time_ns() // 1_000_000}_{os.getpid()}'
+
+
+def _rank(name: str) -> tuple[int, int]:
+    started, _, pid = name[len(ifc.LAUNCHER_PREFIX):].partition('_')
+    return int(started), int(pid)
+
+
+def earlier_launcher(node) -> str | None:
+    """A launcher on the domain that started before `node` (named by launcher_name)."""
+    me = _rank(node.get_name())
+    for name, _ in node.get_node_names_and_namespaces():
+        if name.startswith(ifc.LAUNCHER_PREFIX) and name != node.get_name():
+            try:
+                if _rank(name) < me:
+                    return f'{name} started first'
+            except ValueError:
+                continue
+    return None
+
+
+def check_domain_free(node, window_s: float, stop=()) -> None:
+    """Watch the domain's graph from `node` (named by launcher_name, not yet spinning elsewhere)
+    for `window_s` of wall time, the time discovery takes to show what already runs; raise
+    GraphConflictError if another elevator graph, or an earlier launcher, shows itself."""
+    from .runner import make_executor
+    executor = make_executor(context=node.context)
+    executor.add_node(node)
+    try:
+        end = time.monotonic() + window_s
+        while time.monotonic() < end and not stop:
+            executor.spin_once(timeout_sec=0.05)
+            found = graph_conflict(node, own=0) or earlier_launcher(node)
+            if found is not None:
+                raise GraphConflictError(
+                    'ROS_DOMAIN_ID', os.environ.get('ROS_DOMAIN_ID', '0'),
+                    f'another elevator graph is on this domain ({found}): run each graph in '
+                    'its own ROS_DOMAIN_ID (README: "Several graphs at once")')
+    finally:
+        executor.remove_node(node)
+        executor.shutdown()
+
+
+def graph_conflict(node, own: int = 1) -> str | None:
+    """What shows another elevator graph on this domain (more /clock or joint-state publishers,
+    or elevator_dynamics nodes, than the `own` graph has: 1 for a node of a graph, 0 for a
+    watcher before its graph starts)."""
     for topic in (ifc.CLOCK, ifc.JOINT_STATES):
         count = node.count_publishers(topic)
-        if count > 1:
-            return f'{topic} has {count} publishers'
+        if count > own:
+            return f'{topic} has {count} publisher{"s" if count > 1 else ""}'
     names = [name for name, _ in node.get_node_names_and_namespaces()]
-    if names.count(ifc.DYNAMICS_NODE) > 1:
-        return f'{names.count(ifc.DYNAMICS_NODE)} {ifc.DYNAMICS_NODE} nodes'
+    if names.count(ifc.DYNAMICS_NODE) > own:
+        return f'{names.count(ifc.DYNAMICS_NODE)} {ifc.DYNAMICS_NODE} node(s)'
     return None
 
 

@@ -115,7 +115,8 @@ class BagRecorder(Node):
     def _subscribe(self, topic, type_name, msg_type, qos):
         callback = functools.partial(self._on_message, topic, type_name)
         sub = self.create_subscription(msg_type, topic, callback, qos, raw=True)
-        self._subscriptions_by_topic[topic] = (sub, type_name, qos, self.count_publishers(topic))
+        # -1 publishers: the next discovery pass checks the offers of those already there
+        self._subscriptions_by_topic[topic] = (sub, type_name, qos, -1)
 
     def _ensure_channel(self, topic, type_name):
         """Create the bag channel with the offered QoS and type hash of the publishers."""

@@ -40,11 +40,11 @@ def make_executor(context=None):
     return EventsExecutor(context=context)
 
 
-def run(node_class, args=None, until=None) -> int:
-    """Spin a `node_class()` until SIGINT/SIGTERM, or until `until(node)` holds.
+def run(node_class, args=None, until=None, before=None) -> int:
+    """Spin a `node_class()` until SIGINT/SIGTERM, or until `until(node)` holds; `before()`
+    runs first, once rclpy is up.
 
-    A bad parameter at start-up is one line on stderr and exit status 2; a node may set its own
-    `exit_status`. Stopped by a signal, a node with an `interrupt()` method is asked to wind up
+    A bad parameter at start-up is one line on stderr and exit status 2. Stopped by a signal, a node with an `interrupt()` method is asked to wind up
     (the dynamics node publishes its termination) and given INTERRUPT_DRAIN_S to send it.
     """
     stop = []
@@ -55,6 +55,8 @@ def run(node_class, args=None, until=None) -> int:
     node = None
     executor = make_executor()
     try:
+        if before is not None:
+            before()
         node = node_class()
         executor.add_node(node)
         while rclpy.ok() and not stop and not (until is not None and until(node)):
@@ -78,4 +80,4 @@ def run(node_class, args=None, until=None) -> int:
         executor.shutdown()
         if rclpy.ok():
             rclpy.shutdown()
-    return getattr(node, 'exit_status', None) or 0
+    return 0
