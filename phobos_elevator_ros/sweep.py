@@ -5,7 +5,7 @@ Usable without the CLI::
     from phobos_elevator_ros import sweep
     varied = [sweep.parse_vary('release_length_m=1.3e6:1.5e6:3')]
     result = sweep.run_sweep('probe-release', {'reel_target_m': 1.5e6}, varied, workers=2)
-    sweep.write_outputs(result, Path('out'))      # sweep.csv and sweep.png
+    sweep.write_outputs(result, Path('out'))      # sweep.csv, sweep.json and sweep.png
 
 Each combination (the cartesian product of the varied values, in the order of `itertools.product`,
 the last parameter varying fastest) becomes one task for `run_case`, a module-level function so
@@ -24,10 +24,10 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 import csv
 from dataclasses import dataclass, field
 import itertools
+import json
 import math
 import os
 from pathlib import Path
-import shutil
 import time
 
 import numpy as np
@@ -35,6 +35,7 @@ import numpy as np
 from .core import scenario as scenario_mod
 from .core.errors import ConfigurationError, ElevatorError
 from .core.simulation import run
+from .outputs import OutputFolder, provenance
 
 # The summary's key figures, after the varied parameters, in this order.
 SUMMARY_COLUMNS = ('termination_reason', 't_end_s', 'tension1_N_max', 'tension2_N_max',
@@ -42,6 +43,8 @@ SUMMARY_COLUMNS = ('termination_reason', 't_end_s', 'tension1_N_max', 'tension2_
                    'slack_events', 'probe_outcome', 'periapsis_altitude_km', 'time_of_flight_s')
 TAIL_COLUMNS = ('wall_s', 'error')
 PROBE_OUTCOMES = ('orbit', 'entry_interface', 'mars_impact', 'phobos_impact')
+MAX_RUNS = 100_000        # combinations of one sweep
+OUTPUT_NAMES = ('sweep.csv', 'sweep.json', 'sweep.png')
 _OUTCOME_STYLE = {'orbit': ('tab:blue', 'o'), 'entry_interface': ('tab:orange', 's'),
                   'mars_impact': ('tab:red', 'v'), 'phobos_impact': ('tab:gray', 'x')}
 
@@ -62,6 +65,7 @@ class SweepResult:
     wall_s: float                 # wall time of the whole sweep
     workers: str                  # 'N local processes' or the scheduler address
     parameters: dict = field(default_factory=dict)   # file parameters + fixed overrides
+    overrides: dict = field(default_factory=dict)    # the fixed overrides (--set)
 
     @property
     def failed(self) -> list:
@@ -106,11 +110,22 @@ def parse_vary(text: str) -> Vary:
         count = int(parts[2])
     except ValueError:
         raise ConfigurationError('--vary', text, 'count must be a whole number >= 1') from None
-    if count < 1:
-        raise ConfigurationError('--vary', text, 'count must be a whole number >= 1')
+    if not 1 <= count <= MAX_RUNS:
+        raise ConfigurationError('--vary', text, f'count must be a whole number in [1, {MAX_RUNS}]'
+                                 ' (a sweep runs at most that many combinations)')
     if count == 1 and start != stop:
         raise ConfigurationError('--vary', text, 'count 1 needs start == stop')
     return Vary(name, tuple(float(v) for v in np.linspace(start, stop, count)))
+
+
+def check_run_count(varied) -> int:
+    """The number of combinations, from the counts; refused above MAX_RUNS."""
+    total = math.prod(len(v.values) for v in varied)
+    if total > MAX_RUNS:
+        counts = ' x '.join(f'{v.name} {len(v.values)}' for v in varied)
+        raise ConfigurationError('--vary', counts, f'{total} combinations; a sweep runs at most '
+                                 f'{MAX_RUNS}')
+    return total
 
 
 def combinations(varied) -> list[dict]:
@@ -177,8 +192,7 @@ def _run_batch(batch) -> list:
 
 def scenario_parameters(name_or_path: str) -> dict:
     """The parameters of a built-in scenario or a scenario file (ConfigurationError if none)."""
-    path = scenario_mod.resolve(name_or_path)
-    return scenario_mod._parse_yaml(path.read_text(), str(path))
+    return scenario_mod.read_parameters(name_or_path)
 
 
 def check_fixed(fixed: dict, varied) -> dict:
@@ -219,6 +233,7 @@ def run_sweep(name_or_path: str, fixed: dict, varied, workers: int | None = None
         raise ConfigurationError('--vary', None, 'at least one parameter must be varied')
     parameters = scenario_parameters(name_or_path)
     fixed = check_fixed(dict(fixed), varied)
+    check_run_count(varied)
     combos = combinations(varied)
     base = {**parameters, **fixed}
     tasks = [(i, base, combo) for i, combo in enumerate(combos)]
@@ -254,7 +269,7 @@ def run_sweep(name_or_path: str, fixed: dict, varied, workers: int | None = None
                     for index, _ in futures[future]:
                         collect(index, _error_row(f'{type(exc).__name__}: {exc}'))
     return SweepResult(scenario_name(parameters, fixed, Path(name_or_path).stem), list(varied),
-                       rows, time.perf_counter() - wall0, where, base)
+                       rows, time.perf_counter() - wall0, where, base, fixed)
 
 
 def _run_dask(address: str, tasks, collect) -> str:
@@ -399,18 +414,21 @@ def plot_sweep(result: SweepResult, path) -> Path:
     return path
 
 
-def write_outputs(result: SweepResult, out: Path) -> Path:
-    """sweep.csv and sweep.png into `out`, written in out.partial and moved when complete."""
-    out = Path(out)
-    partial = out.with_name(out.name + '.partial')
-    shutil.rmtree(partial, ignore_errors=True)
-    partial.mkdir(parents=True)
-    write_csv(result, partial / 'sweep.csv')
-    plot_sweep(result, partial / 'sweep.png')
-    if out.exists():
-        shutil.rmtree(out)
-    partial.rename(out)
-    return out
+def write_files(result: SweepResult, folder: Path) -> None:
+    """sweep.csv, sweep.json (what made the sweep: `outputs.provenance`, the varied values) and
+    sweep.png into `folder`."""
+    write_csv(result, folder / 'sweep.csv')
+    made = {'scenario': result.scenario, 'varied': {v.name: list(v.values) for v in result.varied},
+            **provenance(result.parameters, result.overrides)}
+    (folder / 'sweep.json').write_text(json.dumps(made, indent=2, allow_nan=False) + '\n')
+    plot_sweep(result, folder / 'sweep.png')
+
+
+def write_outputs(result: SweepResult, out: Path, force: bool = False) -> Path:
+    """`write_files` into `out` through an `outputs.OutputFolder` (`force`: as --force)."""
+    with OutputFolder(out, OUTPUT_NAMES, force) as folder:
+        write_files(result, folder.work)
+    return folder.out
 
 
 def format_table(result: SweepResult, limit: int = 30) -> str:

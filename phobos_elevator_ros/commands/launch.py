@@ -23,6 +23,7 @@ import sys
 
 from ..core import scenario
 from ..core.errors import ConfigurationError
+from ..outputs import check_output_path
 from . import add_scenario_arguments
 from .simulate import format_summary
 
@@ -34,34 +35,7 @@ MIN_FREE_BYTES = 768 * 1024 + 256 * 1024     # writer.CHUNK_SIZE + 256 KiB, as t
 
 def check_bag_path(bag: Path) -> None:
     """Raise ConfigurationError('--bag', ...) if a bag cannot be created at `bag`."""
-    def refuse(reason):
-        raise ConfigurationError('--bag', str(bag), reason)
-
-    path = Path(os.path.abspath(bag))
-    if path.exists() or path.is_symlink():
-        if not path.is_dir():
-            refuse('exists and is not a folder')
-        if any(path.iterdir()):
-            refuse('exists and is not empty')
-        target = path
-    else:
-        target = path.parent
-        while not target.exists() and target != target.parent:
-            target = target.parent
-        if not target.is_dir():
-            refuse(f'{target} is a file, not a folder')
-    try:
-        st = os.statvfs(target)
-    except OSError as error:
-        refuse(f'{target}: {error.strerror}')
-    if st.f_flag & os.ST_RDONLY:
-        refuse(f'{target} is on a read-only file system')
-    if not os.access(target, os.W_OK | os.X_OK):
-        refuse(f'no permission to create files in {target}')
-    free = st.f_bavail * st.f_frsize
-    if free < MIN_FREE_BYTES:
-        refuse(f'only {free // 1024} KiB free on the file system of {target} '
-               f'(a bag needs at least {MIN_FREE_BYTES // 1024} KiB)')
+    check_output_path(bag, '--bag', MIN_FREE_BYTES, 'a bag needs')
 
 
 def _make_bag_dir(bag: Path) -> list[Path]:

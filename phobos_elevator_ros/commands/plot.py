@@ -1,4 +1,8 @@
-"""`phobos-elevator plot BAG --out DIR`: the figures of `simulate`, drawn from a bag."""
+"""`phobos-elevator plot BAG --out DIR`: the figures of `simulate`, drawn from a bag.
+
+DIR may exist (its figures are replaced); it is checked as `outputs.check_output_path` says, and
+BAG as `bag.reader.check_closed` says, before anything is drawn.
+"""
 
 from pathlib import Path
 from types import SimpleNamespace
@@ -7,6 +11,8 @@ from types import SimpleNamespace
 def handle(args) -> int:
     from .. import plotting
     from ..bag_summary import bag_summary, read_run
+    from ..outputs import MIN_FREE_BYTES, check_output_path
+    check_output_path(args.out, '--out', MIN_FREE_BYTES, 'the figures need', non_empty=None)
     run = read_run(args.bag)
     result = SimpleNamespace(series=run['series'], envelope={}, scenario=run['scenario'],
                              summary=bag_summary(args.bag), probe=None)

@@ -3,14 +3,16 @@
 DIR receives summary.json, timeseries.csv (one header line; `numpy.genfromtxt(path,
 delimiter=',', names=True)` or `pandas.read_csv(path)` loads it), for a release
 probe_trajectory.csv (the flight in the rotating and the Mars-centred inertial frame), and the
-PNG figures. The
-files are written into DIR.partial and moved to DIR only when all are complete.
+PNG figures, written as `outputs.OutputFolder` says (DIR.partial, moved to DIR when complete).
+summary.json also records what made it (`outputs.provenance`): the resolved `parameters`, the
+`--set` `overrides`, `package_version` and `git_revision`.
+
+Before the run, its size is estimated from its samples (OUTPUT_LIMIT_BYTES: timeseries.csv
+plus the memory of the run); above the limit it is refused unless `--allow-large`.
 """
 
-from datetime import datetime, timezone
 import json
 from pathlib import Path
-import shutil
 import sys
 
 import numpy as np
@@ -18,7 +20,9 @@ from tqdm import tqdm
 
 from . import add_scenario_arguments
 from ..core import scenario
+from ..core.errors import ConfigurationError
 from ..core.simulation import COLUMNS, SimulationResult, run
+from ..outputs import OutputFolder, default_folder, provenance
 
 FIG7_RELEASE_LENGTHS_M = (500e3, 1000e3, 1400e3)
 # the probe's flight: time since release, rotating barycentric frame, Mars-centred inertial axes
@@ -27,50 +31,48 @@ PROBE_COLUMNS = ('t_s', 'x_rot_m', 'y_rot_m', 'vx_rot_mps', 'vy_rot_mps',
                  'vy_mars_inertial_mps')
 
 
-def prepare_output(out: Path | None, name: str, force: bool = False) -> Path:
-    """The output folder: refused if it exists with files in it (unless `force`) or cannot be
-    written; the default is runs/<scenario>-<UTC time>."""
-    from ..core.errors import ConfigurationError
-    if out is None:
-        stamp = datetime.now(timezone.utc).strftime('%Y%m%dT%H%M%SZ')
-        out = Path('runs') / f'{name}-{stamp}'
-    if out.exists() and any(out.iterdir()) and not force:
-        raise ConfigurationError('--out', str(out), 'exists and is not empty (use --force)')
-    parent = out.parent
-    try:
-        parent.mkdir(parents=True, exist_ok=True)
-        probe = parent / f'.{out.name}.write-test'
-        probe.write_text('')
-        probe.unlink()
-    except OSError as exc:
-        raise ConfigurationError('--out', str(out), f'cannot be written: {exc.strerror}') from None
-    return out
+OUTPUT_NAMES = ('summary.json', 'timeseries.csv', 'probe_trajectory.csv', 'angles.png',
+                'tensions.png', 'lengths.png', 'probe.png', 'probe_family.png')
+CSV_ROW_BYTES = len(COLUMNS) * 19         # '%.12g' is at most 18 characters, then , or newline
+MEMORY_BYTES_PER_SAMPLE = 800             # measured about 700: series, dense output, CSV table
+OUTPUT_LIMIT_BYTES = 2 * 1024 ** 3        # timeseries.csv plus the run's memory
 
 
-def write_outputs(result: SimulationResult, out: Path) -> Path:
-    """Write summary.json, timeseries.csv and the figures into `out` (atomically)."""
+def output_estimate(sc: scenario.Scenario) -> tuple[int, int, int]:
+    """(samples, bytes of timeseries.csv, bytes of memory) of a run: upper bounds."""
+    samples = int(scenario.planned_duration_s(sc) * sc.telemetry_rate_hz) + 2
+    return samples, samples * CSV_ROW_BYTES, samples * MEMORY_BYTES_PER_SAMPLE
+
+
+def check_output_size(sc: scenario.Scenario) -> None:
+    """Refuse a run whose estimated CSV and memory exceed OUTPUT_LIMIT_BYTES together."""
+    samples, csv_bytes, memory = output_estimate(sc)
+    if csv_bytes + memory > OUTPUT_LIMIT_BYTES:
+        raise ConfigurationError(
+            'telemetry_rate_hz', sc.telemetry_rate_hz,
+            f'{samples:.3g} samples take about {csv_bytes / 1e9:.2g} GB of timeseries.csv and '
+            f'{memory / 1e9:.2g} GB of memory, above the limit of '
+            f'{OUTPUT_LIMIT_BYTES / 1024 ** 3:g} GiB for both; lower the rate, shorten the run '
+            'or pass --allow-large')
+
+
+def write_files(result: SimulationResult, folder: Path) -> None:
+    """Write summary.json, timeseries.csv, the figures and any probe files into `folder`."""
     from .. import plotting
-    partial = out.with_name(out.name + '.partial')
-    shutil.rmtree(partial, ignore_errors=True)
-    partial.mkdir(parents=True)
     text = json.dumps(result.summary, indent=2, allow_nan=False)
-    (partial / 'summary.json').write_text(text + '\n')
+    (folder / 'summary.json').write_text(text + '\n')
     table = np.column_stack([result.series[c] for c in COLUMNS])
-    np.savetxt(partial / 'timeseries.csv', table, delimiter=',', header=','.join(COLUMNS),
+    np.savetxt(folder / 'timeseries.csv', table, delimiter=',', header=','.join(COLUMNS),
                comments='', fmt='%.12g')
-    plotting.write_figures(result, partial)
+    plotting.write_figures(result, folder)
     if result.probe is not None:
         fl = result.probe
-        np.savetxt(partial / 'probe_trajectory.csv', np.column_stack((fl.t, fl.rotating,
-                                                                      fl.inertial)),
+        np.savetxt(folder / 'probe_trajectory.csv', np.column_stack((fl.t, fl.rotating,
+                                                                     fl.inertial)),
                    delimiter=',', header=','.join(PROBE_COLUMNS), comments='', fmt='%.12g')
         plotting.plot_probe_trajectories(
-            probe_family(result), partial / 'probe_family.png', result.scenario.mars_radius_m,
+            probe_family(result), folder / 'probe_family.png', result.scenario.mars_radius_m,
             result.scenario.semi_major_axis_m, 'Probe trajectories by release length l2')
-    if out.exists():
-        shutil.rmtree(out)
-    partial.rename(out)
-    return out
 
 
 def probe_family(result: SimulationResult) -> list:
@@ -126,13 +128,17 @@ def format_summary(summary: dict) -> str:
 def handle(args) -> int:
     overrides = dict(scenario.parse_override(item) for item in args.set)
     sc = scenario.load(args.scenario, overrides)
-    out = prepare_output(args.out, sc.scenario, args.force)
-    with tqdm(total=100.0, delay=2.0, file=sys.stderr, disable=None,
-              bar_format='{l_bar}{bar}| sim time {n:.0f}% [{elapsed}<{remaining}]') as bar:
-        def progress(t, t_end):
-            bar.update(100.0 * min(1.0, t / t_end) - bar.n)
-        result = run(sc, progress)
-    write_outputs(result, out)
+    if not args.allow_large:
+        check_output_size(sc)
+    out = args.out or default_folder(sc.scenario)
+    with OutputFolder(out, OUTPUT_NAMES, args.force) as folder:
+        with tqdm(total=100.0, delay=2.0, file=sys.stderr, disable=None,
+                  bar_format='{l_bar}{bar}| sim time {n:.0f}% [{elapsed}<{remaining}]') as bar:
+            def progress(t, t_end):
+                bar.update(100.0 * min(1.0, t / t_end) - bar.n)
+            result = run(sc, progress)
+        result.summary.update(provenance(sc.as_parameters(), overrides))
+        write_files(result, folder.work)
     print(format_summary(result.summary))
     print(f'outputs in {out}')
     return 0
@@ -147,5 +153,9 @@ def register(subparsers) -> None:
     parser.add_argument('--out', type=Path, default=None, metavar='DIR',
                         help='output folder (default runs/<scenario>-<UTC time>)')
     parser.add_argument('--force', action='store_true',
-                        help='replace the files of an existing, non-empty --out')
+                        help='write into an existing, non-empty --out: replace the files this '
+                             'command writes, keep every other file')
+    parser.add_argument('--allow-large', action='store_true',
+                        help='run even if the estimated timeseries.csv plus memory exceed '
+                             f'{OUTPUT_LIMIT_BYTES / 1024 ** 3:g} GiB')
     parser.set_defaults(func=handle)

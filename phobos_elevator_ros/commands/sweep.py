@@ -2,7 +2,9 @@
 
 `--vary name=start:stop:count` (repeatable) gives `count` values from start to stop inclusive;
 every combination of them (the cartesian product) is one run of `simulation.run`, validated as
-`--set` is. DIR receives sweep.csv (one row per combination, in their order) and sweep.png.
+`--set` is. DIR receives sweep.csv (one row per combination, in their order), sweep.json (the
+scenario's parameters, the --set overrides, the varied values, package version and git revision)
+and sweep.png, written as `outputs.OutputFolder` says. At most `sweep.MAX_RUNS` combinations.
 A combination that is refused or whose run fails is a row with its message in `error`; the
 command still exits 0. Unknown or malformed `--vary` / `--set` specs exit 2. The logic lives in
 `phobos_elevator_ros.sweep`.
@@ -17,7 +19,7 @@ from .. import sweep
 from ..core import scenario
 from ..core.errors import ConfigurationError
 from . import add_scenario_arguments
-from .simulate import prepare_output
+from ..outputs import OutputFolder, default_folder
 
 
 def _workers(text: str) -> int:
@@ -38,19 +40,18 @@ def handle(args) -> int:
     workers = None if args.workers is None else _workers(args.workers)
     parameters = sweep.scenario_parameters(args.scenario)
     sweep.check_fixed(fixed, varied)
+    total = sweep.check_run_count(varied)
     name = sweep.scenario_name(parameters, fixed, Path(args.scenario).stem)
-    out = prepare_output(args.out, f'sweep-{name}', args.force)
-    total = 1
-    for v in varied:
-        total *= len(v.values)
-    with tqdm(total=total, file=sys.stderr, disable=None, unit='run', desc='sweep') as bar:
-        def progress(done, total, row):
-            bar.update(done - bar.n)
-            if row['error']:
-                bar.set_postfix_str('failures in sweep.csv', refresh=False)
-        result = sweep.run_sweep(args.scenario, fixed, varied, workers=workers,
-                                 scheduler=args.scheduler, progress=progress)
-    sweep.write_outputs(result, out)
+    out = args.out or default_folder(f'sweep-{name}')
+    with OutputFolder(out, sweep.OUTPUT_NAMES, args.force) as folder:
+        with tqdm(total=total, file=sys.stderr, disable=None, unit='run', desc='sweep') as bar:
+            def progress(done, total, row):
+                bar.update(done - bar.n)
+                if row['error']:
+                    bar.set_postfix_str('failures in sweep.csv', refresh=False)
+            result = sweep.run_sweep(args.scenario, fixed, varied, workers=workers,
+                                     scheduler=args.scheduler, progress=progress)
+        sweep.write_files(result, folder.work)
     print(sweep.format_table(result))
     print(f'outputs in {out}')
     return 0
@@ -69,7 +70,8 @@ def register(subparsers) -> None:
     parser.add_argument('--out', type=Path, default=None, metavar='DIR',
                         help='output folder (default runs/sweep-<scenario>-<UTC time>)')
     parser.add_argument('--force', action='store_true',
-                        help='replace the files of an existing, non-empty --out')
+                        help='write into an existing, non-empty --out: replace the files this '
+                             'command writes, keep every other file')
     parser.add_argument('--workers', default=None, metavar='N',
                         help='local worker processes (default: the number of CPUs); '
                              'ignored with --scheduler')

@@ -17,3 +17,10 @@ class ConfigurationError(ElevatorError, ValueError):
 
 class IntegrationError(ElevatorError):
     """The integrator failed (step size collapse, non-finite state)."""
+
+
+class OutputError(ElevatorError):
+    """A command's outputs could not be written (a full disk, an I/O error): exit status 1."""
+
+    def __init__(self, parameter: str, value, reason: str):
+        super().__init__(f'{parameter} = {value!r}: {reason}')

@@ -8,6 +8,7 @@ a bad value raises ConfigurationError naming the parameter, the value and what i
 
 from dataclasses import dataclass, fields, replace
 import math
+import os
 from pathlib import Path
 import re
 
@@ -21,6 +22,8 @@ from .reel_law import ramps_fit
 
 INF = math.inf
 MAX_SAMPLES = 1e7     # telemetry samples of one run: beyond, memory and time run out
+MAX_FILE_BYTES = 1024 * 1024     # a scenario file (the built-ins are about 2 KiB)
+MAX_TEXT_CHARS = 256             # a text parameter's value
 
 
 @dataclass(frozen=True)
@@ -213,6 +216,9 @@ def validate_value(name: str, value):
         return value
     if not isinstance(value, str):
         raise ConfigurationError(name, value, 'must be a string')
+    if len(value) > MAX_TEXT_CHARS:
+        raise ConfigurationError(name, f'{value[:20]}...', f'a text of {len(value)} characters; '
+                                 f'allowed at most {MAX_TEXT_CHARS}')
     if spec.choices and value not in spec.choices:
         raise ConfigurationError(name, value, 'must be one of ' + ', '.join(spec.choices))
     return value
@@ -298,14 +304,20 @@ def _check_geometry(s: Scenario) -> None:
         raise ConfigurationError('ramp_time_s', s.ramp_time_s,
                                  f'the two ramps do not fit the travel of {travel:g} m at '
                                  f'{s.reel_speed_mps:g} m/s: allowed (0, {longest_ramp:g}] s')
-    t_end = (s.start_time_s + travel / s.reel_speed_mps
-             + 2.0 * s.ramp_time_s * (1.0 - 2.0 / math.pi) + s.hold_time_s)
+    t_end = planned_duration_s(s)
     samples = t_end * s.telemetry_rate_hz
     if not samples <= MAX_SAMPLES:
         raise ConfigurationError('telemetry_rate_hz', s.telemetry_rate_hz,
                                  f'the run lasts {t_end:.3g} s of sim time: at this rate that is '
                                  f'{samples:.3g} samples, more than {MAX_SAMPLES:.0e}; lower the '
                                  'rate or shorten the run (reel_speed_mps, hold_time_s)')
+
+
+def planned_duration_s(s: Scenario) -> float:
+    """Sim time from 0 to the end of the manoeuvre and the hold (a release may end it earlier)."""
+    travel = abs(s.reel_target_m - s.reel_start_m)
+    return (s.start_time_s + travel / s.reel_speed_mps
+            + 2.0 * s.ramp_time_s * (1.0 - 2.0 / math.pi) + s.hold_time_s)
 
 
 class _Loader(yaml.SafeLoader):
@@ -378,16 +390,29 @@ def parse_override(text: str) -> tuple[str, object]:
     return name.strip(), value
 
 
-def load(name_or_path: str, overrides: dict | None = None) -> Scenario:
-    """Read a scenario file (or built-in name), apply overrides, validate everything."""
+def read_parameters(name_or_path: str) -> dict:
+    """The parameters of a built-in scenario or a scenario file, not yet validated; a file
+    larger than MAX_FILE_BYTES is refused before it is read."""
     path = resolve(name_or_path)
     try:
-        text = path.read_text(encoding='utf-8')
+        with path.open('rb') as stream:
+            size = os.fstat(stream.fileno()).st_size
+            data = stream.read(MAX_FILE_BYTES + 1) if size <= MAX_FILE_BYTES else b''
+        size = max(size, len(data))
+        if size > MAX_FILE_BYTES:
+            raise ConfigurationError('scenario file', str(path), f'is {size} bytes; allowed at '
+                                     f'most {MAX_FILE_BYTES} (1 MiB)')
+        text = data.decode('utf-8')
     except UnicodeDecodeError:
         raise ConfigurationError('scenario file', str(path), 'is not UTF-8 text') from None
     except OSError as exc:
         raise ConfigurationError('scenario file', str(path), exc.strerror) from None
-    params = _parse_yaml(text, str(path))
+    return _parse_yaml(text, str(path))
+
+
+def load(name_or_path: str, overrides: dict | None = None) -> Scenario:
+    """Read a scenario file (or built-in name), apply overrides, validate everything."""
+    params = read_parameters(name_or_path)
     params.update(overrides or {})
     return from_parameters(params)
 

@@ -1,0 +1,184 @@
+"""Output folders of the commands: checked before anything runs, written through a working folder
+of the run's own, moved into place when complete; and what every output records of its making.
+
+`check_output_path` is the one check of an output path (`launch --bag`, `simulate`/`sweep`/`plot
+--out`). `OutputFolder` is the writing of `simulate` and `sweep`:
+
+- the default folder `runs/<name>-<UTC time to the microsecond>Z-<6 random hex digits>` cannot
+  collide with another run's;
+- the working folder `<out>.partial` is created with `os.mkdir`, which fails if it exists: a run
+  never writes into, or removes, a folder it did not create (an existing one is refused);
+- when the files are complete, the working folder is renamed to `out`; into an existing folder
+  (empty, or not empty with `--force`) each file replaces its namesake, the tool's own outputs
+  (`names`) left there by an earlier run are removed, and nothing else is touched;
+- on any failure the run removes what it created (the working folder, the parent folders it
+  made); a failed write (a full disk, EFBIG, EIO) is `OutputError`: one line, exit status 1.
+"""
+
+from datetime import datetime, timezone
+import errno
+import os
+from pathlib import Path
+import re
+import secrets
+import shutil
+import subprocess
+
+from . import __version__
+from .core.errors import ConfigurationError, OutputError
+
+MIN_FREE_BYTES = 1024 * 1024       # what `simulate`/`sweep` need free to start writing
+
+
+def default_folder(name: str) -> Path:
+    """runs/<name>-<UTC time to the microsecond>Z-<6 random hex digits> (name made path-safe)."""
+    safe = re.sub(r'[^A-Za-z0-9._-]+', '_', name).lstrip('.')[:64] or 'run'
+    stamp = datetime.now(timezone.utc).strftime('%Y%m%dT%H%M%S.%fZ')
+    return Path('runs') / f'{safe}-{stamp}-{secrets.token_hex(3)}'
+
+
+def check_output_path(path: Path, option: str, min_free_bytes: int, needs: str,
+                      non_empty: str | None = 'exists and is not empty') -> None:
+    """Raise ConfigurationError(option, path, ...) if outputs cannot be created at `path`.
+
+    `path` must not exist, or be a folder (empty unless `non_empty` is None; `non_empty` is the
+    reason given otherwise); its nearest existing ancestor must be a folder on a writable file
+    system (os.access: for root still refuses a read-only one) with `min_free_bytes` free
+    (`needs`, e.g. 'a bag needs', says for what).
+    """
+    def refuse(reason):
+        raise ConfigurationError(option, str(path), reason)
+
+    absolute = Path(os.path.abspath(path))
+    if absolute.exists() or absolute.is_symlink():
+        if not absolute.is_dir():
+            refuse('exists and is not a folder')
+        if non_empty is not None and any(absolute.iterdir()):
+            refuse(non_empty)
+        target = absolute
+    else:
+        target = absolute.parent
+        while not target.exists() and target != target.parent:
+            target = target.parent
+        if not target.is_dir():
+            refuse(f'{target} is a file, not a folder')
+    try:
+        st = os.statvfs(target)
+    except OSError as error:
+        refuse(f'{target}: {error.strerror}')
+    if st.f_flag & os.ST_RDONLY:
+        refuse(f'{target} is on a read-only file system')
+    if not os.access(target, os.W_OK | os.X_OK):
+        refuse(f'no permission to create files in {target}')
+    free = st.f_bavail * st.f_frsize
+    if free < min_free_bytes:
+        refuse(f'only {free // 1024} KiB free on the file system of {target} '
+               f'({needs} at least {min_free_bytes // 1024} KiB)')
+
+
+class OutputFolder:
+    """`with OutputFolder(out, names, force) as folder:` write into `folder.work`; see the module."""
+
+    def __init__(self, out: Path, names, force: bool = False, option: str = '--out'):
+        self.out = Path(out)
+        self.names = tuple(names)
+        self.option = option
+        absolute = Path(os.path.abspath(self.out))
+        if absolute == Path.cwd() or not absolute.name:
+            raise ConfigurationError(option, str(out), 'is the current or the root folder: name '
+                                     'a folder for the outputs (e.g. runs/mine)')
+        check_output_path(self.out, option, MIN_FREE_BYTES, 'the outputs need',
+                          None if force else 'exists and is not empty (use --force to replace '
+                                             'its outputs)')
+        self.work = absolute.with_name(absolute.name + '.partial')
+        self._into_existing = absolute.is_dir()
+        self._created = []          # parent folders this run made, outermost first
+
+    def __enter__(self) -> 'OutputFolder':
+        missing = []
+        parent = self.work.parent
+        while not parent.exists():
+            missing.append(parent)
+            parent = parent.parent
+        try:
+            for folder in reversed(missing):
+                try:
+                    folder.mkdir()
+                    self._created.append(folder)
+                except FileExistsError:     # made meanwhile by another run: not ours
+                    pass
+            os.mkdir(self.work)
+        except FileExistsError:
+            self._remove_parents()
+            raise ConfigurationError(self.option, str(self.out),
+                                     f'its working folder {self.work} exists (another run writing '
+                                     'there, or one left behind: remove it if it is not needed)'
+                                     ) from None
+        except OSError as error:
+            self._remove_parents()
+            raise ConfigurationError(self.option, str(self.out),
+                                     f'cannot be created: {error.strerror}') from None
+        return self
+
+    def __exit__(self, kind, error, traceback) -> None:
+        if kind is None:
+            try:
+                self._move_into_place()
+                return
+            except OSError as failure:      # OutputError (out taken meanwhile) keeps the work
+                error = failure
+        shutil.rmtree(self.work, ignore_errors=True)
+        self._remove_parents()
+        if isinstance(error, OSError):
+            reason = error.strerror or str(error)
+            raise OutputError(self.option, str(self.out),
+                              f'writing the outputs failed ({reason}); nothing was kept') from None
+
+    def _move_into_place(self) -> None:
+        if not self._into_existing:
+            try:
+                os.rename(self.work, self.out)
+            except OSError as error:
+                if error.errno not in (errno.EEXIST, errno.ENOTEMPTY):
+                    raise
+                raise OutputError(self.option, str(self.out), 'was created by another program '
+                                  f'during the run; this run\'s outputs are in {self.work}'
+                                  ) from None
+            return
+        written = {entry.name for entry in os.scandir(self.work)}
+        for name in set(self.names) - written:
+            stale = self.out / name
+            if stale.is_file() or stale.is_symlink():
+                stale.unlink()
+        for name in written:
+            os.replace(self.work / name, self.out / name)
+        os.rmdir(self.work)
+
+    def _remove_parents(self) -> None:
+        for folder in reversed(self._created):
+            try:
+                folder.rmdir()
+            except OSError:
+                break
+        self._created = []
+
+
+def git_revision() -> str | None:
+    """`git rev-parse HEAD` of the source checkout this package runs from, else None (an
+    installed package, no git, not a checkout)."""
+    source = Path(__file__).resolve().parent.parent
+    try:
+        done = subprocess.run(['git', '-C', str(source), 'rev-parse', '--show-toplevel', 'HEAD'],
+                              capture_output=True, text=True, timeout=10)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    lines = done.stdout.split('\n')
+    if done.returncode or len(lines) < 2 or Path(lines[0]).resolve() != source:
+        return None
+    return lines[1].strip() or None
+
+
+def provenance(parameters: dict, overrides: dict) -> dict:
+    """What made an output: the resolved parameters, the --set overrides, version and revision."""
+    return {'parameters': dict(parameters), 'overrides': dict(overrides),
+            'package_version': __version__, 'git_revision': git_revision()}
