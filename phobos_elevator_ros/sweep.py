@@ -84,7 +84,8 @@ def parse_vary(text: str) -> Vary:
     """`name=start:stop:count` -> Vary; `count` values from start to stop inclusive.
 
     Raises ConfigurationError('--vary', text, ...) for an unknown or non-numeric parameter, a
-    spec that is not three numbers, a count below 1, or a count of 1 with start != stop.
+    spec that is not three numbers, a count outside [1, MAX_RUNS], or a count of 1 with
+    start != stop.
     Whether a value is in range is checked per combination, like `--set`.
     """
     name, sep, spec = text.partition('=')
@@ -109,8 +110,8 @@ def parse_vary(text: str) -> Vary:
     try:
         count = int(parts[2])
     except ValueError:
-        raise ConfigurationError('--vary', text, 'count must be a whole number >= 1') from None
-    if not 1 <= count <= MAX_RUNS:
+        count = None
+    if count is None or not 1 <= count <= MAX_RUNS:
         raise ConfigurationError('--vary', text, f'count must be a whole number in [1, {MAX_RUNS}]'
                                  ' (a sweep runs at most that many combinations)')
     if count == 1 and start != stop:

@@ -40,7 +40,8 @@ OUTPUT_LIMIT_BYTES = 2 * 1024 ** 3        # timeseries.csv plus the run's memory
 
 def output_estimate(sc: scenario.Scenario) -> tuple[int, int, int]:
     """(samples, bytes of timeseries.csv, bytes of memory) of a run: upper bounds."""
-    samples = int(scenario.planned_duration_s(sc) * sc.telemetry_rate_hz) + 2
+    # the telemetry instants, t = 0, the law's phase boundaries (at most 4) and the end
+    samples = int(scenario.planned_duration_s(sc) * sc.telemetry_rate_hz) + 6
     return samples, samples * CSV_ROW_BYTES, samples * MEMORY_BYTES_PER_SAMPLE
 
 

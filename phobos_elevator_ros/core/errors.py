@@ -1,5 +1,7 @@
 """The package's exceptions: one base class and a subclass per kind of failure."""
 
+SHOWN_CHARS = 256     # the longest value a message repeats whole
+
 
 class ElevatorError(Exception):
     """Base class of every error raised by phobos_elevator_ros."""
@@ -12,7 +14,10 @@ class ConfigurationError(ElevatorError, ValueError):
         self.parameter = parameter
         self.value = value
         self.allowed = allowed
-        super().__init__(f'{parameter} = {value!r}: {allowed}')
+        shown = repr(value)
+        if len(shown) > SHOWN_CHARS:            # a long value is not echoed whole
+            shown = shown[:SHOWN_CHARS - 16] + '...'
+        super().__init__(f'{parameter} = {shown}: {allowed}')
 
 
 class IntegrationError(ElevatorError):

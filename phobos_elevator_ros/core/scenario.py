@@ -217,8 +217,8 @@ def validate_value(name: str, value):
     if not isinstance(value, str):
         raise ConfigurationError(name, value, 'must be a string')
     if len(value) > MAX_TEXT_CHARS:
-        raise ConfigurationError(name, f'{value[:20]}...', f'a text of {len(value)} characters; '
-                                 f'allowed at most {MAX_TEXT_CHARS}')
+        raise ConfigurationError(name, value, f'a text of {len(value)} characters; allowed at '
+                                 f'most {MAX_TEXT_CHARS}')
     if spec.choices and value not in spec.choices:
         raise ConfigurationError(name, value, 'must be one of ' + ', '.join(spec.choices))
     return value

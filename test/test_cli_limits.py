@@ -1,0 +1,106 @@
+"""Bounded inputs and outputs (issue 10, item 6): each limit provoked for real, in a process whose
+address space is capped (RLIMIT_AS) so that a regression fails instead of swapping. Each refusal
+is one line, exit status 2, and nothing written."""
+
+import os
+from pathlib import Path
+import resource
+import subprocess
+import sys
+
+import pytest
+
+from phobos_elevator_ros.commands.simulate import output_estimate
+from phobos_elevator_ros.core import scenario
+
+TOOL = [sys.executable, '-m', 'phobos_elevator_ros.cli']
+ADDRESS_SPACE = 2 * 1024 ** 3
+
+
+def _cap_memory():
+    resource.setrlimit(resource.RLIMIT_AS, (ADDRESS_SPACE, ADDRESS_SPACE))
+
+
+def refused(cwd: Path, *args) -> str:
+    """Run the tool capped at 2 GiB; assert one line, exit 2, nothing new in `cwd`."""
+    before = sorted(p.name for p in cwd.iterdir())
+    done = subprocess.run([*TOOL, *args], capture_output=True, text=True, timeout=120, cwd=cwd,
+                          env={**os.environ, 'MPLBACKEND': 'Agg'}, preexec_fn=_cap_memory)
+    assert 'Traceback' not in done.stderr, done.stderr[-3000:]
+    lines = done.stderr.splitlines()
+    assert len(lines) == 1, done.stderr[-3000:]
+    assert done.returncode == 2, (done.returncode, done.stderr[-3000:])
+    assert done.stdout == ''
+    assert sorted(p.name for p in cwd.iterdir()) == before       # no runs/, no --out
+    return lines[0]
+
+
+def scenario_file(folder: Path, name: str, text_chars: int) -> Path:
+    path = folder / name
+    path.write_text('/**:\n  ros__parameters:\n    configuration: classical\n'
+                    f'    scenario: {"x" * text_chars}\n')
+    return path
+
+
+def test_a_scenario_file_over_1_mib_is_refused_before_it_is_read(tmp_path):
+    big = scenario_file(tmp_path, 'big.yaml', 50 * 1024 * 1024)    # the issue's 50 MB string
+    size = big.stat().st_size
+    expected = (f"phobos-elevator: error: scenario file = '{big}': is {size} bytes; allowed at "
+                'most 1048576 (1 MiB)')
+    assert refused(tmp_path, 'simulate', str(big)) == expected
+    assert refused(tmp_path, 'sweep', str(big), '--vary', 'm1_kg=5:50:2') == expected
+    assert refused(tmp_path, 'launch', str(big), '--bag', 'bag') == expected
+
+
+def test_a_text_parameter_over_256_characters_is_refused(tmp_path):
+    long_name = scenario_file(tmp_path, 'long.yaml', 300)
+    expected = (f"phobos-elevator: error: scenario = '{'x' * 239}...: a text of 300 "
+                'characters; allowed at most 256')     # a long value is not repeated whole
+    assert refused(tmp_path, 'simulate', str(long_name)) == expected
+    assert refused(tmp_path, 'simulate', 'classical-ascent', '--set', 'scenario=' + 'x' * 300) \
+        == expected
+    assert refused(tmp_path, 'simulate', 'classical-ascent', '--set',
+                   'probe_model=' + 'y' * 5000).endswith('a text of 5000 characters; allowed at '
+                                                         'most 256')
+
+
+def test_a_sweep_of_more_than_100000_runs_is_refused_before_any_list_is_built(tmp_path):
+    assert refused(tmp_path, 'sweep', 'classical-ascent', '--vary', 'm1_kg=5:50:100000000') == (
+        "phobos-elevator: error: --vary = 'm1_kg=5:50:100000000': count must be a whole number "
+        'in [1, 100000] (a sweep runs at most that many combinations)')
+    assert refused(tmp_path, 'sweep', 'classical-ascent', '--vary', 'm1_kg=5:50:100000',
+                   '--vary', 'm2_kg=50:500:100000', '--vary', 'reel_speed_mps=0.1:1:100000') == (
+        "phobos-elevator: error: --vary = 'm1_kg 100000 x m2_kg 100000 x reel_speed_mps 100000':"
+        ' 1000000000000000 combinations; a sweep runs at most 100000')
+
+
+def test_a_simulate_run_too_large_for_its_outputs_is_refused(tmp_path):
+    # classical-ascent at 40 Hz: 8.0e6 samples, below the sample cap (1e7) but about 2.4 GB of
+    # CSV and 6 GB of memory (the capped process could not even hold them)
+    line = refused(tmp_path, 'simulate', 'classical-ascent', '--set', 'telemetry_rate_hz=40',
+                   '--set', 'control_rate_hz=40')
+    assert line.startswith('phobos-elevator: error: telemetry_rate_hz = 40.0: 8e+06 samples take '
+                           'about 2.4 GB of timeseries.csv and 6.4 GB of memory, above the limit '
+                           'of 2 GiB for both; ')
+    assert line.endswith('or pass --allow-large')
+
+
+def test_the_size_estimate_bounds_a_real_run(tmp_path):
+    overrides = {'telemetry_rate_hz': 0.1, 'control_rate_hz': 0.1}
+    done = subprocess.run([*TOOL, 'simulate', 'classical-ascent', '--set', 'telemetry_rate_hz=0.1',
+                           '--set', 'control_rate_hz=0.1', '--out', str(tmp_path / 'run')],
+                          capture_output=True, text=True, timeout=300,
+                          env={**os.environ, 'MPLBACKEND': 'Agg'})
+    assert done.returncode == 0, done.stderr
+    samples, csv_bytes, _ = output_estimate(scenario.load('classical-ascent', overrides))
+    csv = tmp_path / 'run' / 'timeseries.csv'
+    rows = csv.read_text().count('\n') - 1
+    assert rows <= samples <= rows + 6
+    assert 0.5 * csv_bytes < csv.stat().st_size <= csv_bytes
+
+
+@pytest.mark.parametrize('count', ['1e8', '0', '-3', '9' * 5000])
+def test_a_malformed_count_is_refused(tmp_path, count):
+    line = refused(tmp_path, 'sweep', 'classical-ascent', '--vary', f'm1_kg=5:50:{count}')
+    assert line.startswith("phobos-elevator: error: --vary = 'm1_kg=5:50:")
+    assert 'count must be a whole number' in line
