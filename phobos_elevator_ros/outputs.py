@@ -77,7 +77,7 @@ def check_output_path(path: Path, option: str, min_free_bytes: int, needs: str,
 
 
 class OutputFolder:
-    """`with OutputFolder(out, names, force) as folder:` write into `folder.work`; see the module."""
+    """`with OutputFolder(out, names, force) as folder:` write into `folder.work` (see above)."""
 
     def __init__(self, out: Path, names, force: bool = False, option: str = '--out'):
         self.out = Path(out)
@@ -125,7 +125,7 @@ class OutputFolder:
             try:
                 self._move_into_place()
                 return
-            except OSError as failure:      # OutputError (out taken meanwhile) keeps the work
+            except OSError as failure:      # (an OutputError, `out` taken meanwhile, keeps it)
                 error = failure
         shutil.rmtree(self.work, ignore_errors=True)
         self._remove_parents()

@@ -152,7 +152,7 @@ def register(subparsers) -> None:
                     'summary.json, timeseries.csv and PNG figures to --out.')
     add_scenario_arguments(parser)
     parser.add_argument('--out', type=Path, default=None, metavar='DIR',
-                        help='output folder (default runs/<scenario>-<UTC time>)')
+                        help='output folder (default runs/<scenario>-<UTC time>-<random suffix>)')
     parser.add_argument('--force', action='store_true',
                         help='write into an existing, non-empty --out: replace the files this '
                              'command writes, keep every other file')

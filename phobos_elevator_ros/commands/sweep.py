@@ -68,7 +68,8 @@ def register(subparsers) -> None:
                         help='vary a numeric parameter over COUNT values from START to STOP '
                              'inclusive (repeatable: all combinations are run)')
     parser.add_argument('--out', type=Path, default=None, metavar='DIR',
-                        help='output folder (default runs/sweep-<scenario>-<UTC time>)')
+                        help='output folder (default runs/sweep-<scenario>-<UTC time>-<random '
+                             'suffix>)')
     parser.add_argument('--force', action='store_true',
                         help='write into an existing, non-empty --out: replace the files this '
                              'command writes, keep every other file')
