@@ -44,6 +44,7 @@ SUMMARY_COLUMNS = ('termination_reason', 't_end_s', 'tension1_N_max', 'tension2_
 TAIL_COLUMNS = ('wall_s', 'error')
 PROBE_OUTCOMES = ('orbit', 'entry_interface', 'mars_impact', 'phobos_impact')
 MAX_RUNS = 100_000        # combinations of one sweep
+MAX_WORKERS = 256         # local worker processes (each loads the compiled core)
 OUTPUT_NAMES = ('sweep.csv', 'sweep.json', 'sweep.png')
 _OUTCOME_STYLE = {'orbit': ('tab:blue', 'o'), 'entry_interface': ('tab:orange', 's'),
                   'mars_impact': ('tab:red', 'v'), 'phobos_impact': ('tab:gray', 'x')}
@@ -251,8 +252,8 @@ def run_sweep(name_or_path: str, fixed: dict, varied, workers: int | None = None
     else:
         if workers is None:
             workers = os.cpu_count() or 1
-        if workers < 1:
-            raise ConfigurationError('--workers', workers, 'must be >= 1')
+        if not 1 <= workers <= MAX_WORKERS:
+            raise ConfigurationError('--workers', workers, f'allowed range [1, {MAX_WORKERS}]')
         workers = min(workers, len(tasks))
         where = f'{workers} local process{"es" if workers > 1 else ""}'
         # the shared parameters go once to each worker, the combinations in small batches

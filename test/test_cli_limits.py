@@ -104,3 +104,10 @@ def test_a_malformed_count_is_refused(tmp_path, count):
     line = refused(tmp_path, 'sweep', 'classical-ascent', '--vary', f'm1_kg=5:50:{count}')
     assert line.startswith("phobos-elevator: error: --vary = 'm1_kg=5:50:")
     assert 'count must be a whole number' in line
+
+
+@pytest.mark.parametrize('workers', ['100000', '0'])
+def test_a_number_of_workers_out_of_range_is_refused(tmp_path, workers):
+    assert refused(tmp_path, 'sweep', 'classical-ascent', '--vary', 'm1_kg=5:50:100000',
+                   '--workers', workers) == (
+        f"phobos-elevator: error: --workers = '{workers}': must be a whole number in [1, 256]")

@@ -27,8 +27,9 @@ def _workers(text: str) -> int:
         value = int(text)
     except ValueError:
         value = None
-    if value is None or value < 1:
-        raise ConfigurationError('--workers', text, 'must be a whole number >= 1')
+    if value is None or not 1 <= value <= sweep.MAX_WORKERS:
+        raise ConfigurationError('--workers', text,
+                                 f'must be a whole number in [1, {sweep.MAX_WORKERS}]')
     return value
 
 
