@@ -89,7 +89,12 @@ def test_concurrent_runs_into_one_folder_one_wins_the_other_is_refused(tmp_path)
     line = one_line(loser, loser.returncode)
     assert line.startswith(f"phobos-elevator: error: --out = '{out}': ")
     assert assert_complete(out)['parameters']['m1_kg'] == masses[statuses.index(0)]
-    assert sorted(p.name for p in tmp_path.iterdir()) == ['shared']
+    if loser.returncode == 2:       # refused at the start: it found shared.partial or shared
+        assert sorted(p.name for p in tmp_path.iterdir()) == ['shared']
+    else:                           # started between the other's check and its rename
+        assert loser.returncode == 1 and line.endswith(f"this run's outputs are in {out}.partial")
+        assert assert_complete(tmp_path / 'shared.partial')['parameters']['m1_kg'] == \
+            masses[statuses.index(0) ^ 1]
 
 
 def test_an_unrelated_partial_folder_survives(tmp_path):
