@@ -83,7 +83,7 @@ class OutputFolder:
         self.out = Path(out)
         self.names = tuple(names)
         self.option = option
-        absolute = Path(os.path.abspath(self.out))
+        absolute = Path(os.path.realpath(self.out))     # the working folder sits beside it
         if absolute == Path.cwd() or not absolute.name:
             raise ConfigurationError(option, str(out), 'is the current or the root folder: name '
                                      'a folder for the outputs (e.g. runs/mine)')
