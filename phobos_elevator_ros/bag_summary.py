@@ -11,6 +11,7 @@ import yaml
 from . import interfaces as ifc
 from .bag.reader import read_messages, topic_counts
 from .core import scenario as core_scenario
+from .core.errors import ConfigurationError
 from .core.integrator import RunLog
 from .core.libration import l1_height_above_anchor
 from .core.simulation import COLUMNS
@@ -51,7 +52,8 @@ def read_run(bag_dir) -> dict:
                 if values.get(key) not in (None, 'None'):
                     probe[key] = float(values[key])
     if sc is None:
-        raise ValueError(f'{bag_dir}: no /elevator/scenario message; not a recorded run')
+        raise ConfigurationError('BAG', str(bag_dir), 'has no /elevator/scenario message: not '
+                                 'a run of this graph, or one stopped before it started')
     data = np.array(rows, dtype=float).reshape(-1, 11)
     # columns of JointState: th1, th2, l1, l2 | th1', th2', l1', l2' | T1, T2
     series = {'t_s': data[:, 0], 'theta1_rad': data[:, 1], 'theta2_rad': data[:, 2],
