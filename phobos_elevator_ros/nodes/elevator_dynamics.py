@@ -477,10 +477,12 @@ class ElevatorDynamics(Node):
 
 def _domain_free():
     """Before a lone node starts: watch the domain for DISCOVERY_WINDOW_S (as `launch` does)
-    and refuse with GraphConflictError if another elevator graph runs there."""
+    and refuse with GraphConflictError if another elevator graph runs there. A node of a
+    launched graph (its parameters name the graph's recorder) leaves that to the launcher."""
     node = Node(launcher_name())
     try:
-        check_domain_free(node, DISCOVERY_WINDOW_S)
+        if not node.declare_parameter('recorder_node', '').value:
+            check_domain_free(node, DISCOVERY_WINDOW_S)
     finally:
         node.destroy_node()
 
