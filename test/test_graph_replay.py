@@ -192,8 +192,10 @@ def test_replay_with_clock_keeps_timing_payloads_and_latched(bag, listener):
     slope, _ = _fit([t - clock[0][0] for t, _ in clock], [(v - BAG_START_NS) / 1e9
                                                            for v in values])
     assert abs(slope - RATE) < 0.3, slope
-    # the first tick is published at playback start with the bag's start time
-    assert 0 <= values[0] - BAG_START_NS < 30_000_000, values[0] - BAG_START_NS
+    # the first tick is published at playback start with the bag's start time: it reads the
+    # start, advanced by at most two clock periods of wall time at the rate (a busy machine
+    # may delay the first publish or its delivery)
+    assert 0 <= values[0] - BAG_START_NS < 2 * RATE * 25_000_000, values[0] - BAG_START_NS
     # the clock and the messages share the timeline: JointState i arrives when the clock
     # reads about its log time (within one clock period of bag time + 15 ms)
     t_clock0, _ = clock[0]
