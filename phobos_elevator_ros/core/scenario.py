@@ -116,6 +116,27 @@ PARAMETERS = (
     _f('entry_interface_altitude_m', constants.ENTRY_INTERFACE_ALTITUDE,
        'Altitude of the entry interface above mars_radius_m, m.', 0.0, 1e6),
     _f('probe_max_time_s', 2.0 * 86400.0, 'Longest free flight propagated, s.', 0.0, 1e9, True),
+    _s('reel_law', 'three_phase', 'three_phase: the paper\'s prescribed law (reel_speed_mps, '
+       'ramp_time_s); libration_damping: a sampled feedback law that reels towards '
+       'reel_target_m and damps the swing through the Coriolis force of reeling '
+       '(core/libration_damping.py).', ('three_phase', 'libration_damping')),
+    _f('damping_gain', 1.0, 'libration_damping: gain kappa of the reel rate on the transverse '
+       'speed of the swinging mass relative to its pivot, dimensionless (0: no damping).',
+       0.0, 1e3),
+    _f('reel_rate_per_s', 1e-4, 'libration_damping: nominal reel rate per metre still to go, '
+       '|dl/dt| = min(reel_speed_mps, lambda |l_target - l| + end_speed_mps), 1/s.',
+       0.0, 1.0, True),
+    _f('end_speed_mps', 0.01, 'libration_damping: nominal reel speed left at the target, m/s '
+       '(the final approach is a quintic to rest).', 0.0, 1e3, True),
+    _f('pull_fraction', 0.5, 'libration_damping, hovering: the outward reel acceleration is at '
+       'most this fraction of the net pull on the end-mass at its length, so T2 stays > 0.',
+       0.0, 1.0, True),
+    _f('lean_angle_rad', 0.05, 'libration_damping, hovering: the reel speed is at most '
+       'th_L P(l) / (2 n), at which the Coriolis force of reeling leans segment 2 by th_L '
+       'against its restoring pull P(l), rad.', 0.0, 1.5, True),
+    _f('max_duration_s', 30.0 * 86400.0, 'libration_damping: the run ends (termination '
+       'time_limit) if the target is not reached within this sim time after start_time_s, s.',
+       0.0, 1e9, True),
 )
 SPECS = {spec.name: spec for spec in PARAMETERS}
 
@@ -164,6 +185,13 @@ class Scenario:
     probe_model: str
     entry_interface_altitude_m: float
     probe_max_time_s: float
+    reel_law: str
+    damping_gain: float
+    reel_rate_per_s: float
+    end_speed_mps: float
+    pull_fraction: float
+    lean_angle_rad: float
+    max_duration_s: float
 
     @property
     def orbit(self) -> MarsPhobosOrbit:
@@ -298,6 +326,9 @@ def _check_geometry(s: Scenario) -> None:
         raise ConfigurationError('ramp_time_s', s.ramp_time_s,
                                  f'the two ramps do not fit the travel of {travel:g} m at '
                                  f'{s.reel_speed_mps:g} m/s: allowed (0, {longest_ramp:g}] s')
+    if s.reel_law != 'three_phase':
+        _check_feedback(s)
+        return
     t_end = (s.start_time_s + travel / s.reel_speed_mps
              + 2.0 * s.ramp_time_s * (1.0 - 2.0 / math.pi) + s.hold_time_s)
     samples = t_end * s.telemetry_rate_hz
@@ -306,6 +337,20 @@ def _check_geometry(s: Scenario) -> None:
                                  f'the run lasts {t_end:.3g} s of sim time: at this rate that is '
                                  f'{samples:.3g} samples, more than {MAX_SAMPLES:.0e}; lower the '
                                  'rate or shorten the run (reel_speed_mps, hold_time_s)')
+
+
+def _check_feedback(s: Scenario) -> None:
+    """Rules of the feedback laws: no release (its instant is the prescribed law's), a run
+    short enough to sample."""
+    if s.release_length_m != 0.0:
+        raise ConfigurationError('release_length_m', s.release_length_m,
+                                 f'must be 0 with reel_law = {s.reel_law} (a release needs the '
+                                 'three_phase law)')
+    samples = (s.start_time_s + s.max_duration_s + s.hold_time_s) * s.telemetry_rate_hz
+    if not samples <= MAX_SAMPLES:
+        raise ConfigurationError('max_duration_s', s.max_duration_s,
+                                 f'at telemetry_rate_hz = {s.telemetry_rate_hz:g} that is '
+                                 f'{samples:.3g} samples, more than {MAX_SAMPLES:.0e}')
 
 
 class _Loader(yaml.SafeLoader):

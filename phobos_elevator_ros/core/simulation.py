@@ -134,10 +134,14 @@ def sample_instants(period_ns: int, t_end: float) -> list[float]:
 
 def run(s: Scenario, progress=None, sample_times=None) -> SimulationResult:
     """Integrate the scenario; `progress(t, t_end)` is called after each phase segment.
+    A feedback reel law (`reel_law` other than three_phase) runs in `controlled_run`.
 
     The time series is sampled at the telemetry instants, the phase boundaries and the end, or
     at `sample_times` when given (to compare with a recorded run).
     """
+    if s.reel_law != 'three_phase':
+        from .controlled_run import run_controlled
+        return run_controlled(s, progress, sample_times)
     wall0 = time.perf_counter()
     el, law = build_elevator(s)
     t_end = law.t_end + s.hold_time_s

@@ -1,5 +1,6 @@
 """The climber controller: answers each state at a control instant with the reel command for
-the coming control period, following the scenario's three-phase law. At the first control
+the coming control period, following the scenario's three-phase law, or with a feedback law
+(`reel_law: libration_damping`) computing the command from that joint state. At the first control
 instant at or after the law's end (+ hold_time_s) it publishes /elevator/maneuver_complete
 (latched) instead of a command, which ends a lockstep run; with a probe to fly it goes on
 sending commands that hold the lengths.
@@ -20,6 +21,7 @@ from trajectory_msgs.msg import JointTrajectory
 
 from .. import conversions as conv
 from .. import interfaces as ifc
+from ..core.libration_damping import LibrationDamping, Measurement
 from ..core.simulation import build_elevator
 from .parameters import declare_scenario
 from .runner import run
@@ -34,6 +36,7 @@ class ClimberController(Node):
         self.control_ns = s.control_period_ns
         self.end_s = self.law.t_end + s.hold_time_s
         self.complete = False
+        self.feedback = LibrationDamping(s) if s.reel_law != 'three_phase' else None
         # with a probe to fly, the graph goes on after the manoeuvre: hold the lengths
         self.keep_holding = s.release_length_m > 0.0
         self.create_subscription(Odometry, ifc.RELEASE_STATE, self.release_callback,
@@ -54,6 +57,9 @@ class ClimberController(Node):
             return
         self.last_stamp = t_ns
         t_a, t_b = t_ns / 1e9, (t_ns + self.control_ns) / 1e9
+        if self.feedback is not None:
+            self.answer_feedback(t_ns, msg)
+            return
         if t_a >= self.end_s:
             if not self.complete:
                 self.complete = True
@@ -64,6 +70,21 @@ class ClimberController(Node):
                 return
         self.command_pub.publish(conv.reel_command(t_ns, self.joint,
                                                    self.law.command_points(t_a, t_b)))
+
+    def answer_feedback(self, t_ns: int, msg: JointState):
+        """The feedback law's command from this joint state, or the manoeuvre's end."""
+        if len(msg.name) != len(ifc.JOINTS):
+            return          # after a release: no feedback law runs with a probe
+        points = self.feedback.command(t_ns, Measurement.from_joints(msg.position,
+                                                                     msg.velocity, msg.effort))
+        if points is None:
+            if not self.complete:
+                self.complete = True
+                self.complete_pub.publish(Bool(data=True))
+                why = 'time limit' if self.feedback.timed_out else 'target reached'
+                self.get_logger().info(f'manoeuvre complete at {t_ns / 1e9:.1f} s ({why})')
+            return
+        self.command_pub.publish(conv.reel_command(t_ns, self.joint, points))
 
 
 def main(args=None):

@@ -1,0 +1,106 @@
+"""A scenario run under a feedback reel law, integrated control period by control period.
+
+It does what the lockstep graph does: at each control instant t_k the law reads the
+measurement (the joint state the dynamics node would publish), its command's points become a
+`SampledLengthLaw` for [t_k, t_k + T], and the integrator advances one period, sampling the
+telemetry instants in it. The core and the graph thus run the same law on the same samples.
+"""
+
+from dataclasses import replace
+import time
+
+import numpy as np
+
+from .elevator_dynamics import evaluate, sampled_columns
+from .integrator import ElevatorIntegrator
+from .libration import l1_height_above_anchor
+from .libration_damping import LibrationDamping, Measurement
+from .reel_law import ComplementLength, SampledLengthLaw
+from .summary import summarize
+
+
+def with_reel(el, s, law):
+    """The elevator with the reeled segment following `law` (classical: l2 = L - l1)."""
+    if s.configuration == 'classical':
+        return replace(el, law1=law, law2=ComplementLength(s.total_length_m, law))
+    return replace(el, law2=law)
+
+
+def measure(el, t: float, y) -> Measurement:
+    """What /elevator/joint_states carries at (t, y)."""
+    t1, t2 = evaluate(t, y, el)[2:4]
+    (l1, v1, _), (l2, v2, _) = el.law1(t), el.law2(t)
+    return Measurement(float(y[1]), float(y[2]), float(y[3]), float(y[4]), l1, v1, l2, v2,
+                       t1, t2)
+
+
+def final_amplitude(extrema) -> float:
+    """Half the difference of the last two swing extrema [(t, theta, l), ...] of a segment, rad
+    (the swing at the end of the run); nan with fewer than two."""
+    if len(extrema) < 2:
+        return float('nan')
+    return 0.5 * abs(extrema[-1][1] - extrema[-2][1])
+
+
+def run_controlled(s, progress=None, sample_times=None):
+    """Integrate scenario `s` under its feedback law; a SimulationResult as `simulation.run`.
+    The series is sampled at the telemetry instants (or `sample_times`) and the end."""
+    from .simulation import (SimulationResult, build_elevator, COLUMNS, hovering_envelope,
+                             initial_state, solver_options)
+    wall0 = time.perf_counter()
+    law = LibrationDamping(s)
+    el = with_reel(build_elevator(s)[0], s,
+                   SampledLengthLaw((0.0,), (s.reel_start_m,), (0.0,), (0.0,)))
+    integrator = ElevatorIntegrator(el, 0.0, initial_state(s), solver_options(s))
+    log = integrator.log
+    rows = [sampled_columns(np.zeros(1), integrator.y[None, :], *el.packed)[0]]
+    wanted = None if sample_times is None else np.asarray(sorted(sample_times), dtype=float)
+    t_ns, periods = 0, 0
+    reason = 'completed'
+    while True:
+        points = law.command(t_ns, measure(el, integrator.t, integrator.y))
+        if points is None:
+            reason = 'time_limit' if law.timed_out else 'completed'
+            break
+        el = with_reel(el, s, SampledLengthLaw(*zip(*points)))
+        integrator.elevator = el
+        t_next = t_ns + law.period_ns
+        if wanted is None:
+            stamps = [ns / 1e9 for ns in range(t_ns + s.telemetry_period_ns, t_next + 1,
+                                               s.telemetry_period_ns)]
+        else:
+            stamps = wanted[(wanted > t_ns / 1e9) & (wanted <= t_next / 1e9)].tolist()
+        running = integrator.advance(t_next / 1e9, stamps)
+        periods += 1
+        if log.t:
+            rows.append(sampled_columns(np.array(log.t), np.array(log.y), *el.packed)[0])
+            del log.t[:], log.y[:]
+        if not running:
+            ev = integrator.stopped
+            reason = 'slack_segment' if ev.kind == 'slack' else ev.kind
+            rows.append(sampled_columns(np.array([integrator.t]), integrator.y[None, :],
+                                        *el.packed)[0])
+            break
+        t_ns = t_next
+        if progress is not None:
+            progress(integrator.t, s.start_time_s + s.max_duration_s)
+    data = np.concatenate(rows)
+    _, keep = np.unique(data[:, 0], return_index=True)
+    series = {name: data[keep, i] for i, name in enumerate(COLUMNS)}
+    log.t[:], log.y[:] = series['t_s'].tolist(), list(data[keep, 1:6])
+    envelope = hovering_envelope(s, el, log) if s.configuration == 'hovering' else {}
+    summary = summarize(s, series, log, reason, l1_height_above_anchor(s.orbit,
+                                                                      s.anchor_radius_m),
+                        None, envelope, time.perf_counter() - wall0)
+    segment = s.reeled_segment - 1
+    swing = series['theta1_rad' if segment == 0 else 'theta2_rad']
+    summary['reel_control'] = {
+        'law': s.reel_law,
+        'arrival_s': float(law.final_end_s) if law.final is not None else None,
+        'control_periods': periods,
+        'max_abs_theta_rad': float(max(np.abs(swing).max(),
+                                       max((abs(e[1]) for e in log.extrema[segment]),
+                                           default=0.0))),
+        'final_amplitude_rad': final_amplitude(log.extrema[segment]),
+    }
+    return SimulationResult(s, series, log, summary, None, envelope)
