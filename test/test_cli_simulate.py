@@ -84,5 +84,6 @@ def test_scenarios_lists_the_builtins():
     done = run_tool('scenarios')
     assert done.returncode == 0
     names = [line.split()[0] for line in done.stdout.splitlines()]
-    assert names == ['classical-ascent', 'classical-descent', 'hovering-ascent',
-                     'hovering-descent', 'probe-release']
+    assert names == ['classical-ascent', 'classical-ascent-shaped', 'classical-descent',
+                     'hovering-ascent', 'hovering-ascent-taut', 'hovering-descent',
+                     'hovering-retrieval-controlled', 'probe-release']

@@ -7,8 +7,9 @@ import pytest
 from phobos_elevator_ros.core import scenario
 from phobos_elevator_ros.core.errors import ConfigurationError
 
-BUILTINS = ['classical-ascent', 'classical-descent', 'hovering-ascent', 'hovering-descent',
-            'probe-release']
+BUILTINS = ['classical-ascent', 'classical-ascent-shaped', 'classical-descent',
+            'hovering-ascent', 'hovering-ascent-taut', 'hovering-descent',
+            'hovering-retrieval-controlled', 'probe-release']
 
 
 def test_every_builtin_loads_with_the_papers_parameters():
