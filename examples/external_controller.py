@@ -86,6 +86,8 @@ class ExternalController(Node):
                                    ParameterDescriptor(dynamic_typing=True))
         s = scenario.from_parameters({spec.name: self.get_parameter(spec.name).value
                                       for spec in scenario.PARAMETERS})
+        self.scenario = s
+        self.frame_id = FRAME_ID        # tells this node's commands apart in a bag
         self.joint = 'tether1_length' if s.configuration == 'classical' else 'tether2_length'
         self.control_ns = s.control_period_ns       # whole ns: k * telemetry period
         self.law = QuinticReel(s.reel_start_m, s.reel_target_m, s.reel_speed_mps,
@@ -135,7 +137,7 @@ class ExternalController(Node):
                 return
         msg = JointTrajectory(joint_names=[self.joint])
         msg.header.stamp = Time(sec=t_ns // 1_000_000_000, nanosec=t_ns % 1_000_000_000)
-        msg.header.frame_id = FRAME_ID
+        msg.header.frame_id = self.frame_id
         for i in range(SAMPLES_PER_PERIOD + 1):
             dt_ns = self.control_ns * i // SAMPLES_PER_PERIOD
             l, v, a = self.law((t_ns + dt_ns) * 1e-9)
@@ -154,7 +156,8 @@ class ExternalController(Node):
             self.sent_at = time.monotonic()
 
 
-def main(argv=None):
+def main(argv=None, node_class=None):
+    """Run `node_class` (default ExternalController) until the run ends."""
     argv = sys.argv if argv is None else argv
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     parser.add_argument('--scenario', metavar='NAME_OR_FILE',
@@ -169,7 +172,7 @@ def main(argv=None):
     rclpy.init(args=argv)
     node = None
     try:
-        node = ExternalController(parameter_overrides=overrides)
+        node = (node_class or ExternalController)(parameter_overrides=overrides)
         while node.termination is None:       # the run's end ends this process
             rclpy.spin_once(node, timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
