@@ -181,3 +181,33 @@ def write_figures(result, out_dir) -> list[Path]:
                                              mars_radius, a, f'{name}: probe after release',
                                              mars_x_m=-mu * a))
     return paths
+
+
+def figure_retrieval_comparison(runs: dict) -> Figure:
+    """Retrievals side by side, {label: series}: |th2| against l2 (left, l2 shrinking to the
+    right) and T2 against time (right), e.g. the paper's constant-speed law (hovering-descent)
+    and the libration_damping law (hovering-retrieval-controlled)."""
+    fig, (swing, tension) = _new_figure(1, 'End-mass retrieval: constant speed vs feedback',
+                                        size=(13.0, 5.5), sharex=False, cols=2)
+    longest = max(float(series['t_s'][-1]) for series in runs.values())
+    unit, scale = time_unit(longest)
+    for i, (label, series) in enumerate(runs.items()):
+        swing.plot(series['l2_m'] / 1e3, np.abs(series['theta2_rad']), color=f'C{i}', lw=0.6,
+                   label=label)
+        tension.plot(series['t_s'] / scale, series['tension2_N'], color=f'C{i}', lw=0.6,
+                     label=label)
+    swing.set_xscale('log')
+    swing.invert_xaxis()
+    swing.set_xlabel('l2 (km)')
+    swing.set_ylabel('|theta2| (rad)')
+    tension.axhline(0.0, color='k', lw=0.8)
+    tension.set_xlabel(f'time ({unit})')
+    tension.set_ylabel('T2 (N)')
+    tension.set_yscale('symlog', linthresh=1e-2)
+    for ax in (swing, tension):
+        ax.legend(fontsize='small')
+    return fig
+
+
+def plot_retrieval_comparison(runs: dict, path) -> Path:
+    return _save(figure_retrieval_comparison(runs), path)

@@ -39,7 +39,10 @@ from .core.simulation import run
 # The summary's key figures, after the varied parameters, in this order.
 SUMMARY_COLUMNS = ('termination_reason', 't_end_s', 'tension1_N_max', 'tension2_N_max',
                    'theta1_rad_min', 'theta1_rad_max', 'theta2_rad_min', 'theta2_rad_max',
-                   'slack_events', 'probe_outcome', 'periapsis_altitude_km', 'time_of_flight_s')
+                   'slack_events', 'probe_outcome', 'periapsis_altitude_km', 'time_of_flight_s',
+                   'tension2_N_min', 'arrival_s', 'max_abs_swing_rad', 'final_amplitude_rad')
+# a feedback run meets issue 13's retrieval targets with these bounds (rad) and no slack
+CONTROL_TARGETS = {'max_abs_swing_rad': 0.15, 'final_amplitude_rad': 0.05}
 TAIL_COLUMNS = ('wall_s', 'error')
 PROBE_OUTCOMES = ('orbit', 'entry_interface', 'mars_impact', 'phobos_impact')
 _OUTCOME_STYLE = {'orbit': ('tab:blue', 'o'), 'entry_interface': ('tab:orange', 's'),
@@ -122,6 +125,7 @@ def combinations(varied) -> list[dict]:
 def summary_row(summary: dict) -> dict:
     """The key figures of a run's summary, as SUMMARY_COLUMNS (probe ones None without probe)."""
     probe = summary.get('probe') or {}
+    control = summary.get('reel_control') or {}
     return {
         'termination_reason': summary['termination']['reason'],
         't_end_s': summary['t_end_s'],
@@ -135,6 +139,10 @@ def summary_row(summary: dict) -> dict:
         'probe_outcome': probe.get('outcome'),
         'periapsis_altitude_km': probe.get('periapsis_altitude_km'),
         'time_of_flight_s': probe.get('time_of_flight_s'),
+        'tension2_N_min': summary['tension2_N']['min'],
+        'arrival_s': control.get('arrival_s'),
+        'max_abs_swing_rad': control.get('max_abs_theta_rad'),
+        'final_amplitude_rad': control.get('final_amplitude_rad'),
     }
 
 
@@ -332,6 +340,62 @@ def is_probe_sweep(result: SweepResult) -> bool:
     return any(row['probe_outcome'] for row in result.rows if not row['error'])
 
 
+def is_control_sweep(result: SweepResult) -> bool:
+    return any(row['arrival_s'] is not None for row in result.rows if not row['error'])
+
+
+def meets_control_targets(row: dict) -> bool:
+    """A feedback run that arrived, never went slack and kept CONTROL_TARGETS."""
+    return (not row['error'] and row['termination_reason'] == 'completed'
+            and row['arrival_s'] is not None and row['slack_events'] == 0
+            and row['tension2_N_min'] > 0.0
+            and all(row[k] <= bound for k, bound in CONTROL_TARGETS.items()))
+
+
+def figure_control_sweep(result: SweepResult):
+    """A feedback-law sweep: with two or more varied parameters, the plane of the first two
+    with the runs that meet CONTROL_TARGETS (filled, labelled with the arrival in days) and
+    those that do not (crosses); with one, the arrival time against the final swing amplitude
+    (the trade-off), each run labelled with its value."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    from .plotting import SERIES_SIZE
+    fig = Figure(figsize=SERIES_SIZE, layout='constrained')
+    FigureCanvasAgg(fig)
+    ax = fig.subplots()
+    ax.grid(True, alpha=0.3)
+    names = [v.name for v in result.varied]
+    rows = [r for r in result.rows if not r['error']]
+    bounds = ', '.join(f'{k.split("_rad")[0]} <= {v:g}' for k, v in CONTROL_TARGETS.items())
+    if len(names) >= 2:
+        fig.suptitle(f'{result.scenario}: arrival (d) of the runs that meet\n'
+                     f'{bounds} rad, taut')
+        for ok, style in ((True, dict(color='tab:green', marker='o', label='meets')),
+                          (False, dict(color='tab:red', marker='x', label='misses'))):
+            chosen = [r for r in rows if meets_control_targets(r) == ok]
+            ax.scatter([r[names[0]] for r in chosen], [r[names[1]] for r in chosen], s=50,
+                       **style)
+            for r in chosen if ok else ():
+                ax.annotate(f'{r["arrival_s"] / 86400:.2f} d', (r[names[0]], r[names[1]]),
+                            fontsize='x-small', xytext=(4, 4), textcoords='offset points')
+        ax.set_xlabel(names[0])
+        ax.set_ylabel(names[1])
+    else:
+        fig.suptitle(f'{result.scenario}: arrival time vs final swing ({names[0]} varied)')
+        arrived = [r for r in rows if r['arrival_s'] is not None]
+        ax.plot([r['arrival_s'] / 86400 for r in arrived],
+                [r['final_amplitude_rad'] for r in arrived], 'o-')
+        for r in arrived:
+            ax.annotate(f'{r[names[0]]:g}', (r['arrival_s'] / 86400, r['final_amplitude_rad']),
+                        fontsize='x-small', xytext=(4, 4), textcoords='offset points')
+        ax.set_xlabel('arrival (d)')
+        ax.set_ylabel('final swing amplitude (rad)')
+        ax.set_yscale('log')
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize='small')
+    return fig
+
+
 def figure_sweep(result: SweepResult):
     """The sweep's figure against the first varied parameter (a matplotlib Figure, Agg).
 
@@ -395,7 +459,8 @@ def figure_sweep(result: SweepResult):
 def plot_sweep(result: SweepResult, path) -> Path:
     from .plotting import DPI
     path = Path(path)
-    figure_sweep(result).savefig(path, dpi=DPI, format='png')
+    figure = figure_control_sweep if is_control_sweep(result) else figure_sweep
+    figure(result).savefig(path, dpi=DPI, format='png')
     return path
 
 
