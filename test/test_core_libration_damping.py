@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from phobos_elevator_ros.core import scenario, simulation
-from phobos_elevator_ros.core.controlled_run import final_amplitude, measure, with_reel
+from phobos_elevator_ros.core.controlled_run import (final_amplitude, measure, swing_window,
+                                                      with_reel)
 from phobos_elevator_ros.core.elevator_dynamics import tensions
 from phobos_elevator_ros.core.errors import ConfigurationError
 from phobos_elevator_ros.core.libration_damping import (LibrationDamping, Measurement, net_pull,
@@ -95,7 +96,8 @@ def test_shaped_climber_arrives_with_a_third_of_the_swing_at_most_10_percent_lat
     three_phase = run('classical-ascent')
     shaped = run('classical-ascent-shaped')
     assert shaped.summary['termination']['reason'] == 'completed'
-    residual = final_amplitude(three_phase.log.extrema[0])
+    residual = final_amplitude(three_phase.series['t_s'], three_phase.series['theta1_rad'],
+                               three_phase.log.extrema[0], swing_window(three_phase.scenario))
     assert residual > 0.05          # the initial 0.1 rad swing survives the three-phase law
     assert shaped.summary['reel_control']['final_amplitude_rad'] <= residual / 3
     assert shaped.summary['reel_control']['arrival_s'] <= 1.1 * three_phase.summary['t_end_s']

@@ -117,6 +117,13 @@ def format_summary(summary: dict) -> str:
                      f" km, to the entry interface "
                      f"{p['shortest_release_to_entry_interface_km']:.1f} km")
         lines.append(line)
+    control = summary.get('reel_control')
+    if control:
+        arrival = ('not reached' if control['arrival_s'] is None
+                   else f"at {control['arrival_s']:.0f} s ({control['arrival_s'] / 86400:.2f} d)")
+        lines.append(f"  reel law {control['law']}: target {arrival}, largest |theta| of the "
+                     f"reeled segment {control['max_abs_theta_rad']:.4f} rad, final swing "
+                     f"amplitude {control['final_amplitude_rad']:.3g} rad")
     solver = summary['solver']
     lines.append(f"  solver {solver['method']} rtol {solver['rtol']:g}: {solver['rhs_evals']} "
                  f"right-hand-side evaluations, {solver['wall_s']:.2f} s wall")

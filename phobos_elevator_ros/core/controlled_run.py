@@ -7,14 +7,16 @@ telemetry instants in it. The core and the graph thus run the same law on the sa
 """
 
 from dataclasses import replace
+import math
 import time
 
 import numpy as np
 
+from . import adiabatic
 from .elevator_dynamics import evaluate, sampled_columns
 from .integrator import ElevatorIntegrator
 from .libration import l1_height_above_anchor
-from .libration_damping import LibrationDamping, Measurement
+from .libration_damping import LibrationDamping, Measurement, station_position
 from .reel_law import ComplementLength, SampledLengthLaw
 from .summary import summarize
 
@@ -34,12 +36,24 @@ def measure(el, t: float, y) -> Measurement:
                        t1, t2)
 
 
-def final_amplitude(extrema) -> float:
-    """Half the difference of the last two swing extrema [(t, theta, l), ...] of a segment, rad
-    (the swing at the end of the run); nan with fewer than two."""
-    if len(extrema) < 2:
-        return float('nan')
-    return 0.5 * abs(extrema[-1][1] - extrema[-2][1])
+def swing_window(s) -> float:
+    """The span over which the final swing is measured: the hold after arrival, and at least
+    one small-swing period at the final length (hovering: 2 pi / omega(l_e) of eq. 64;
+    classical: the whole tether's 2 pi / (3^0.5 n), the tidal limit), s."""
+    if s.configuration == 'hovering':
+        omega = adiabatic.omega(s.orbit, station_position(s), s.reel_target_m)
+    else:
+        omega = math.sqrt(3.0) * s.orbit.mean_motion
+    return max(s.hold_time_s, 2.0 * math.pi / omega)
+
+
+def final_amplitude(t, theta, extrema, window: float) -> float:
+    """Half the peak-to-peak of theta over the last `window` seconds of a run, from the samples
+    (t, theta) and the swing extrema [(t, theta, l), ...] the integrator found, rad."""
+    start = t[-1] - window
+    values = [float(v) for tv, v in zip(t, theta) if tv >= start]
+    values += [e[1] for e in extrema if e[0] >= start]
+    return 0.5 * (max(values) - min(values))
 
 
 def run_controlled(s, progress=None, sample_times=None):
@@ -101,6 +115,7 @@ def run_controlled(s, progress=None, sample_times=None):
         'max_abs_theta_rad': float(max(np.abs(swing).max(),
                                        max((abs(e[1]) for e in log.extrema[segment]),
                                            default=0.0))),
-        'final_amplitude_rad': final_amplitude(log.extrema[segment]),
+        'final_amplitude_rad': final_amplitude(series['t_s'], swing, log.extrema[segment],
+                                               swing_window(s)),
     }
     return SimulationResult(s, series, log, summary, None, envelope)

@@ -5,9 +5,10 @@ carries) and commands the reeled length l for [t_k, t_k + T] as a parabola,
     l(t_k + tau) = l_k + l'_k tau + a tau^2 / 2,
     a = clip((v* - l'_k) / T, -a_max, a_out),   v* = clip(v_nom + kappa w, -v_max, v_max),
     v_nom = sign(l_e - l_k) min(V, lambda |l_e - l_k| + v_end, th_L P(l_k) / (2 n)),
-where w is the transverse speed of the swinging mass relative to its pivot (hovering:
-w = l2 th2', the end-mass about the station; classical: w = l1 th1' + l2 th2', the station
-about the anchor). With w = l th', eq. (59) linearised,
+where w is the transverse speed of what swings about the reel's pivot (hovering: the
+end-mass about the station, w = l2 th2'; classical: the centre of mass of climber and station
+about the anchor, w = l1 th1' + m2 / (m1 + m2) l2 th2', in which the climber's fast whip on a
+short segment, a mode the sampled law cannot follow, cancels). With w = l th', eq. (59) linearised,
     th'' + 2 (l'/l)(n + th') + omega^2 th = 0,
 gains from l'/l = ... + kappa th' the damping 2 n kappa th' through the Coriolis force of
 reeling, against the wind-up 2 (l'/l) th' of reeling in; lambda keeps the relative rate
@@ -97,10 +98,11 @@ class LibrationDamping:
         return (m.l2, m.l2_rate) if self.hovering else (m.l1, m.l1_rate)
 
     def transverse_speed(self, m: Measurement) -> float:
-        """w: the swinging mass's speed across its segment relative to the pivot, m/s."""
+        """w of the module docstring, m/s."""
         if self.hovering:
             return m.l2 * m.theta2_rate
-        return m.l1 * m.theta1_rate + m.l2 * m.theta2_rate
+        s = self.s
+        return m.l1 * m.theta1_rate + s.m2_kg / (s.m1_kg + s.m2_kg) * m.l2 * m.theta2_rate
 
     def rate_wanted(self, m: Measurement) -> float:
         """v* = clip(v_nom + kappa w, -v_max, v_max)."""
