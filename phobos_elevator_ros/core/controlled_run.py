@@ -18,6 +18,8 @@ from .integrator import ElevatorIntegrator
 from .libration import l1_height_above_anchor
 from .libration_damping import LibrationDamping, Measurement, station_position
 from .reel_law import ComplementLength, SampledLengthLaw
+from .simulation import (COLUMNS, SimulationResult, build_elevator, hovering_envelope,
+                         initial_state, solver_options)
 from .summary import summarize
 
 
@@ -59,8 +61,6 @@ def final_amplitude(t, theta, extrema, window: float) -> float:
 def run_controlled(s, progress=None, sample_times=None):
     """Integrate scenario `s` under its feedback law; a SimulationResult as `simulation.run`.
     The series is sampled at the telemetry instants (or `sample_times`) and the end."""
-    from .simulation import (SimulationResult, build_elevator, COLUMNS, hovering_envelope,
-                             initial_state, solver_options)
     wall0 = time.perf_counter()
     law = LibrationDamping(s)
     el = with_reel(build_elevator(s)[0], s,
