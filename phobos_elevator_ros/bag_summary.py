@@ -11,6 +11,7 @@ import yaml
 from . import interfaces as ifc
 from .bag.reader import read_messages, topic_counts
 from .core import scenario as core_scenario
+from .core.controlled_run import control_summary
 from .core.libration import l1_height_above_anchor
 from .core.simulation import COLUMNS
 from .core.summary import summarize
@@ -89,4 +90,10 @@ def bag_summary(bag_dir) -> dict:
     if 't_s' in term:
         summary['termination']['t_s'] = float(term['t_s'])
     summary['messages'] = topic_counts(bag_dir)
+    if sc.reel_law != 'three_phase':
+        length = series['l1_m' if sc.reeled_segment == 1 else 'l2_m']
+        arrived = np.flatnonzero(length == sc.reel_target_m)
+        summary['reel_control'] = control_summary(
+            sc, series, [], float(series['t_s'][arrived[0]]) if arrived.size else None,
+            summary['messages'].get(ifc.REEL_COMMAND, 0))
     return summary

@@ -4,7 +4,9 @@ external feedback controller (examples/feedback_controller.py) drives a --no-con
 
 Tolerance between graph and core: both run the same law on the same measured samples and the
 same integrator period by period, so angles, lengths and tensions agree to 1e-9 (relative for
-the tensions); they are in fact bit-identical today."""
+the tensions); they are in fact bit-identical today. The bag's summary finds the arrival at the
+first sample at the target (within one control period of the core's instant) and the final
+swing from the samples only."""
 
 import os
 from pathlib import Path
@@ -16,7 +18,7 @@ import pytest
 
 from graph_helpers import launch
 from phobos_elevator_ros.bag.reader import read_messages
-from phobos_elevator_ros.bag_summary import read_run
+from phobos_elevator_ros.bag_summary import bag_summary, read_run
 from phobos_elevator_ros.core import scenario, simulation
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -68,7 +70,14 @@ def test_controlled_retrieval_in_lockstep_meets_the_targets_as_the_core_does(tmp
         s.max_reel_speed_mps
     assert max(abs(p.accelerations[0]) for c in commands for p in c.points) <= \
         s.max_reel_accel_mps2
-    _assert_matches_core(run)
+    core = _assert_matches_core(run)
+    # the bag's summary: arrival within a control period of the core's, the final swing from
+    # the samples alone (the core adds the integrator's extrema: at most 1e-3 rad more)
+    graph, core = bag_summary(tmp_path / 'bag')['reel_control'], core.summary['reel_control']
+    assert 0.0 <= graph['arrival_s'] - core['arrival_s'] <= s.control_period_ns / 1e9
+    assert core['final_amplitude_rad'] - 1e-3 <= graph['final_amplitude_rad'] <= \
+        core['final_amplitude_rad']
+    assert graph['control_periods'] == core['control_periods'] == len(commands)
 
 
 def test_taut_deployment_in_lockstep_never_goes_slack(tmp_path):

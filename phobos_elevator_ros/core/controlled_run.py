@@ -106,16 +106,22 @@ def run_controlled(s, progress=None, sample_times=None):
     summary = summarize(s, series, log, reason, l1_height_above_anchor(s.orbit,
                                                                       s.anchor_radius_m),
                         None, envelope, time.perf_counter() - wall0)
-    segment = s.reeled_segment - 1
-    swing = series['theta1_rad' if segment == 0 else 'theta2_rad']
-    summary['reel_control'] = {
+    arrival = float(law.final_end_s) if law.final is not None else None
+    summary['reel_control'] = control_summary(s, series, log.extrema[s.reeled_segment - 1],
+                                              arrival, periods)
+    return SimulationResult(s, series, log, summary, None, envelope)
+
+
+def control_summary(s, series: dict, extrema, arrival_s, periods: int) -> dict:
+    """summary['reel_control']: the arrival at the target (s, None if not reached), the control
+    periods run, the largest |theta| of the reeled segment and its final swing (rad), from the
+    samples and the integrator's swing extrema (none for a run read from a bag)."""
+    swing = series['theta1_rad' if s.reeled_segment == 1 else 'theta2_rad']
+    return {
         'law': s.reel_law,
-        'arrival_s': float(law.final_end_s) if law.final is not None else None,
+        'arrival_s': arrival_s,
         'control_periods': periods,
         'max_abs_theta_rad': float(max(np.abs(swing).max(),
-                                       max((abs(e[1]) for e in log.extrema[segment]),
-                                           default=0.0))),
-        'final_amplitude_rad': final_amplitude(series['t_s'], swing, log.extrema[segment],
-                                               swing_window(s)),
+                                       max((abs(e[1]) for e in extrema), default=0.0))),
+        'final_amplitude_rad': final_amplitude(series['t_s'], swing, extrema, swing_window(s)),
     }
-    return SimulationResult(s, series, log, summary, None, envelope)
