@@ -1,5 +1,5 @@
-# Classical elevator, climber ascent to the station (paper section 4.1) with a climber speed
-# that damps the tether's libration (issue 13): the libration_damping law adds to the nominal
+# Classical elevator, climber ascent whose speed damps the tether's swing (libration_damping).
+# Issue 13, paper section 4.1's ascent: the libration_damping law adds to the nominal
 # 0.5 m/s kappa times the station's transverse speed about the anchor, so the climber's
 # Coriolis force takes the swing out; the three-phase law arrives with its 0.1 rad intact.
 /**:

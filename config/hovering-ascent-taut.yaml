@@ -1,5 +1,5 @@
-# Hovering elevator, end-mass deployed from the station to 1500 km (paper section 5.3) with a
-# deployment that never goes slack (issue 13): the libration_damping law accelerates outwards
+# Hovering elevator, end-mass deployed to 1500 km without going slack (libration_damping).
+# Issue 13, paper section 5.3's deployment: the libration_damping law accelerates outwards
 # at most pull_fraction of the net pull on the end-mass (2.25 mm/s^2 at 10 m), where the
 # paper's ramp asks 3.93 mm/s^2, and damps the swing through the reel.
 /**:
