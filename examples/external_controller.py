@@ -108,9 +108,12 @@ class ExternalController(Node):
         self.create_subscription(DiagnosticStatus, '/elevator/termination', self.on_end, LATCHED)
         if s.stepping == 'lockstep':
             self.create_timer(RESEND_S, self.resend, clock=Clock(clock_type=ClockType.STEADY_TIME))
-        self.get_logger().info(
-            f'{self.joint}: {s.reel_start_m:g} m -> {s.reel_target_m:g} m in '
-            f'{self.law.duration:.0f} s (peak {s.reel_speed_mps:g} m/s)')
+        self.get_logger().info(self.describe())
+
+    def describe(self) -> str:
+        s = self.scenario
+        return (f'{self.joint}: {s.reel_start_m:g} m -> {s.reel_target_m:g} m in '
+                f'{self.law.duration:.0f} s (peak {s.reel_speed_mps:g} m/s)')
 
     def on_scenario(self, msg: String):
         if self.last_ns < 0:

@@ -55,6 +55,12 @@ class FeedbackController(ExternalController):
         self.end_s = math.inf        # set when the final quintic starts
         self.frame_id = FRAME_ID
 
+    def describe(self) -> str:
+        s = self.scenario
+        return (f'{self.joint}: {s.reel_start_m:g} m -> {s.reel_target_m:g} m under feedback '
+                f'(kappa {s.damping_gain:g}, lambda {s.reel_rate_per_s:g} /s, '
+                f'V {s.reel_speed_mps:g} m/s)')
+
     def on_state(self, msg: JointState):
         joints = dict(zip(msg.name, zip(msg.position, msg.velocity, msg.effort)))
         if 'tether2_length' in joints:
