@@ -19,6 +19,7 @@ if the launcher itself dies (PR_SET_PDEATHSIG). The children's PIDs are logged a
 (`started recorder (pid 1234)`).
 """
 
+import contextlib
 import ctypes
 from dataclasses import dataclass
 import os
@@ -40,6 +41,7 @@ import yaml
 
 from . import interfaces as ifc
 from .core.scenario import Scenario
+from .nodes.readiness import check_domain_free, launcher_name
 from .nodes.runner import make_executor
 
 NODE_MODULES = {'recorder': 'phobos_elevator_ros.nodes.recorder',
@@ -50,6 +52,7 @@ NODE_MODULES = {'recorder': 'phobos_elevator_ros.nodes.recorder',
 
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 DRAIN_S = 0.3            # spin time for the recorder to take what was delivered
+DISCOVERY_WINDOW_S = 1.0  # wall time the launcher watches the domain for another graph
 
 
 @dataclass
@@ -62,7 +65,7 @@ class GraphRun:
     failure: str | None = None      # 'recording_failed: ...', 'node_failed: ...', 'timeout'
 
 
-class _StopRequest:
+class StopRequest:
     """The first SIGINT/SIGTERM received while installed (only from the main thread)."""
 
     def __init__(self):
@@ -89,10 +92,11 @@ class _StopRequest:
 
 
 class _Monitor(Node):
-    """The launcher's own node: waits for the dynamics node's termination status."""
+    """The launcher's own node: waits for the dynamics node's termination status. Its name
+    (readiness.launcher_name) orders it among launchers started together."""
 
     def __init__(self, **kwargs):
-        super().__init__('launcher', **kwargs)
+        super().__init__(launcher_name(), **kwargs)
         self.termination = None
         self.create_subscription(DiagnosticStatus, ifc.TERMINATION, self._callback, ifc.LATCHED)
 
@@ -133,13 +137,16 @@ def node_names(s: Scenario, controller: bool) -> list[str]:
 def parameters_document(s: Scenario, bag: Path, names, params_file: Path,
                         processes: bool, extra_subscribers: int = 0) -> dict:
     """The ROS 2 parameters YAML of the whole graph: the scenario for every node plus the
-    node-specific settings."""
-    watchers = sum(n in names for n in ('recorder', 'climber_controller', 'separation'))
-    # an external controller (launch --no-controller) is one more reader to wait for
-    watchers += extra_subscribers + ('climber_controller' not in names)
-    doc = {'/**': {'ros__parameters': {**s.as_parameters(), 'use_sim_time': True}},
-           'elevator_dynamics': {'ros__parameters': {'use_sim_time': False,
-                                                     'wait_for_subscribers': watchers}},
+    node-specific settings. The dynamics node starts once the recorder and the graph's own
+    readers of the joint states are matched, and `extra_subscribers` more readers besides
+    them (an external controller, with launch --no-controller, is one more)."""
+    readers = [n for n in (ifc.CONTROLLER_NODE, ifc.SEPARATION_NODE) if n in names]
+    extra = extra_subscribers + (ifc.CONTROLLER_NODE not in names)
+    doc = {'/**': {'ros__parameters': {**s.as_parameters(), 'use_sim_time': True,
+                                       'recorder_node': ifc.RECORDER_NODE}},
+           'elevator_dynamics': {'ros__parameters': {
+               'use_sim_time': False, 'wait_for_subscribers': extra,
+               'reader_nodes': ','.join(readers)}},
            'recorder': {'ros__parameters': {'bag_path': str(bag)}},
            'separation': {'ros__parameters': {'spawn': 'process' if processes else 'in_process',
                                               'params_file': str(params_file)}}}
@@ -153,7 +160,7 @@ def _overrides(doc: dict, name: str) -> list[Parameter]:
 
 def run_graph(s: Scenario, bag: Path, controller: bool = True, processes: bool = False,
               max_wall_s: float = 3600.0, params_dir: Path | None = None,
-              extra_subscribers: int = 0) -> GraphRun:
+              extra_subscribers: int = 0, stop: StopRequest | None = None) -> GraphRun:
     """Run the scenario through the graph, recording into `bag` (must not exist).
 
     The dynamics node starts once the joint states have their readers: the recorder, the
@@ -165,11 +172,12 @@ def run_graph(s: Scenario, bag: Path, controller: bool = True, processes: bool =
     doc = parameters_document(s, bag, names, params_file, processes, extra_subscribers)
     params_file.write_text(yaml.safe_dump(doc, sort_keys=False))
     start = time.monotonic()
-    with _StopRequest() as stop:
+    with contextlib.nullcontext(stop) if stop is not None else StopRequest() as stop:
         if not rclpy.ok():
             rclpy.init(args=[], signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
         monitor = _Monitor()
         try:
+            check_domain_free(monitor, DISCOVERY_WINDOW_S, stop)
             run = _run_processes if processes else _run_in_process
             termination, failure = run(names, doc, params_file, monitor, max_wall_s, stop)
         finally:
@@ -215,6 +223,13 @@ def _run_in_process(names, doc, params_file, monitor, max_wall_s, stop):
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        dynamics = next((n for n in nodes if hasattr(n, 'interrupt')), None)
+        if dynamics is not None and monitor.termination is None and rclpy.ok():
+            dynamics.interrupt()          # its termination, with the run's counts, goes in
+            try:
+                _drain(executor, DRAIN_S)
+            except (KeyboardInterrupt, ExternalShutdownException):
+                pass
         # the publishers first (and what they added, e.g. an in-process probe propagator):
         # the executor goes with them, so that no callback of theirs queued in it runs after
         # their destruction; then a fresh one takes what they sent and the recorder closes

@@ -1,8 +1,9 @@
 """`phobos-elevator launch`: the scenario through the whole ROS graph, recorded to a bag.
 
 Exit status: 0 for a run that ended (completed or a physical stopping event), 1 for a failed run
-(`command_timeout`, `integration_error`, `recording_failed`, `node_failed`, `timeout`), 2 for a
-bad argument (scenario, `--bag`) before any node starts, and 128 + the signal's number when the
+(`command_timeout`, `integration_error`, `recording_failed`, `node_failed`, `timeout`,
+`graph_conflict`, `startup_timeout`), 2 for a bad argument (scenario, `--bag`, another elevator
+graph already on the ROS domain) before any node starts, and 128 + the signal's number when the
 run was stopped by a signal (130 for SIGINT, 143 for SIGTERM), as a shell reports it. A stopped
 run still closes its bag and prints the summary of what was recorded, its end `interrupted at
 t = ...`, the stamp of the last recorded joint state.
@@ -23,45 +24,20 @@ import sys
 
 from ..core import scenario
 from ..core.errors import ConfigurationError
+from ..outputs import check_output_path
 from . import add_scenario_arguments
 from .simulate import format_summary
 
 # ends of a run that are failures of the run, not events of the physics (slack, swing)
 FAILURES = ('command_timeout', 'integration_error', 'recording_failed', 'node_failed',
-            'timeout')
+            'timeout', 'graph_conflict', 'startup_timeout')
+DISCOVERY_RANGES = ('localhost', 'subnet', 'off', 'system_default')
 MIN_FREE_BYTES = 768 * 1024 + 256 * 1024     # writer.CHUNK_SIZE + 256 KiB, as the recorder
 
 
 def check_bag_path(bag: Path) -> None:
     """Raise ConfigurationError('--bag', ...) if a bag cannot be created at `bag`."""
-    def refuse(reason):
-        raise ConfigurationError('--bag', str(bag), reason)
-
-    path = Path(os.path.abspath(bag))
-    if path.exists() or path.is_symlink():
-        if not path.is_dir():
-            refuse('exists and is not a folder')
-        if any(path.iterdir()):
-            refuse('exists and is not empty')
-        target = path
-    else:
-        target = path.parent
-        while not target.exists() and target != target.parent:
-            target = target.parent
-        if not target.is_dir():
-            refuse(f'{target} is a file, not a folder')
-    try:
-        st = os.statvfs(target)
-    except OSError as error:
-        refuse(f'{target}: {error.strerror}')
-    if st.f_flag & os.ST_RDONLY:
-        refuse(f'{target} is on a read-only file system')
-    if not os.access(target, os.W_OK | os.X_OK):
-        refuse(f'no permission to create files in {target}')
-    free = st.f_bavail * st.f_frsize
-    if free < MIN_FREE_BYTES:
-        refuse(f'only {free // 1024} KiB free on the file system of {target} '
-               f'(a bag needs at least {MIN_FREE_BYTES // 1024} KiB)')
+    check_output_path(bag, '--bag', MIN_FREE_BYTES, 'a bag needs')
 
 
 def _make_bag_dir(bag: Path) -> list[Path]:
@@ -102,6 +78,15 @@ def last_joint_state_s(bag) -> float | None:
     return None
 
 
+def _termination(bag) -> dict:
+    """The recorded /elevator/termination status's reason and values, or {}."""
+    from ..bag.reader import read_messages
+    from .. import interfaces as ifc
+    for _, _, _, _, msg in read_messages(bag, [ifc.TERMINATION]):
+        return {'reason': msg.message, **{kv.key: kv.value for kv in msg.values}}
+    return {}
+
+
 def _end_reason(run) -> str | None:
     """The termination reason the launcher imposes, or None to keep the bag's."""
     if run.signal is not None:
@@ -112,16 +97,24 @@ def _end_reason(run) -> str | None:
 
 
 def handle(args) -> int:
+    from ..graph import StopRequest
+    with StopRequest() as stop:       # a signal from here on stops the run in order
+        return _launch(args, stop)
+
+
+def _launch(args, stop) -> int:
     overrides = dict(scenario.parse_override(item) for item in args.set)
     sc = scenario.load(args.scenario, overrides)
     bag = args.bag or Path('runs') / f'{sc.scenario}-bag'
     check_bag_path(bag)
     from ..bag_summary import bag_summary
     from ..graph import run_graph
+    from ..nodes.runner import restrict_discovery
+    restrict_discovery(args.discovery_range.upper())      # for every node process too
     created = _make_bag_dir(bag)
     try:
         run = run_graph(sc, bag, controller=not args.no_controller, processes=args.processes,
-                        extra_subscribers=args.wait_for_subscribers)
+                        extra_subscribers=args.wait_for_subscribers, stop=stop)
     except BaseException:
         if not bag.is_dir() or not any(bag.iterdir()):
             _remove(created)
@@ -129,19 +122,24 @@ def handle(args) -> int:
     reason = _end_reason(run)
     stopped_by = signal.Signals(run.signal).name if run.signal is not None else None
     status = 128 + run.signal if run.signal is not None else None
+    if not any(bag.glob('*.mcap')):
+        _remove(created)
+        print(f'phobos-elevator: {"stopped by " + stopped_by if stopped_by else "error"}: '
+              f'{run.failure or reason or "the run ended"} before anything was recorded; '
+              f'{bag} not kept', file=sys.stderr)
+        return status or 1
     if not (bag / 'metadata.yaml').is_file():
-        hint = (f'; `phobos-elevator recover {bag}` rebuilds a bag from what was written'
-                if any(bag.glob('*.mcap')) else '')
+        hint = f'; `phobos-elevator recover {bag}` rebuilds a bag from what was written'
         print(f'phobos-elevator: error: {bag}: the bag was not closed '
               f'({run.failure or reason or "no data"}){hint}', file=sys.stderr)
-        if not any(bag.iterdir()):
-            _remove(created)
         return status or 1
     try:
         summary = bag_summary(bag)
-    except (ValueError, IndexError) as error:   # stopped before the first state
-        print(f'phobos-elevator: {reason or "run ended"} before a state was recorded ({error}); '
-              f'bag {bag}', file=sys.stderr)
+    except (ValueError, IndexError):   # ended before the first state
+        end = _termination(bag)
+        print(f'phobos-elevator: error: {reason or end.get("reason", "run ended")} before a state '
+              f'was recorded{": " + end["detail"] if "detail" in end else ""}; bag {bag}',
+              file=sys.stderr)
         return status or 1
     summary['solver']['wall_s'] = run.wall_s
     if reason is not None:
@@ -181,4 +179,8 @@ def register(subparsers) -> None:
                         help='run each node in its own process')
     parser.add_argument('--wait-for-subscribers', type=int, default=0, metavar='N',
                         help='start only when N more nodes (your tools) read the joint states')
+    parser.add_argument('--discovery-range', choices=DISCOVERY_RANGES, default='localhost',
+                        help='ROS_AUTOMATIC_DISCOVERY_RANGE of every node (default localhost: '
+                             'no other host can see or drive the graph; subnet opens it to the '
+                             'local network)')
     parser.set_defaults(func=handle)

@@ -8,6 +8,7 @@ a bad value raises ConfigurationError naming the parameter, the value and what i
 
 from dataclasses import dataclass, fields, replace
 import math
+import os
 from pathlib import Path
 import re
 
@@ -21,6 +22,8 @@ from .reel_law import ramps_fit
 
 INF = math.inf
 MAX_SAMPLES = 1e7     # telemetry samples of one run: beyond, memory and time run out
+MAX_FILE_BYTES = 1024 * 1024     # a scenario file (the built-ins are about 2 KiB)
+MAX_TEXT_CHARS = 256             # a text parameter's value
 
 
 @dataclass(frozen=True)
@@ -101,6 +104,9 @@ PARAMETERS = (
        0.0, 1e4, True),
     _f('command_timeout_s', 10.0, 'lockstep: wall seconds to wait for a command before the '
        'run stops with an error.', 0.0, 3600.0, True),
+    _f('startup_timeout_s', 60.0, 'Wall seconds the graph may wait at start-up for its readers '
+       '(the recorder, the controller, your tools) before the run ends with startup_timeout.',
+       0.0, 3600.0, True),
     _s('on_slack', 'stop', 'What a slack segment (tension <= 0) does to the run.',
        ('stop', 'continue')),
     _f('max_swing_rad', math.pi / 2.0, 'The run ends when |theta1| or |theta2| reaches this; '
@@ -178,6 +184,7 @@ class Scenario:
     max_reel_speed_mps: float
     max_reel_accel_mps2: float
     command_timeout_s: float
+    startup_timeout_s: float
     on_slack: str
     max_swing_rad: float
     release_length_m: float
@@ -241,6 +248,9 @@ def validate_value(name: str, value):
         return value
     if not isinstance(value, str):
         raise ConfigurationError(name, value, 'must be a string')
+    if len(value) > MAX_TEXT_CHARS:
+        raise ConfigurationError(name, value, f'a text of {len(value)} characters; allowed at '
+                                 f'most {MAX_TEXT_CHARS}')
     if spec.choices and value not in spec.choices:
         raise ConfigurationError(name, value, 'must be one of ' + ', '.join(spec.choices))
     return value
@@ -254,6 +264,23 @@ def from_parameters(values: dict) -> Scenario:
     scenario = Scenario(**checked)
     _check_geometry(scenario)
     return scenario
+
+
+def _reach(s: Scenario) -> float:
+    """Distance from the anchor to Mars's surface along the primary line at periapsis, m."""
+    return (s.orbit.semi_major_axis * (1.0 - s.orbit.eccentricity) - s.anchor_radius_m
+            - s.mars_radius_m)
+
+
+def reel_length_bounds(s: Scenario) -> tuple[float, float, str]:
+    """(low, high, rule): the open interval the reeled segment's length must stay in, and why:
+    classical, both segments longer than zero within total_length_m; hovering, the end-mass
+    short of Mars's surface at periapsis (the same rules `_check_geometry` applies)."""
+    if s.configuration == 'classical':
+        return 0.0, s.total_length_m, f'0 < l1 < total_length_m = {s.total_length_m:g} m'
+    reach = _reach(s)
+    return 0.0, reach - s.l1_m, (f'l1 + l2 below {reach:.0f} m, Mars\'s surface at '
+                                 'periapsis')
 
 
 def _check_geometry(s: Scenario) -> None:
@@ -270,8 +297,7 @@ def _check_geometry(s: Scenario) -> None:
                                      f'|angle| must be below max_swing_rad = {s.max_swing_rad:g}')
     orbit = s.orbit
     l1_height = l1_height_above_anchor(orbit, s.anchor_radius_m)
-    periapsis = orbit.semi_major_axis * (1.0 - orbit.eccentricity)
-    reach = periapsis - s.anchor_radius_m - s.mars_radius_m
+    reach = _reach(s)
     if s.configuration == 'classical':
         total = s.total_length_m
         for name in ('reel_start_m', 'reel_target_m'):
@@ -329,8 +355,7 @@ def _check_geometry(s: Scenario) -> None:
     if s.reel_law != 'three_phase':
         _check_feedback(s)
         return
-    t_end = (s.start_time_s + travel / s.reel_speed_mps
-             + 2.0 * s.ramp_time_s * (1.0 - 2.0 / math.pi) + s.hold_time_s)
+    t_end = planned_duration_s(s)
     samples = t_end * s.telemetry_rate_hz
     if not samples <= MAX_SAMPLES:
         raise ConfigurationError('telemetry_rate_hz', s.telemetry_rate_hz,
@@ -346,11 +371,21 @@ def _check_feedback(s: Scenario) -> None:
         raise ConfigurationError('release_length_m', s.release_length_m,
                                  f'must be 0 with reel_law = {s.reel_law} (a release needs the '
                                  'three_phase law)')
-    samples = (s.start_time_s + s.max_duration_s + s.hold_time_s) * s.telemetry_rate_hz
+    samples = planned_duration_s(s) * s.telemetry_rate_hz
     if not samples <= MAX_SAMPLES:
         raise ConfigurationError('max_duration_s', s.max_duration_s,
                                  f'at telemetry_rate_hz = {s.telemetry_rate_hz:g} that is '
                                  f'{samples:.3g} samples, more than {MAX_SAMPLES:.0e}')
+
+
+def planned_duration_s(s: Scenario) -> float:
+    """Sim time from 0 to the end of the manoeuvre and the hold (a release may end it earlier;
+    a feedback law ends at the latest max_duration_s after start_time_s)."""
+    if s.reel_law != 'three_phase':
+        return s.start_time_s + s.max_duration_s + s.hold_time_s
+    travel = abs(s.reel_target_m - s.reel_start_m)
+    return (s.start_time_s + travel / s.reel_speed_mps
+            + 2.0 * s.ramp_time_s * (1.0 - 2.0 / math.pi) + s.hold_time_s)
 
 
 class _Loader(yaml.SafeLoader):
@@ -423,16 +458,29 @@ def parse_override(text: str) -> tuple[str, object]:
     return name.strip(), value
 
 
-def load(name_or_path: str, overrides: dict | None = None) -> Scenario:
-    """Read a scenario file (or built-in name), apply overrides, validate everything."""
+def read_parameters(name_or_path: str) -> dict:
+    """The parameters of a built-in scenario or a scenario file, not yet validated; a file
+    larger than MAX_FILE_BYTES is refused before it is read."""
     path = resolve(name_or_path)
     try:
-        text = path.read_text(encoding='utf-8')
+        with path.open('rb') as stream:
+            size = os.fstat(stream.fileno()).st_size
+            data = stream.read(MAX_FILE_BYTES + 1) if size <= MAX_FILE_BYTES else b''
+        size = max(size, len(data))
+        if size > MAX_FILE_BYTES:
+            raise ConfigurationError('scenario file', str(path), f'is {size} bytes; allowed at '
+                                     f'most {MAX_FILE_BYTES} (1 MiB)')
+        text = data.decode('utf-8')
     except UnicodeDecodeError:
         raise ConfigurationError('scenario file', str(path), 'is not UTF-8 text') from None
     except OSError as exc:
         raise ConfigurationError('scenario file', str(path), exc.strerror) from None
-    params = _parse_yaml(text, str(path))
+    return _parse_yaml(text, str(path))
+
+
+def load(name_or_path: str, overrides: dict | None = None) -> Scenario:
+    """Read a scenario file (or built-in name), apply overrides, validate everything."""
+    params = read_parameters(name_or_path)
     params.update(overrides or {})
     return from_parameters(params)
 

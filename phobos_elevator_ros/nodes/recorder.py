@@ -115,7 +115,8 @@ class BagRecorder(Node):
     def _subscribe(self, topic, type_name, msg_type, qos):
         callback = functools.partial(self._on_message, topic, type_name)
         sub = self.create_subscription(msg_type, topic, callback, qos, raw=True)
-        self._subscriptions_by_topic[topic] = (sub, type_name, qos, self.count_publishers(topic))
+        # -1 publishers: the next discovery pass checks the offers of those already there
+        self._subscriptions_by_topic[topic] = (sub, type_name, qos, -1)
 
     def _ensure_channel(self, topic, type_name):
         """Create the bag channel with the offered QoS and type hash of the publishers."""
@@ -191,14 +192,18 @@ class BagRecorder(Node):
             return
         self._ensure_channel(topic, type_name)
         offers = [i.qos_profile for i in self.get_publishers_info_by_topic(topic)]
+        weaker = []
         if qos.reliability == ReliabilityPolicy.RELIABLE and any(
                 q.reliability == ReliabilityPolicy.BEST_EFFORT for q in offers):
-            self.get_logger().warning(f'{topic}: a publisher offers best effort; '
-                                   'resubscribing best effort')
+            weaker.append('best effort')
+        if qos.durability == DurabilityPolicy.TRANSIENT_LOCAL and any(
+                q.durability == DurabilityPolicy.VOLATILE for q in offers):
+            weaker.append('volatile')       # a user's plain `ros2 topic pub` of a latched topic
+        if weaker:
+            self.get_logger().warning(f'{topic}: a publisher offers {" and ".join(weaker)}; '
+                                      'resubscribing to match it')
             self.destroy_subscription(sub)
-            qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=DEPTH,
-                             reliability=ReliabilityPolicy.BEST_EFFORT,
-                             durability=DurabilityPolicy.VOLATILE)
+            qos = adapted_qos(offers)
             self._subscribe(topic, type_name, sub.msg_type, qos)
 
     def stop(self) -> None:

@@ -10,6 +10,7 @@ callback, which made it the largest cost of a lockstep run. The EventsExecutor c
 subscription callbacks that take a MessageInfo (they fail with SystemError), so no node uses one.
 """
 
+import os
 import signal
 import sys
 
@@ -21,29 +22,51 @@ from rclpy.signals import SignalHandlerOptions
 from ..core.errors import ElevatorError
 
 
+DISCOVERY_RANGE = 'ROS_AUTOMATIC_DISCOVERY_RANGE'
+INTERRUPT_DRAIN_S = 0.3
+
+
+def restrict_discovery(value: str | None = None) -> None:
+    """Discovery on this host only, unless the environment (or `value`) says otherwise:
+    ROS 2's default range is the whole subnet, whose participants could drive the reel."""
+    if value is None:
+        os.environ.setdefault(DISCOVERY_RANGE, 'LOCALHOST')
+    else:
+        os.environ[DISCOVERY_RANGE] = value
+
+
 def make_executor(context=None):
     """The executor every node of the graph spins on."""
     return EventsExecutor(context=context)
 
 
-def run(node_class, args=None, until=None) -> int:
-    """Spin a `node_class()` until SIGINT/SIGTERM, or until `until(node)` holds.
+def run(node_class, args=None, until=None, before=None) -> int:
+    """Spin a `node_class()` until SIGINT/SIGTERM, or until `until(node)` holds; `before()`
+    runs first, once rclpy is up.
 
-    A bad parameter at start-up is one line on stderr and exit status 2.
+    A bad parameter at start-up is one line on stderr and exit status 2. Stopped by a signal, a node with an `interrupt()` method is asked to wind up
+    (the dynamics node publishes its termination) and given INTERRUPT_DRAIN_S to send it.
     """
     stop = []
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda number, frame: stop.append(number))
+    restrict_discovery()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     executor = make_executor()
     try:
+        if before is not None:
+            before()
         node = node_class()
         executor.add_node(node)
         while rclpy.ok() and not stop and not (until is not None and until(node)):
             executor.spin_once(timeout_sec=0.1)
         if until is not None and not stop:
             for _ in range(10):           # let latched data reach late readers
+                executor.spin_once(timeout_sec=0.05)
+        if stop and hasattr(node, 'interrupt') and rclpy.ok():
+            node.interrupt()
+            for _ in range(round(INTERRUPT_DRAIN_S / 0.05)):
                 executor.spin_once(timeout_sec=0.05)
     except ExternalShutdownException:
         pass
