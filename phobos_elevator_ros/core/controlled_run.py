@@ -1,0 +1,127 @@
+"""A scenario run under a feedback reel law, integrated control period by control period.
+
+It does what the lockstep graph does: at each control instant t_k the law reads the
+measurement (the joint state the dynamics node would publish), its command's points become a
+`SampledLengthLaw` for [t_k, t_k + T], and the integrator advances one period, sampling the
+telemetry instants in it. The core and the graph thus run the same law on the same samples.
+"""
+
+from dataclasses import replace
+import math
+import time
+
+import numpy as np
+
+from . import adiabatic
+from .elevator_dynamics import evaluate, sampled_columns
+from .integrator import ElevatorIntegrator
+from .libration import l1_height_above_anchor
+from .libration_damping import LibrationDamping, Measurement, station_position
+from .reel_law import ComplementLength, SampledLengthLaw
+from .simulation import (COLUMNS, SimulationResult, build_elevator, hovering_envelope,
+                         initial_state, solver_options)
+from .summary import summarize
+
+
+def with_reel(el, s, law):
+    """The elevator with the reeled segment following `law` (classical: l2 = L - l1)."""
+    if s.configuration == 'classical':
+        return replace(el, law1=law, law2=ComplementLength(s.total_length_m, law))
+    return replace(el, law2=law)
+
+
+def measure(el, t: float, y) -> Measurement:
+    """What /elevator/joint_states carries at (t, y)."""
+    t1, t2 = evaluate(t, y, el)[2:4]
+    (l1, v1, _), (l2, v2, _) = el.law1(t), el.law2(t)
+    return Measurement(float(y[1]), float(y[2]), float(y[3]), float(y[4]), l1, v1, l2, v2,
+                       t1, t2)
+
+
+def swing_window(s) -> float:
+    """The span over which the final swing is measured: the hold after arrival, and at least
+    one small-swing period at the final length (hovering: 2 pi / omega(l_e) of eq. 64;
+    classical: the whole tether's 2 pi / (3^0.5 n), the tidal limit), s."""
+    if s.configuration == 'hovering':
+        omega = adiabatic.omega(s.orbit, station_position(s), s.reel_target_m)
+    else:
+        omega = math.sqrt(3.0) * s.orbit.mean_motion
+    return max(s.hold_time_s, 2.0 * math.pi / omega)
+
+
+def final_amplitude(t, theta, extrema, window: float) -> float:
+    """Half the peak-to-peak of theta over the last `window` seconds of a run, from the samples
+    (t, theta) and the swing extrema [(t, theta, l), ...] the integrator found, rad."""
+    start = t[-1] - window
+    values = [float(v) for tv, v in zip(t, theta) if tv >= start]
+    values += [e[1] for e in extrema if e[0] >= start]
+    return 0.5 * (max(values) - min(values))
+
+
+def run_controlled(s, progress=None, sample_times=None):
+    """Integrate scenario `s` under its feedback law; a SimulationResult as `simulation.run`.
+    The series is sampled at the telemetry instants (or `sample_times`) and the end."""
+    wall0 = time.perf_counter()
+    law = LibrationDamping(s)
+    el = with_reel(build_elevator(s)[0], s,
+                   SampledLengthLaw((0.0,), (s.reel_start_m,), (0.0,), (0.0,)))
+    integrator = ElevatorIntegrator(el, 0.0, initial_state(s), solver_options(s))
+    log = integrator.log
+    rows = [sampled_columns(np.zeros(1), integrator.y[None, :], *el.packed)[0]]
+    wanted = None if sample_times is None else np.asarray(sorted(sample_times), dtype=float)
+    t_ns, periods = 0, 0
+    reason = 'completed'
+    while True:
+        points = law.command(t_ns, measure(el, integrator.t, integrator.y))
+        if points is None:
+            reason = 'time_limit' if law.timed_out else 'completed'
+            break
+        el = with_reel(el, s, SampledLengthLaw(*zip(*points)))
+        integrator.elevator = el
+        t_next = t_ns + law.period_ns
+        if wanted is None:
+            stamps = [ns / 1e9 for ns in range(t_ns + s.telemetry_period_ns, t_next + 1,
+                                               s.telemetry_period_ns)]
+        else:
+            stamps = wanted[(wanted > t_ns / 1e9) & (wanted <= t_next / 1e9)].tolist()
+        running = integrator.advance(t_next / 1e9, stamps)
+        periods += 1
+        if log.t:
+            rows.append(sampled_columns(np.array(log.t), np.array(log.y), *el.packed)[0])
+            del log.t[:], log.y[:]
+        if not running:
+            ev = integrator.stopped
+            reason = 'slack_segment' if ev.kind == 'slack' else ev.kind
+            rows.append(sampled_columns(np.array([integrator.t]), integrator.y[None, :],
+                                        *el.packed)[0])
+            break
+        t_ns = t_next
+        if progress is not None:
+            progress(integrator.t, s.start_time_s + s.max_duration_s)
+    data = np.concatenate(rows)
+    _, keep = np.unique(data[:, 0], return_index=True)
+    series = {name: data[keep, i] for i, name in enumerate(COLUMNS)}
+    log.t[:], log.y[:] = series['t_s'].tolist(), list(data[keep, 1:6])
+    envelope = hovering_envelope(s, el, log) if s.configuration == 'hovering' else {}
+    summary = summarize(s, series, log, reason, l1_height_above_anchor(s.orbit,
+                                                                      s.anchor_radius_m),
+                        None, envelope, time.perf_counter() - wall0)
+    arrival = float(law.final_end_s) if law.final is not None else None
+    summary['reel_control'] = control_summary(s, series, log.extrema[s.reeled_segment - 1],
+                                              arrival, periods)
+    return SimulationResult(s, series, log, summary, None, envelope)
+
+
+def control_summary(s, series: dict, extrema, arrival_s, periods: int) -> dict:
+    """summary['reel_control']: the arrival at the target (s, None if not reached), the control
+    periods run, the largest |theta| of the reeled segment and its final swing (rad), from the
+    samples and the integrator's swing extrema (none for a run read from a bag)."""
+    swing = series['theta1_rad' if s.reeled_segment == 1 else 'theta2_rad']
+    return {
+        'law': s.reel_law,
+        'arrival_s': arrival_s,
+        'control_periods': periods,
+        'max_abs_theta_rad': float(max(np.abs(swing).max(),
+                                       max((abs(e[1]) for e in extrema), default=0.0))),
+        'final_amplitude_rad': final_amplitude(series['t_s'], swing, extrema, swing_window(s)),
+    }
