@@ -41,7 +41,7 @@ import yaml
 
 from . import interfaces as ifc
 from .core.scenario import Scenario
-from .nodes.readiness import check_domain_free, launcher_name
+from .nodes.readiness import DISCOVERY_WINDOW_S, check_domain_free, launcher_name
 from .nodes.runner import make_executor
 
 NODE_MODULES = {'recorder': 'phobos_elevator_ros.nodes.recorder',
@@ -52,7 +52,6 @@ NODE_MODULES = {'recorder': 'phobos_elevator_ros.nodes.recorder',
 
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 DRAIN_S = 0.3            # spin time for the recorder to take what was delivered
-DISCOVERY_WINDOW_S = 1.0  # wall time the launcher watches the domain for another graph
 
 
 @dataclass

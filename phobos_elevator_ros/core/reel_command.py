@@ -106,6 +106,12 @@ def hermite_ranges(ts, vals, basis):
     return out
 
 
+def warm_up() -> None:
+    """Compile (or load from Numba's cache) the range kernel now, not inside the first
+    lockstep period, where seconds of compilation would stall the run."""
+    hermite_ranges(np.array((0.0, 1.0)), np.array(((1.0, 0.0, 0.0), (1.0, 0.0, 0.0))), _BASIS)
+
+
 def _close(a: float, b: float, tolerance: float) -> bool:
     return abs(a - b) <= tolerance + _RELATIVE * max(abs(a), abs(b))
 

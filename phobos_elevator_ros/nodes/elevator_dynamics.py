@@ -28,20 +28,20 @@ from .. import conversions as conv
 from .. import interfaces as ifc
 from ..core.elevator_dynamics import evaluate
 from ..core.errors import ElevatorError
-from ..core.reel_command import CommandError, check_points
+from ..core.reel_command import CommandError, check_points, warm_up
 from ..core.libration import l1_height_above_anchor
 from ..core.reel_law import ComplementLength, SampledLengthLaw
 from ..core.integrator import ElevatorIntegrator
 from ..core.simulation import build_elevator, initial_state, release_state, solver_options
 from . import diagnostics as diag
 from .parameters import declare_scenario
-from .readiness import check_domain_free, graph_conflict, launcher_name, missing_readers
+from .readiness import (DISCOVERY_WINDOW_S, check_domain_free, graph_conflict, launcher_name,
+                        missing_readers)
 from .runner import run
 
 LIVE_PARAMETERS = ('command_timeout_s', 'startup_timeout_s', 'max_reel_speed_mps',
                    'max_reel_accel_mps2', 'diagnostics_rate_hz')
 STARTUP_LOG_PERIOD_S = 5.0
-DISCOVERY_WINDOW_S = 1.0       # wall time a lone node watches the domain before it starts
 
 
 def check_command(msg: JointTrajectory, joint: str, t_ns: int | None, scenario, law) -> list:
@@ -93,11 +93,13 @@ class ElevatorDynamics(Node):
         self.declare_parameter('recorder_node', '', fixed)
         self.declare_parameter('reader_nodes', '', fixed)
         self.add_on_set_parameters_callback(self.sim_time_callback)
+        self.exit_status = None
         self.elevator, law = build_elevator(s)
         self.joint = ifc.TETHER1_LENGTH if s.reeled_segment == 1 else ifc.TETHER2_LENGTH
         self._set_law(SampledLengthLaw((0.0,), (s.reel_start_m,), (0.0,), (0.0,)))
         self.integrator = ElevatorIntegrator(self.elevator, 0.0, initial_state(s),
                                              solver_options(s))
+        warm_up()
         self.telemetry_ns = s.telemetry_period_ns
         self.control_ns = s.control_period_ns
         self.t_ns = 0
@@ -201,6 +203,7 @@ class ElevatorDynamics(Node):
         self.last_progress = self.wall.now()
         self._publish_sample(0, self.integrator.y)
         self._publish_diagnostics()
+        self.try_step()         # what arrived before the start (a completion) counts now
 
     def _missing_readers(self) -> str | None:
         """What the start waits for: the recorder reading and matched on every topic this node
@@ -225,6 +228,8 @@ class ElevatorDynamics(Node):
         self.finish('graph_conflict', diag.ERROR, f'another elevator graph is on ROS domain '
                     f'{os.environ.get("ROS_DOMAIN_ID", "0")} ({what}); run each graph in its '
                     'own ROS_DOMAIN_ID')
+        if not self.get_parameter('recorder_node').value:
+            self.exit_status = 1        # a lone node stops: the other graph is left alone
 
     def command_callback(self, msg: JointTrajectory):
         if self.finished:
@@ -488,7 +493,8 @@ def _domain_free():
 
 
 def main(args=None):
-    return run(ElevatorDynamics, args, before=_domain_free)
+    return run(ElevatorDynamics, args, before=_domain_free,
+               until=lambda node: node.exit_status is not None)
 
 
 if __name__ == '__main__':

@@ -19,6 +19,7 @@ from .. import interfaces as ifc
 from ..core.errors import ConfigurationError
 
 HOLD_RETRY_S = 0.01
+DISCOVERY_WINDOW_S = 2.0    # wall time a graph's start watches the domain for another graph
 
 
 def _can_match(offered, requested) -> bool:

@@ -44,7 +44,8 @@ def run(node_class, args=None, until=None, before=None) -> int:
     """Spin a `node_class()` until SIGINT/SIGTERM, or until `until(node)` holds; `before()`
     runs first, once rclpy is up.
 
-    A bad parameter at start-up is one line on stderr and exit status 2. Stopped by a signal, a node with an `interrupt()` method is asked to wind up
+    A bad parameter at start-up is one line on stderr and exit status 2; a node may end with
+    its own `exit_status`. Stopped by a signal, a node with an `interrupt()` method is asked to wind up
     (the dynamics node publishes its termination) and given INTERRUPT_DRAIN_S to send it.
     """
     stop = []
@@ -80,4 +81,4 @@ def run(node_class, args=None, until=None, before=None) -> int:
         executor.shutdown()
         if rclpy.ok():
             rclpy.shutdown()
-    return 0
+    return getattr(node, 'exit_status', None) or 0
