@@ -13,7 +13,7 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 KERNEL_MODULES = ('orbit', 'rotating_frame', 'reel_law', 'elevator_dynamics', 'dop853',
-                  'integrator', 'probe_propagator')
+                  'integrator', 'probe_propagator', 'lumped_tether', 'lumped_integrator')
 STAMP = 'phobos-kernels.sha256'
 
 

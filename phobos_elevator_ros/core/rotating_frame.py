@@ -52,3 +52,18 @@ def to_mars_inertial(mu: float, f: float, r: float, rdot: float, fdot: float,
     wy = vy + fdot * px
     c, s = math.cos(f), math.sin(f)
     return c * px - s * py, s * px + c * py, c * wx - s * wy, s * wx + c * wy
+
+
+@njit(cache=True)
+def gravity_3d(gm_mars: float, gm_phobos: float, mu: float, nu: float, r: float,
+               x: float, y: float, z: float):
+    """gravity_kernel off the orbit plane: the pull of Mars (at (-mu r, 0, 0)) and Phobos (at
+    (nu r, 0, 0)) on a point at (x, y, z), m/s^2."""
+    dx1 = x + mu * r
+    dx2 = x - nu * r
+    s2 = y * y + z * z
+    d1 = dx1 * dx1 + s2
+    d2 = dx2 * dx2 + s2
+    k1 = gm_mars / (d1 * math.sqrt(d1))
+    k2 = gm_phobos / (d2 * math.sqrt(d2))
+    return -k1 * dx1 - k2 * dx2, -(k1 + k2) * y, -(k1 + k2) * z

@@ -20,6 +20,11 @@ from .orbit import MarsPhobosOrbit
 from .reel_law import ramps_fit
 
 INF = math.inf
+# the default tether (docs/model.md): Zylon AS (PBO) fibre, 1560 kg/m^3, E = 180 GPa,
+# strength 5.8 GPa (Toyobo, "PBO fiber ZYLON", technical information 2005), 6e-9 m^2
+TETHER_AREA = 6e-9
+TETHER_LINEAR_DENSITY = 1560.0 * TETHER_AREA      # kg/m
+TETHER_AXIAL_STIFFNESS = 180e9 * TETHER_AREA      # N
 MAX_SAMPLES = 1e7     # telemetry samples of one run: beyond, memory and time run out
 
 
@@ -116,6 +121,21 @@ PARAMETERS = (
     _f('entry_interface_altitude_m', constants.ENTRY_INTERFACE_ALTITUDE,
        'Altitude of the entry interface above mars_radius_m, m.', 0.0, 1e6),
     _f('probe_max_time_s', 2.0 * 86400.0, 'Longest free flight propagated, s.', 0.0, 1e9, True),
+    _s('tether_model', 'rigid', 'rigid: two massless rigid planar segments (the paper\'s); '
+       'lumped: elastic chains of point masses in 3D that go slack (docs/model.md).',
+       ('rigid', 'lumped')),
+    _f('tether_linear_density_kg_per_m', TETHER_LINEAR_DENSITY, 'lumped: mass per unstretched '
+       'metre of tether, kg/m (default: Zylon AS, 6e-9 m^2).', 0.0, 10.0),
+    _f('tether_axial_stiffness_N', TETHER_AXIAL_STIFFNESS, 'lumped: axial stiffness EA of the '
+       'tether, N.', 0.0, 1e9, True),
+    _f('tether_damping_ratio', 0.1, 'lumped: damping ratio of each element\'s axial mode.',
+       0.0, 10.0),
+    _f('tether_max_element_m', 100e3, 'lumped: longest unstretched element, m (longer ones '
+       'are split; variable ones below a quarter of it are merged).', 1.0, 6e6),
+    _f('theta1_out_of_plane_rad', 0.0, 'lumped: initial angle of segment 1 out of the orbit '
+       'plane (towards +z), rad.', -1.5, 1.5),
+    _f('theta2_out_of_plane_rad', 0.0, 'lumped: initial angle of segment 2 out of the orbit '
+       'plane (towards +z), rad.', -1.5, 1.5),
 )
 SPECS = {spec.name: spec for spec in PARAMETERS}
 
@@ -164,6 +184,13 @@ class Scenario:
     probe_model: str
     entry_interface_altitude_m: float
     probe_max_time_s: float
+    tether_model: str
+    tether_linear_density_kg_per_m: float
+    tether_axial_stiffness_N: float
+    tether_damping_ratio: float
+    tether_max_element_m: float
+    theta1_out_of_plane_rad: float
+    theta2_out_of_plane_rad: float
 
     @property
     def orbit(self) -> MarsPhobosOrbit:

@@ -62,6 +62,7 @@ class SimulationResult:
     summary: dict
     probe: ProbeFlight | None = None
     envelope: dict = field(default_factory=dict)   # hovering: t, l, numeric and A(l)
+    nodes: dict = field(default_factory=dict)      # lumped tether: the node table per sample
 
 
 def time_series(el: Elevator, t, y) -> dict:
@@ -138,6 +139,9 @@ def run(s: Scenario, progress=None, sample_times=None) -> SimulationResult:
     The time series is sampled at the telemetry instants, the phase boundaries and the end, or
     at `sample_times` when given (to compare with a recorded run).
     """
+    if s.tether_model == 'lumped':
+        from . import lumped_simulation
+        return lumped_simulation.run(s, progress, sample_times)
     wall0 = time.perf_counter()
     el, law = build_elevator(s)
     t_end = law.t_end + s.hold_time_s

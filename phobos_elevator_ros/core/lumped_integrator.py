@@ -1,0 +1,333 @@
+"""Integration of the lumped-mass tether with the compiled DOP853, and its split/merge rules.
+
+`ChainIntegrator.advance` integrates between topology changes. A variable element (the two
+that meet at m1) longer than the longest element is split at its middle; one shorter than a
+quarter of it is merged with its neighbour in the same segment (and split again at the middle
+if the merged element is too long). The instants are roots of the length laws, known before
+the integration, so a change falls between two integration segments, as the reel law's phase
+boundaries do in the rigid model. Both changes conserve mass and momentum:
+- split of element (a, b) of length L: a new node at the chord's midpoint with velocity
+  (v_a + v_b) / 2 takes rho L / 2, which a and b each give up by rho L / 4 at their own
+  velocities, so the momentum is unchanged;
+- merge at node j (between a and b, elements L_a = (a, j) and L_b = (j, b)): j's tether mass
+  rho (L_a + L_b) / 2 goes to a (rho L_b / 2) and b (rho L_a / 2), each taking it with j's
+  velocity: v_a <- (m_a v_a + rho L_b / 2 v_j) / (m_a + rho L_b / 2), likewise b.
+After every accepted step the loop logs, at the step's end and middle, the largest element
+tension (where along the tether), the segments' top tensions, the out-of-plane angles of
+the chords, and per segment the slack intervals (some element at zero tension) with the
+first tension peak after the segment is taut again (the snap).
+"""
+
+from dataclasses import dataclass, field
+import math
+
+from numba import njit, types
+from numba.typed import List
+import numpy as np
+from scipy.optimize import brentq
+
+from .dop853 import (ACCEPTED, GUARD, N_STAGES, NON_FINITE, STEP_TOO_SMALL, accepted_step,
+                     dense, dense_coefficients, derivative, initial_step, records_array)
+from .errors import IntegrationError
+from .lumped_tether import Chain, ChainStart, TetherProperties, chain_forces, pack
+
+DONE = 5
+SLACK_START, TAUT_AGAIN, SNAP = 0.0, 1.0, 2.0
+_EVENT = types.UniTuple(types.float64, 4)      # (kind, t, segment, value)
+# the running record `stats`: largest tension (value, t, arc position); per segment (k = 0, 1)
+# slack flag, watching for the snap, last top tension while watching, top tension min/max,
+# largest |out-of-plane angle|; smallest element tension
+_TMAX, _TMAX_T, _TMAX_S = 0, 1, 2
+_SLACK, _WATCH, _LAST, _TOP_MIN, _TOP_MAX, _PHI = 3, 5, 7, 9, 11, 13
+_TMIN = 15
+N_STATS = 16
+
+
+def new_stats() -> np.ndarray:
+    s = np.zeros(N_STATS)
+    s[_TMAX] = -math.inf
+    s[_TOP_MIN:_TOP_MIN + 2] = math.inf
+    s[_TOP_MAX:_TOP_MAX + 2] = -math.inf
+    s[_TMIN] = math.inf
+    return s
+
+
+@njit(cache=True)
+def _observe(t, y, model, scratch, stats, events):
+    """Update `stats` and `events` with the chain's state (t, y)."""
+    chain_forces(t, y, model, scratch)
+    params, point_mass, work = model[0], model[1], model[3]
+    n = point_mass.shape[0]
+    i1 = int(params[11])
+    tension = work[:n]
+    length = work[3 * n:]
+    s = 0.0
+    for e in range(n):
+        if tension[e] > stats[_TMAX]:
+            stats[_TMAX], stats[_TMAX_T], stats[_TMAX_S] = tension[e], t, s + 0.5 * length[e]
+        stats[_TMIN] = min(stats[_TMIN], tension[e])
+        s += length[e]
+    for k in range(2):
+        first = 0 if k == 0 else i1 + 1
+        last = i1 if k == 0 else n - 1
+        top = tension[first]
+        stats[_TOP_MIN + k] = min(stats[_TOP_MIN + k], top)
+        stats[_TOP_MAX + k] = max(stats[_TOP_MAX + k], top)
+        slack = False
+        for e in range(first, last + 1):
+            if tension[e] <= 0.0:
+                slack = True
+        ob = 1 + 6 * last
+        dx, dy, dz = y[ob], y[ob + 1], y[ob + 2]
+        if k == 1:
+            ib = 1 + 6 * i1
+            dx, dy, dz = dx - y[ib], dy - y[ib + 1], dz - y[ib + 2]
+        phi = math.asin(dz / math.sqrt(dx * dx + dy * dy + dz * dz))
+        stats[_PHI + k] = max(stats[_PHI + k], abs(phi))
+        if slack and stats[_SLACK + k] == 0.0:
+            stats[_SLACK + k] = 1.0
+            stats[_WATCH + k] = 0.0
+            events.append((SLACK_START, t, float(k + 1), 0.0))
+        elif not slack and stats[_SLACK + k] == 1.0:
+            stats[_SLACK + k] = 0.0
+            stats[_WATCH + k] = 1.0
+            stats[_LAST + k] = top
+            events.append((TAUT_AGAIN, t, float(k + 1), top))
+        elif stats[_WATCH + k] == 1.0:
+            if top < stats[_LAST + k]:
+                stats[_WATCH + k] = 0.0
+                events.append((SNAP, t, float(k + 1), stats[_LAST + k]))
+            else:
+                stats[_LAST + k] = top
+
+
+@njit(cache=True)
+def _run(t, y0, t_stop, h_abs, model, rtol, atol, max_step, samples, stats):
+    """Integrate from (t, y0) to t_stop. Returns (status, t, y, next step size, evaluations,
+    steps, sampled states, their count, events, detail)."""
+    n = y0.shape[0]
+    out = np.empty((samples.shape[0], n))
+    events = List.empty_list(_EVENT)
+    y = y0.copy()
+    K = np.zeros((16, n))
+    F = np.zeros((7, n))
+    y_new, tmp, mid, scratch = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    k, steps = 0, 0
+    guard = derivative(t, y, model, K[0])
+    nfev = 1
+    if not guard > 0.0:
+        return GUARD, t, y, h_abs, nfev, steps, out, k, records_array(events, 4), guard
+    if not h_abs > 0.0:
+        h_abs = initial_step(t, y, K[0], t_stop, max_step, rtol, atol, model)
+        nfev += 1
+    h_next = h_abs
+    while True:
+        status, t_new, h_abs, evaluations, detail = accepted_step(
+            t, y, h_abs, t_stop, model, rtol, atol, max_step, K, y_new, tmp)
+        nfev += evaluations
+        if status != ACCEPTED:
+            return status, t_new, y, h_next, nfev, steps, out, k, records_array(events, 4), detail
+        if t_new < t_stop:
+            h_next = h_abs
+        h = t_new - t
+        dense_coefficients(t, y, h, K, y_new, model, F, tmp)
+        dense(t, h, y, F, t + 0.5 * h, mid)
+        _observe(t + 0.5 * h, mid, model, scratch, stats, events)
+        _observe(t_new, y_new, model, scratch, stats, events)
+        nfev += 5
+        while k < samples.shape[0] and samples[k] <= t_new:
+            dense(t, h, y, F, samples[k], out[k])
+            k += 1
+        steps += 1
+        t = t_new
+        y[:] = y_new
+        K[0, :] = K[N_STAGES, :]
+        if t >= t_stop:
+            return DONE, t, y, h_next, nfev, steps, out, k, records_array(events, 4), 0.0
+
+
+@dataclass
+class ChainLog:
+    """What the chain's integration saw: samples (t, state, model at that time), events."""
+
+    t: list = field(default_factory=list)
+    y: list = field(default_factory=list)
+    models: list = field(default_factory=list)
+    events: list = field(default_factory=list)
+    splits: int = 0
+    merges: int = 0
+    nfev: int = 0
+    steps: int = 0
+
+
+@dataclass(frozen=True)
+class ChainOptions:
+    """DOP853's tolerances: rtol, and atol in metres on positions (atol * rate_scale on
+    velocities)."""
+
+    rtol: float = 1e-10
+    atol: float = 1e-6
+    rate_scale: float = 1e-3
+    max_step: float = math.inf
+
+
+class ChainIntegrator:
+    """Advances the lumped-mass tether across topology changes."""
+
+    def __init__(self, orbit_packed, anchor_radius: float, tether: TetherProperties,
+                 law1, law2, start: ChainStart, options: ChainOptions = ChainOptions()):
+        self.orbit_packed = np.asarray(orbit_packed, dtype=float)
+        self.anchor_radius = float(anchor_radius)
+        self.tether = tether
+        self.laws = (law1, law2)
+        self.options = options
+        self.chain = start.chain
+        self.t = 0.0
+        self.y = start.state()
+        self.model = self._pack()
+        self.stats = new_stats()
+        self.log = ChainLog()
+        self._step = 0.0
+
+    def _pack(self):
+        return pack(self.orbit_packed, self.anchor_radius, self.tether, self.chain,
+                    self.laws[0].spec, self.laws[1].spec)
+
+    def _atol(self, n: int) -> np.ndarray:
+        o = self.options
+        atol = np.tile(np.repeat((o.atol, o.atol * o.rate_scale), 3), n)
+        return np.concatenate(([1e-12], atol))
+
+    # -- topology --------------------------------------------------------------------------
+    def variable_length(self, which: int, t: float) -> float:
+        """The unstretched length of variable element `which` (0: at m1 in segment 1, 1: in
+        segment 2) at t."""
+        off = self.chain.offsets()[which]
+        return self.laws[which](t)[0] - off
+
+    def _neighbour(self, which: int):
+        """The fixed element next to variable element `which` in its segment, or None."""
+        i1, n = self.chain.i1, self.chain.nodes
+        e = i1 - 1 if which == 0 else i1 + 2
+        return e if 0 <= e < n else None
+
+    def next_change(self, t_a: float, t_b: float):
+        """(t, which, 'split' or 'merge') of the first topology change in (t_a, t_b]."""
+        best = None
+        lmax, lmin = self.tether.max_element, self.tether.min_element
+        for which in (0, 1):
+            for kind, level in (('split', lmax), ('merge', lmin)):
+                if kind == 'merge' and self._neighbour(which) is None:
+                    continue
+                def g(t, which=which, level=level):
+                    return self.variable_length(which, t) - level
+                ga = g(t_a)
+                if (kind == 'split' and ga > 0.0) or (kind == 'merge' and ga < 0.0):
+                    tc = t_a               # already past: change at once
+                else:
+                    grid = np.linspace(t_a, t_b, 65)
+                    values = [g(tt) for tt in grid]
+                    tc = None
+                    for q in range(1, len(grid)):
+                        crossed = values[q] > 0.0 if kind == 'split' else values[q] < 0.0
+                        if crossed:
+                            tc = brentq(g, grid[q - 1], grid[q], xtol=1e-9)
+                            break
+                if tc is not None and (best is None or tc < best[0]):
+                    best = (tc, which, kind)
+        return best
+
+    def _nodes(self):
+        return np.reshape(self.y[1:], (-1, 6)).copy()
+
+    def _set_nodes(self, nodes, chain: Chain):
+        self.chain = chain
+        self.y = np.concatenate(([self.y[0]], nodes.ravel()))
+        self.model = self._pack()
+
+    def _lengths_now(self) -> np.ndarray:
+        L = self.chain.lengths.copy()
+        i1 = self.chain.i1
+        L[i1] = self.variable_length(0, self.t)
+        L[i1 + 1] = self.variable_length(1, self.t)
+        return L
+
+    def split(self, which: int):
+        """Split the variable element `which` at its middle (the outer half keeps or becomes
+        fixed, the half at m1 stays variable)."""
+        c = self.chain
+        L = self._lengths_now()
+        nodes = self._nodes()
+        e = c.i1 + which                      # the element's index (its outer node)
+        inner = nodes[e - 1] if e > 0 else np.zeros(6)
+        new = 0.5 * (inner + nodes[e])
+        nodes = np.insert(nodes, e, new, axis=0)
+        half = 0.5 * L[e]
+        lengths = np.insert(L, e, half)
+        lengths[e + 1] = half
+        masses = np.insert(c.point_mass, e, 0.0)
+        i1 = c.i1 + 1 if which == 0 else c.i1
+        self._set_nodes(nodes, Chain(masses, lengths, i1))
+        self.log.splits += 1
+
+    def merge(self, which: int):
+        """Merge the variable element `which` with its fixed neighbour: the node between them
+        goes, its tether mass to its two neighbours at its velocity."""
+        c = self.chain
+        L = self._lengths_now()
+        nodes = self._nodes()
+        rho = self.tether.linear_density
+        j = c.i1 - 1 if which == 0 else c.i1 + 1   # the node that goes (between L[j], L[j+1])
+        masses_before = c.point_mass + 0.5 * rho * (L + np.append(L[1:], 0.0))
+        give_up, give_down = 0.5 * rho * L[j + 1], 0.5 * rho * L[j]
+        if j > 0:
+            a = j - 1
+            nodes[a, 3:] = ((masses_before[a] * nodes[a, 3:] + give_up * nodes[j, 3:])
+                            / (masses_before[a] + give_up))
+        b = j + 1
+        nodes[b, 3:] = ((masses_before[b] * nodes[b, 3:] + give_down * nodes[j, 3:])
+                        / (masses_before[b] + give_down))
+        lengths = np.delete(L, j + 1)
+        lengths[j] = L[j] + L[j + 1]
+        nodes = np.delete(nodes, j, axis=0)
+        masses = np.delete(c.point_mass, j)
+        i1 = c.i1 - 1 if which == 0 else c.i1
+        self._set_nodes(nodes, Chain(masses, lengths, i1))
+        self.log.merges += 1
+        if lengths[i1 + which] > self.tether.max_element:
+            self.split(which)
+
+    # -- integration -----------------------------------------------------------------------
+    def advance(self, t_stop: float, sample_times=()):
+        """Integrate to t_stop, sampling at `sample_times` (ascending) into the log."""
+        while self.t < t_stop:
+            change = self.next_change(self.t, t_stop)
+            t_seg = t_stop if change is None else max(change[0], self.t)
+            if t_seg > self.t:
+                self._integrate(t_seg, sample_times)
+            if change is not None:
+                (self.split if change[2] == 'split' else self.merge)(change[1])
+                self._step = 0.0 if self._step == 0.0 else 0.5 * self._step
+
+    def _integrate(self, t_stop: float, sample_times):
+        samples = np.array([s for s in sample_times if self.t < s <= t_stop], dtype=float)
+        o = self.options
+        status, t, y, h_next, nfev, steps, out, k, events, detail = _run(
+            self.t, self.y, float(t_stop), self._step, self.model, o.rtol,
+            self._atol(self.chain.nodes), o.max_step, samples, self.stats)
+        log = self.log
+        log.nfev += nfev
+        log.steps += steps
+        for q in range(k):
+            log.t.append(float(samples[q]))
+            log.y.append(out[q].copy())
+            log.models.append(self.model)
+        log.events.extend(tuple(e) for e in events.tolist())
+        if status == GUARD:
+            raise IntegrationError(f'an element\'s unstretched length reached {detail:.6g} m '
+                                   f'at t = {t:.6g} s')
+        if status == STEP_TOO_SMALL:
+            raise IntegrationError(f'DOP853 failed at t = {t:.6g} s: step size {detail:.3g} s')
+        if status == NON_FINITE:
+            raise IntegrationError(f'non-finite state at t = {t:.6g} s')
+        self.t, self.y, self._step = float(t), y, h_next

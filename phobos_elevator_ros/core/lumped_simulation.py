@@ -1,0 +1,196 @@
+"""One scenario run with the lumped-mass tether (`tether_model: lumped`).
+
+The same length laws, sample instants and probe flight as `simulation.run`; the time series
+keeps the rigid model's columns (chord angles and their rates, the top element's tension of
+each segment, m1's and m2's in-plane positions) and `nodes` holds every node's position and
+the tension of the element above it at each sample.
+"""
+
+import math
+import time
+
+import numpy as np
+
+from .elevator_dynamics import evaluate
+from .integrator import Event, RunLog
+from .libration import l1_height_above_anchor
+from .lumped_integrator import SLACK_START, SNAP, TAUT_AGAIN, ChainIntegrator, ChainOptions
+from .lumped_tether import (TetherProperties, node_masses, positions, straight_start, tensions,
+                            unstretched_lengths, velocities)
+from .probe_propagator import propagate
+from .scenario import Scenario
+from .simulation import (COLUMNS, SimulationResult, build_elevator, flight_state,
+                         initial_state, probe_options, probe_orbit, release_state,
+                         sample_instants, shortest_releases)
+from .summary import summarize
+
+NODE_COLUMNS = ('t_s', 'node', 'arc_m', 'x_m', 'y_m', 'z_m', 'tension_above_N')
+
+
+def tether_properties(s: Scenario) -> TetherProperties:
+    return TetherProperties(s.tether_linear_density_kg_per_m, s.tether_axial_stiffness_N,
+                            s.tether_damping_ratio, s.tether_max_element_m)
+
+
+def chain_options(s: Scenario) -> ChainOptions:
+    """The scenario's rtol; atol (rad on the rigid angles) times 1e4 m on node positions."""
+    return ChainOptions(rtol=s.rtol, atol=s.atol * 1e4)
+
+
+def initial_chain(s: Scenario, el):
+    """The rigid model's start (angles, rates, lengths) with the out-of-plane angles, each
+    segment stretched by the rigid model's tension at t = 0."""
+    y0 = initial_state(s)
+    t1, t2 = evaluate(0.0, y0, el)[2:4]
+    l1, l1d, _ = el.law1(0.0)
+    l2, l2d, _ = el.law2(0.0)
+    angles = (s.theta1_rad, s.theta1_out_of_plane_rad, s.theta2_rad, s.theta2_out_of_plane_rad)
+    return straight_start(s.m1_kg, s.m2_kg, l1, l2, l1d, l2d, angles,
+                          (s.theta1_rate_radps, s.theta2_rate_radps), (t1, t2),
+                          tether_properties(s), y0[0])
+
+
+def chord_state(y, model):
+    """(th1, th2, th1', th2', phi1, phi2) of the chords anchor-m1 and m1-m2."""
+    i1 = int(model[0][11])
+    u, v = positions(y), velocities(y)
+    chords = (u[i1], u[-1] - u[i1])
+    rates = (v[i1], v[-1] - v[i1])
+    out = []
+    for c, w in zip(chords, rates):
+        out.append((math.atan2(-c[1], -c[0]), (c[0] * w[1] - c[1] * w[0]) / (c[0] ** 2 + c[1] ** 2),
+                    math.asin(c[2] / np.linalg.norm(c))))
+    return out[0][0], out[1][0], out[0][1], out[1][1], out[0][2], out[1][2]
+
+
+def sample_rows(s: Scenario, el, log):
+    """The rigid columns and the node table from the logged samples."""
+    rows, nodes = [], []
+    orbit = s.orbit
+    for t, y, model in zip(log.t, log.y, log.models):
+        r, rdot = orbit.kinematics(y[0])[:2]
+        anchor = np.array((orbit.nu * r - s.anchor_radius_m, 0.0, 0.0))
+        i1 = int(model[0][11])
+        T = tensions(t, y, model)
+        th1, th2, w1, w2, _, _ = chord_state(y, model)
+        l1, l1d, _ = el.law1(t)
+        l2, l2d, _ = el.law2(t)
+        p = positions(y) + anchor
+        rows.append((t, y[0], th1, th2, w1, w2, l1, l1d, l2, l2d, T[0], T[i1 + 1],
+                     p[i1, 0], p[i1, 1], p[-1, 0], p[-1, 1]))
+        arc = np.cumsum(unstretched_lengths(t, model))
+        for j in range(p.shape[0]):
+            nodes.append((t, j, arc[j], p[j, 0], p[j, 1], p[j, 2], T[j]))
+    series = {name: np.array([row[i] for row in rows]) for i, name in enumerate(COLUMNS)}
+    node_table = {name: np.array([row[i] for row in nodes]) for i, name in enumerate(NODE_COLUMNS)}
+    return series, node_table
+
+
+def slack_intervals(events, t_end: float) -> list[dict]:
+    """Slack intervals per segment from the loop's events, with the snap tension after each."""
+    intervals = []
+    open_ = {}
+    for kind, t, segment, value in events:
+        seg = int(segment)
+        if kind == SLACK_START:
+            open_[seg] = {'segment': seg, 'start_s': t, 'end_s': None,
+                          'snap_tension_N': None, 'snap_t_s': None}
+            intervals.append(open_[seg])
+        elif kind == TAUT_AGAIN and seg in open_:
+            open_[seg]['end_s'] = t
+        elif kind == SNAP and seg in open_:
+            open_[seg]['snap_tension_N'] = value
+            open_[seg]['snap_t_s'] = t
+            del open_[seg]
+    for interval in intervals:
+        if interval['end_s'] is None:
+            interval['end_s'] = t_end
+            interval['still_slack_at_end'] = True
+    return intervals
+
+
+def lumped_summary(s: Scenario, integ: ChainIntegrator) -> dict:
+    """summary.json's `lumped` block."""
+    st = integ.stats
+    y, model = integ.y, integ.model
+    arc = st[2]
+    l1_end = float(np.sum(unstretched_lengths(integ.t, model)[:int(model[0][11]) + 1]))
+    masses = node_masses(integ.t, model)
+    return {
+        'tether': {'linear_density_kg_per_m': s.tether_linear_density_kg_per_m,
+                   'axial_stiffness_N': s.tether_axial_stiffness_N,
+                   'damping_ratio': s.tether_damping_ratio,
+                   'max_element_m': s.tether_max_element_m},
+        'largest_element_tension': {'tension_N': float(st[0]), 't_s': float(st[1]),
+                                    'arc_from_anchor_m': float(arc),
+                                    'segment': 1 if arc <= l1_end else 2},
+        'smallest_element_tension_N': float(st[15]),
+        'slack_intervals': slack_intervals(integ.log.events, integ.t),
+        'largest_out_of_plane_rad': {'segment1': float(st[13]), 'segment2': float(st[14])},
+        'nodes_final': int(integ.chain.nodes),
+        'splits': int(integ.log.splits), 'merges': int(integ.log.merges),
+        'tether_mass_kg': float(np.sum(masses) - s.m1_kg - s.m2_kg),
+        'final_chord_state': dict(zip(('theta1_rad', 'theta2_rad'), chord_state(y, model)[:2])),
+    }
+
+
+def chain_release_state(s: Scenario, integ: ChainIntegrator, el) -> np.ndarray:
+    """The end-mass's state (f, x, y, vx, vy) at release: rest release as the rigid model's,
+    else the end node's actual in-plane position and velocity."""
+    if s.probe_release_velocity == 'rotating_rest':
+        return release_state(s, el, integ.t, integ.y)
+    r, rdot = s.orbit.kinematics(integ.y[0])[:2]
+    p = positions(integ.y)[-1]
+    v = velocities(integ.y)[-1]
+    return np.array((integ.y[0], s.orbit.nu * r - s.anchor_radius_m + p[0], p[1],
+                     s.orbit.nu * rdot + v[0], v[1]))
+
+
+def run(s: Scenario, progress=None, sample_times=None) -> SimulationResult:
+    """Integrate the scenario with the lumped-mass tether."""
+    wall0 = time.perf_counter()
+    el, law = build_elevator(s)
+    t_end = law.t_end + s.hold_time_s
+    release_t = law.time_at_length(s.release_length_m) if s.release_length_m > 0.0 else None
+    if release_t is not None:
+        t_end = release_t
+    stops = sorted({b for b in law.phase_boundaries if 0.0 < b < t_end} | {t_end})
+    chunk = max(s.telemetry_period_ns / 1e9, t_end / 200.0)
+    marks = sorted(set(stops) | set(np.arange(chunk, t_end, chunk).tolist()))
+    if sample_times is None:
+        sample_times = sample_instants(s.telemetry_period_ns, t_end) + stops
+    samples = sorted({t for t in sample_times if 0.0 < t <= t_end})
+    start = initial_chain(s, el)
+    integ = ChainIntegrator(s.orbit.packed, s.anchor_radius_m, tether_properties(s),
+                            el.law1, el.law2, start, chain_options(s))
+    log = integ.log
+    log.t.append(0.0)
+    log.y.append(integ.y.copy())
+    log.models.append(integ.model)
+    for mark in marks:
+        integ.advance(mark, samples)
+        if progress is not None:
+            progress(integ.t, t_end)
+    series, nodes = sample_rows(s, el, log)
+    probe, probe_summary = None, None
+    if release_t is not None:
+        reason = 'released'
+        z = chain_release_state(s, integ, el)
+        flight_orbit = probe_orbit(s)
+        probe = propagate(flight_orbit, flight_state(s, el.orbit, flight_orbit, z),
+                          probe_options(s))
+        probe_summary = probe.summary()
+        probe_summary.update(shortest_releases(s, flight_orbit))
+    else:
+        reason = 'completed'
+    run_log = RunLog(nfev=log.nfev, steps=log.steps)
+    run_log.tension_min[:] = integ.stats[9:11].tolist()
+    run_log.tension_max[:] = integ.stats[11:13].tolist()
+    intervals = slack_intervals(log.events, integ.t)
+    run_log.slack_events = len(intervals)
+    run_log.events = [Event('slack', i['start_s'], i['segment'], {}) for i in intervals]
+    summary = summarize(s, series, run_log, reason,
+                        l1_height_above_anchor(s.orbit, s.anchor_radius_m), probe_summary, {},
+                        time.perf_counter() - wall0)
+    summary['lumped'] = lumped_summary(s, integ)
+    return SimulationResult(s, series, run_log, summary, probe, {}, nodes)
