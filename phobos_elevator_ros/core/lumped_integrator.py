@@ -31,16 +31,17 @@ from .dop853 import (ACCEPTED, GUARD, N_STAGES, NON_FINITE, STEP_TOO_SMALL, acce
 from .errors import IntegrationError
 from .lumped_tether import Chain, ChainStart, TetherProperties, chain_forces, pack
 
-DONE = 5
-SLACK_START, TAUT_AGAIN, SNAP = 0.0, 1.0, 2.0
-_EVENT = types.UniTuple(types.float64, 4)      # (kind, t, segment, value)
+DONE, ENDED = 5, 6
+TETHER_BREAK, PHOBOS_IMPACT = 1.0, 2.0
+SLACK_START, TAUT_AGAIN, SNAP = 0.0, 1.0, 2.0   # and TETHER_BREAK + 2, PHOBOS_IMPACT + 2
+_EVENT = types.UniTuple(types.float64, 4)      # (kind, t, segment, value or arc position)
 # the running record `stats`: largest tension (value, t, arc position); per segment (k = 0, 1)
 # slack flag, watching for the snap, last top tension while watching, top tension min/max,
-# largest |out-of-plane angle|; smallest element tension
+# largest |out-of-plane angle|; smallest element tension; per segment the last top tension's t
 _TMAX, _TMAX_T, _TMAX_S = 0, 1, 2
 _SLACK, _WATCH, _LAST, _TOP_MIN, _TOP_MAX, _PHI = 3, 5, 7, 9, 11, 13
-_TMIN = 15
-N_STATS = 16
+_TMIN, _LAST_T = 15, 16
+N_STATS = 18
 
 
 def new_stats() -> np.ndarray:
@@ -54,19 +55,30 @@ def new_stats() -> np.ndarray:
 
 @njit(cache=True)
 def _observe(t, y, model, scratch, stats, events):
-    """Update `stats` and `events` with the chain's state (t, y)."""
+    """Update `stats` and `events` with the chain's state (t, y); return what ends the run
+    there: 0 nothing, TETHER_BREAK (an element beyond the breaking load) or PHOBOS_IMPACT (a
+    node inside the sphere of radius R_A about Phobos's centre), with the arc position (m)
+    of the element or node."""
     chain_forces(t, y, model, scratch)
     params, point_mass, work = model[0], model[1], model[3]
     n = point_mass.shape[0]
     i1 = int(params[11])
+    radius, breaking = params[7], params[14]
     tension = work[:n]
     length = work[3 * n:]
     s = 0.0
+    end, where = 0.0, 0.0
     for e in range(n):
         if tension[e] > stats[_TMAX]:
             stats[_TMAX], stats[_TMAX_T], stats[_TMAX_S] = tension[e], t, s + 0.5 * length[e]
         stats[_TMIN] = min(stats[_TMIN], tension[e])
+        if end == 0.0 and tension[e] > breaking:
+            end, where = TETHER_BREAK, s + 0.5 * length[e]
         s += length[e]
+        b = 1 + 6 * e
+        dx = y[b] - radius
+        if end == 0.0 and dx * dx + y[b + 1] ** 2 + y[b + 2] ** 2 < radius * radius:
+            end, where = PHOBOS_IMPACT, s
     for k in range(2):
         first = 0 if k == 0 else i1 + 1
         last = i1 if k == 0 else n - 1
@@ -91,14 +103,15 @@ def _observe(t, y, model, scratch, stats, events):
         elif not slack and stats[_SLACK + k] == 1.0:
             stats[_SLACK + k] = 0.0
             stats[_WATCH + k] = 1.0
-            stats[_LAST + k] = top
+            stats[_LAST + k], stats[_LAST_T + k] = top, t
             events.append((TAUT_AGAIN, t, float(k + 1), top))
         elif stats[_WATCH + k] == 1.0:
             if top < stats[_LAST + k]:
                 stats[_WATCH + k] = 0.0
-                events.append((SNAP, t, float(k + 1), stats[_LAST + k]))
+                events.append((SNAP, stats[_LAST_T + k], float(k + 1), stats[_LAST + k]))
             else:
-                stats[_LAST + k] = top
+                stats[_LAST + k], stats[_LAST_T + k] = top, t
+    return end, where
 
 
 @njit(cache=True)
@@ -132,13 +145,20 @@ def _run(t, y0, t_stop, h_abs, model, rtol, atol, max_step, samples, stats):
         h = t_new - t
         dense_coefficients(t, y, h, K, y_new, model, F, tmp)
         dense(t, h, y, F, t + 0.5 * h, mid)
-        _observe(t + 0.5 * h, mid, model, scratch, stats, events)
-        _observe(t_new, y_new, model, scratch, stats, events)
+        end, where = _observe(t + 0.5 * h, mid, model, scratch, stats, events)
+        t_end = t + 0.5 * h
+        if end == 0.0:
+            end, where = _observe(t_new, y_new, model, scratch, stats, events)
+            t_end = t_new
         nfev += 5
-        while k < samples.shape[0] and samples[k] <= t_new:
+        while k < samples.shape[0] and samples[k] <= t_end:
             dense(t, h, y, F, samples[k], out[k])
             k += 1
         steps += 1
+        if end != 0.0:
+            events.append((end + 2.0, t_end, 0.0, where))
+            y_end = mid if t_end < t_new else y_new
+            return ENDED, t_end, y_end, h_next, nfev, steps, out, k, records_array(events, 4), end
         t = t_new
         y[:] = y_new
         K[0, :] = K[N_STAGES, :]
@@ -187,6 +207,7 @@ class ChainIntegrator:
         self.model = self._pack()
         self.stats = new_stats()
         self.log = ChainLog()
+        self.ended = None            # (kind, t, arc position) of what ended the run
         self._step = 0.0
 
     def _pack(self):
@@ -298,16 +319,18 @@ class ChainIntegrator:
             self.split(which)
 
     # -- integration -----------------------------------------------------------------------
-    def advance(self, t_stop: float, sample_times=()):
-        """Integrate to t_stop, sampling at `sample_times` (ascending) into the log."""
-        while self.t < t_stop:
+    def advance(self, t_stop: float, sample_times=()) -> bool:
+        """Integrate to t_stop, sampling at `sample_times` (ascending) into the log; False
+        when the tether broke or hit Phobos (see `ended`)."""
+        while self.t < t_stop and self.ended is None:
             change = self.next_change(self.t, t_stop)
             t_seg = t_stop if change is None else max(change[0], self.t)
             if t_seg > self.t:
                 self._integrate(t_seg, sample_times)
-            if change is not None:
+            if change is not None and self.ended is None:
                 (self.split if change[2] == 'split' else self.merge)(change[1])
                 self._step = 0.0 if self._step == 0.0 else 0.5 * self._step
+        return self.ended is None
 
     def _integrate(self, t_stop: float, sample_times):
         samples = np.array([s for s in sample_times if self.t < s <= t_stop], dtype=float)
@@ -331,3 +354,6 @@ class ChainIntegrator:
         if status == NON_FINITE:
             raise IntegrationError(f'non-finite state at t = {t:.6g} s')
         self.t, self.y, self._step = float(t), y, h_next
+        if status == ENDED:
+            kind = 'tether_break' if detail == TETHER_BREAK else 'phobos_impact'
+            self.ended = (kind, self.t, float(events[-1][3]))

@@ -29,7 +29,8 @@ NODE_COLUMNS = ('t_s', 'node', 'arc_m', 'x_m', 'y_m', 'z_m', 'tension_above_N')
 
 def tether_properties(s: Scenario) -> TetherProperties:
     return TetherProperties(s.tether_linear_density_kg_per_m, s.tether_axial_stiffness_N,
-                            s.tether_damping_ratio, s.tether_max_element_m)
+                            s.tether_damping_ratio, s.tether_max_element_m,
+                            s.tether_breaking_load_N)
 
 
 def chain_options(s: Scenario) -> ChainOptions:
@@ -131,6 +132,10 @@ def lumped_summary(s: Scenario, integ: ChainIntegrator) -> dict:
         'splits': int(integ.log.splits), 'merges': int(integ.log.merges),
         'tether_mass_kg': float(np.sum(masses) - s.m1_kg - s.m2_kg),
         'final_chord_state': dict(zip(('theta1_rad', 'theta2_rad'), chord_state(y, model)[:2])),
+        'ended_by': (None if integ.ended is None else
+                     {'reason': integ.ended[0], 't_s': integ.ended[1],
+                      'arc_from_anchor_m': integ.ended[2],
+                      'l2_m': float(integ.laws[1](integ.ended[1])[0])}),
     }
 
 
@@ -168,12 +173,19 @@ def run(s: Scenario, progress=None, sample_times=None) -> SimulationResult:
     log.y.append(integ.y.copy())
     log.models.append(integ.model)
     for mark in marks:
-        integ.advance(mark, samples)
+        if not integ.advance(mark, samples):
+            break
         if progress is not None:
             progress(integ.t, t_end)
+    if log.t[-1] < integ.t:
+        log.t.append(integ.t)
+        log.y.append(integ.y.copy())
+        log.models.append(integ.model)
     series, nodes = sample_rows(s, el, log)
     probe, probe_summary = None, None
-    if release_t is not None:
+    if integ.ended is not None:
+        reason = integ.ended[0]
+    elif release_t is not None:
         reason = 'released'
         z = chain_release_state(s, integ, el)
         flight_orbit = probe_orbit(s)

@@ -12,7 +12,8 @@ The state is (f, u_0, u'_0, ..., u_N-1, u'_N-1): positions u_j = P_j - A and vel
 relative to the anchor, in the rotating frame of `rotating_frame` with z normal to the orbit.
 
 Element e pulls its two ends together with (zero when slack: it never pushes)
-    T_e = max(0, EA (d_e - L_e) / L_e + c_e (d_e' - L_e')),   d_e > L_e, else 0,
+    T_e = max(0, EA (d_e - L_e) / L_e + c_e L_e eps_e'),   d_e > L_e, else 0,
+    eps_e = d_e / L_e - 1 (strain),  L_e eps_e' = d_e' - d_e L_e' / L_e,
     c_e = 2 zeta sqrt(EA / L_e * mu_e),  mu_e = m_in m_out / (m_in + m_out) (m_out at A),
 zeta the damping ratio of the element's own axial mode. Each node obeys
     m_j (u_j'' + A'' + C(P_j, v_j)) = m_j g(P_j) + sum of element pulls + q_j,
@@ -35,8 +36,7 @@ from .reel_law import law_eval
 from .rotating_frame import frame_terms, gravity_3d
 
 # indices in the packed parameters (after orbit.packed's 7)
-_R_A, _RHO, _EA, _ZETA, _I1, _OFF1, _OFF2 = 7, 8, 9, 10, 11, 12, 13
-N_PARAMS = 14
+_R_A, _RHO, _EA, _ZETA, _I1, _OFF1, _OFF2, _BREAK = 7, 8, 9, 10, 11, 12, 13, 14
 
 
 @dataclass
@@ -66,12 +66,13 @@ class Chain:
 
 @dataclass(frozen=True)
 class TetherProperties:
-    """rho (kg/m), EA (N), zeta (damping ratio), the longest element (m)."""
+    """rho (kg/m), EA (N), zeta (damping ratio), the longest element (m), breaking load (N)."""
 
     linear_density: float
     axial_stiffness: float
     damping_ratio: float
     max_element: float
+    breaking_load: float = math.inf
 
     @property
     def min_element(self) -> float:
@@ -85,7 +86,8 @@ def pack(orbit_packed, anchor_radius, tether: TetherProperties, chain: Chain, la
     off1, off2 = chain.offsets()
     params = np.concatenate((orbit_packed, (anchor_radius, tether.linear_density,
                                             tether.axial_stiffness, tether.damping_ratio,
-                                            float(chain.i1), off1, off2)))
+                                            float(chain.i1), off1, off2,
+                                            tether.breaking_load)))
     work = np.zeros(4 * chain.nodes)
     return (params, np.ascontiguousarray(chain.point_mass, dtype=float),
             np.ascontiguousarray(chain.lengths, dtype=float), work, law1, law2)
@@ -145,7 +147,7 @@ def chain_forces(t, y, model, out):
         if d > le and le > 0.0:
             k = ea / le
             ddot = (dx * dvx + dy * dvy + dz * dvz) / d
-            te = max(0.0, k * (d - le) + 2.0 * zeta * math.sqrt(k * mu_e) * (ddot - rate[e]))
+            te = max(0.0, k * (d - le) + 2.0 * zeta * math.sqrt(k * mu_e) * (ddot - rate[e] * d / le))
         tension[e] = te
     r, rdot, rddot, fdot, fddot = kinematics_kernel(params[0], params[1], params[2], y[0])
     gm_mars, gm_phobos, mu, nu = params[3], params[4], params[5], params[6]

@@ -25,6 +25,7 @@ INF = math.inf
 TETHER_AREA = 6e-9
 TETHER_LINEAR_DENSITY = 1560.0 * TETHER_AREA      # kg/m
 TETHER_AXIAL_STIFFNESS = 180e9 * TETHER_AREA      # N
+TETHER_STRENGTH = 5.8e9                           # Pa
 MAX_SAMPLES = 1e7     # telemetry samples of one run: beyond, memory and time run out
 
 
@@ -136,6 +137,8 @@ PARAMETERS = (
        'plane (towards +z), rad.', -1.5, 1.5),
     _f('theta2_out_of_plane_rad', 0.0, 'lumped: initial angle of segment 2 out of the orbit '
        'plane (towards +z), rad.', -1.5, 1.5),
+    _f('tether_breaking_load_N', TETHER_STRENGTH * TETHER_AREA, 'lumped: the run ends '
+       '(tether_break) when an element\'s tension exceeds this, N.', 0.0, INF, True),
 )
 SPECS = {spec.name: spec for spec in PARAMETERS}
 
@@ -191,6 +194,7 @@ class Scenario:
     tether_max_element_m: float
     theta1_out_of_plane_rad: float
     theta2_out_of_plane_rad: float
+    tether_breaking_load_N: float
 
     @property
     def orbit(self) -> MarsPhobosOrbit:
