@@ -1,0 +1,75 @@
+"""Shared set-up of the lumped-tether tests: a scenario's rigid and lumped integrations side by
+side, and a chain integrator on fixed lengths."""
+
+import math
+
+import numpy as np
+
+from phobos_elevator_ros.core import scenario
+from phobos_elevator_ros.core.elevator_dynamics import Elevator, evaluate, tensions
+from phobos_elevator_ros.core.integrator import ElevatorIntegrator
+from phobos_elevator_ros.core.lumped_integrator import ChainIntegrator, ChainOptions
+from phobos_elevator_ros.core.lumped_simulation import (chain_options, chord_state,
+                                                        initial_chain, tether_properties)
+from phobos_elevator_ros.core.lumped_tether import (TetherProperties, straight_start,
+                                                    tensions as chain_tensions)
+from phobos_elevator_ros.core.reel_law import ConstantLength
+from phobos_elevator_ros.core.simulation import build_elevator, initial_state, solver_options
+
+
+def rigid_and_lumped(s, span: float, count: int = 200):
+    """Both models of scenario `s` over [0, span], sampled at `count` instants: rows
+    (t, th1 rigid, th2 rigid, T1 rigid, T2 rigid, th1, th2, T1, T2 lumped, l1, l2)."""
+    el, law = build_elevator(s)
+    ts = (np.arange(count) + 0.5) * (span / count)   # off the laws' jumps in l''
+    marks = sorted(set(np.linspace(span / 50, span, 50).tolist())
+                   | {b for b in law.phase_boundaries if 0.0 < b < span})
+    rigid = ElevatorIntegrator(el, 0.0, initial_state(s), solver_options(s))
+    chain = ChainIntegrator(s.orbit.packed, s.anchor_radius_m, tether_properties(s), el.law1,
+                            el.law2, initial_chain(s, el), chain_options(s))
+    for mark in marks:
+        rigid.advance(mark, ts)
+        chain.advance(mark, ts)
+    rows = []
+    for t, yr, y, model in zip(chain.log.t, rigid.log.y, chain.log.y, chain.log.models):
+        t1, t2 = tensions(t, yr, el)
+        tc = chain_tensions(t, y, model)
+        th1, th2 = chord_state(y, model)[:2]
+        rows.append((t, yr[1], yr[2], t1, t2, th1, th2, tc[0], tc[int(model[0][11]) + 1],
+                     el.law1(t)[0], el.law2(t)[0]))
+    return np.array(rows), chain
+
+
+def stiff_light(name: str, **values):
+    """A built-in scenario with a very stiff, very light tether, one element per segment."""
+    return scenario.load(name, {'tether_model': 'lumped', 'tether_linear_density_kg_per_m': 1e-9,
+                                'tether_damping_ratio': 1.0, 'tether_max_element_m': 6e6,
+                                **values})
+
+
+def fixed_chain(orbit, anchor_radius, m1, m2, l1, l2, angles, tether: TetherProperties,
+                options=ChainOptions(rtol=1e-12, atol=1e-9), rates=(0.0, 0.0)):
+    """A chain on constant lengths, started on straight chords stretched to the rigid model's
+    tensions there."""
+    law1, law2 = ConstantLength(l1), ConstantLength(l2)
+    el = Elevator(orbit, anchor_radius, m1, m2, law1, law2)
+    t1, t2 = evaluate(0.0, np.array((0.0, angles[0], angles[2], *rates)), el)[2:4]
+    start = straight_start(m1, m2, l1, l2, 0.0, 0.0, angles, rates, (t1, t2), tether)
+    return ChainIntegrator(orbit.packed, anchor_radius, tether, law1, law2, start, options)
+
+
+def crossings(t, x):
+    """Instants where x changes sign upwards, by linear interpolation between samples."""
+    t, x = np.asarray(t), np.asarray(x)
+    k = np.nonzero((x[:-1] < 0.0) & (x[1:] >= 0.0))[0]
+    return t[k] - x[k] * (t[k + 1] - t[k]) / (x[k + 1] - x[k])
+
+
+def period(t, x) -> float:
+    """Mean period of x from its upward zero crossings."""
+    c = crossings(t, x)
+    assert len(c) >= 3
+    return float((c[-1] - c[0]) / (len(c) - 1))
+
+
+TWO_PI = 2.0 * math.pi
