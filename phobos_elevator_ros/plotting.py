@@ -157,8 +157,54 @@ def plot_probe_trajectories(flights, path, mars_radius_m: float, phobos_orbit_ra
                                            mars_x_m), path)
 
 
+def figure_tether_shape(nodes: dict, scenario_name: str, count: int = 6) -> Figure:
+    """The lumped tether's nodes at `count` instants, relative to the anchor: in the orbit plane
+    (left, y against the distance towards Mars -x) and out of it (right, z against -x)."""
+    fig, axes = _new_figure(1, f'{scenario_name}: tether shape', sharex=False, cols=2)
+    t = np.asarray(nodes['t_s'])
+    instants = np.unique(t)
+    unit, scale = time_unit(float(instants[-1] - instants[0]))
+    picks = instants[np.unique(np.linspace(0, len(instants) - 1, count).round().astype(int))]
+    for instant in picks:
+        at = t == instant
+        down = np.concatenate(([0.0], -np.asarray(nodes['dx_m'])[at])) / 1e3
+        label = f't = {instant / scale:.3g} {unit}'
+        for ax, key in zip(axes, ('dy_m', 'dz_m')):
+            ax.plot(np.concatenate(([0.0], np.asarray(nodes[key])[at])) / 1e3, down, '.-',
+                    label=label, markersize=3)
+    for ax, name in zip(axes, ('y (km), in the orbit plane', 'z (km), out of the plane')):
+        ax.set_xlabel(name)
+        ax.set_ylabel('towards Mars from the anchor, -x (km)')
+        ax.invert_yaxis()
+    axes[0].legend(fontsize='small')
+    return fig
+
+
+def figure_tether_tension(nodes: dict, scenario_name: str) -> Figure:
+    """Tension of every element (colour) against time and arc position from the anchor."""
+    t = np.asarray(nodes['t_s'])
+    unit, scale = time_unit(float(t[-1] - t[0]))
+    fig, axes = _new_figure(1, f'{scenario_name}: tension along the tether')
+    ax = axes[0]
+    points = ax.scatter(t / scale, np.asarray(nodes['arc_m']) / 1e3,
+                        c=nodes['tension_above_N'], s=4, cmap='viridis', marker='s')
+    fig.colorbar(points, ax=ax, label='tension of the element above the node (N)')
+    ax.set_xlabel(f'time ({unit})')
+    ax.set_ylabel('unstretched arc from the anchor (km)')
+    return fig
+
+
+def plot_tether_shape(nodes: dict, path, scenario_name: str) -> Path:
+    return _save(figure_tether_shape(nodes, scenario_name), path)
+
+
+def plot_tether_tension(nodes: dict, path, scenario_name: str) -> Path:
+    return _save(figure_tether_tension(nodes, scenario_name), path)
+
+
 def write_figures(result, out_dir) -> list[Path]:
-    """Write angles.png, tensions.png, lengths.png (and probe.png after a release) to out_dir.
+    """Write angles.png, tensions.png, lengths.png (and probe.png after a release, and for a
+    lumped tether tether_shape.png and tether_tension.png) to out_dir.
 
     `result` needs series, envelope, summary and probe (a SimulationResult); the geometry of the
     probe plot comes from result.scenario when present, else from the constants' defaults.
@@ -169,6 +215,10 @@ def write_figures(result, out_dir) -> list[Path]:
     paths = [plot_angles(result.series, out / 'angles.png', name, result.envelope),
              plot_tensions(result.series, out / 'tensions.png', name),
              plot_lengths(result.series, out / 'lengths.png', name)]
+    nodes = getattr(result, 'nodes', None)
+    if nodes:
+        paths += [plot_tether_shape(nodes, out / 'tether_shape.png', name),
+                  plot_tether_tension(nodes, out / 'tether_tension.png', name)]
     if result.probe is not None:
         s = getattr(result, 'scenario', None)
         mars_radius = getattr(s, 'mars_radius_m', constants.MARS_EQUATORIAL_RADIUS)

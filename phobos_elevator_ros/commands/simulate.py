@@ -1,7 +1,8 @@
 """`phobos-elevator simulate`: run a scenario through the core (no ROS) and write its outputs.
 
 DIR receives summary.json, timeseries.csv (one header line; `numpy.genfromtxt(path,
-delimiter=',', names=True)` or `pandas.read_csv(path)` loads it), for a release
+delimiter=',', names=True)` or `pandas.read_csv(path)` loads it), for a lumped tether
+tether_nodes.csv (every node at every sample, lumped_simulation.NODE_COLUMNS), for a release
 probe_trajectory.csv (the flight in the rotating and the Mars-centred inertial frame), and the
 PNG figures. The
 files are written into DIR.partial and moved to DIR only when all are complete.
@@ -58,6 +59,11 @@ def write_outputs(result: SimulationResult, out: Path) -> Path:
     table = np.column_stack([result.series[c] for c in COLUMNS])
     np.savetxt(partial / 'timeseries.csv', table, delimiter=',', header=','.join(COLUMNS),
                comments='', fmt='%.12g')
+    if result.nodes:
+        from ..core.lumped_simulation import NODE_COLUMNS
+        np.savetxt(partial / 'tether_nodes.csv',
+                   np.column_stack([result.nodes[c] for c in NODE_COLUMNS]), delimiter=',',
+                   header=','.join(NODE_COLUMNS), comments='', fmt='%.12g')
     plotting.write_figures(result, partial)
     if result.probe is not None:
         fl = result.probe

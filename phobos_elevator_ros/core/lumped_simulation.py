@@ -24,7 +24,9 @@ from .simulation import (COLUMNS, SimulationResult, build_elevator, flight_state
                          sample_instants, shortest_releases)
 from .summary import summarize
 
-NODE_COLUMNS = ('t_s', 'node', 'arc_m', 'x_m', 'y_m', 'z_m', 'tension_above_N')
+# per sample and node: unstretched arc from the anchor, position relative to the anchor in the
+# rotating frame's axes, tension of the element above the node
+NODE_COLUMNS = ('t_s', 'node', 'arc_m', 'dx_m', 'dy_m', 'dz_m', 'tension_above_N')
 
 
 def tether_properties(s: Scenario) -> TetherProperties:
@@ -69,7 +71,7 @@ def sample_rows(s: Scenario, el, log):
     rows, nodes = [], []
     orbit = s.orbit
     for t, y, model in zip(log.t, log.y, log.models):
-        r, rdot = orbit.kinematics(y[0])[:2]
+        r = orbit.kinematics(y[0])[0]
         anchor = np.array((orbit.nu * r - s.anchor_radius_m, 0.0, 0.0))
         i1 = int(model[0][11])
         T = tensions(t, y, model)
@@ -80,8 +82,9 @@ def sample_rows(s: Scenario, el, log):
         rows.append((t, y[0], th1, th2, w1, w2, l1, l1d, l2, l2d, T[0], T[i1 + 1],
                      p[i1, 0], p[i1, 1], p[-1, 0], p[-1, 1]))
         arc = np.cumsum(unstretched_lengths(t, model))
+        u = p - anchor
         for j in range(p.shape[0]):
-            nodes.append((t, j, arc[j], p[j, 0], p[j, 1], p[j, 2], T[j]))
+            nodes.append((t, j, arc[j], u[j, 0], u[j, 1], u[j, 2], T[j]))
     series = {name: np.array([row[i] for row in rows]) for i, name in enumerate(COLUMNS)}
     node_table = {name: np.array([row[i] for row in nodes]) for i, name in enumerate(NODE_COLUMNS)}
     return series, node_table
