@@ -37,11 +37,12 @@ SLACK_START, TAUT_AGAIN, SNAP = 0.0, 1.0, 2.0   # and TETHER_BREAK + 2, PHOBOS_I
 _EVENT = types.UniTuple(types.float64, 4)      # (kind, t, segment, value or arc position)
 # the running record `stats`: largest tension (value, t, arc position); per segment (k = 0, 1)
 # slack flag, watching for the snap, last top tension while watching, top tension min/max,
-# largest |out-of-plane angle|; smallest element tension; per segment the last top tension's t
+# largest |out-of-plane angle|; smallest element tension; per segment the last top tension's t;
+# the segment of the largest tension
 _TMAX, _TMAX_T, _TMAX_S = 0, 1, 2
 _SLACK, _WATCH, _LAST, _TOP_MIN, _TOP_MAX, _PHI = 3, 5, 7, 9, 11, 13
-_TMIN, _LAST_T = 15, 16
-N_STATS = 18
+_TMIN, _LAST_T, _TMAX_SEG = 15, 16, 18
+N_STATS = 19
 
 
 def new_stats() -> np.ndarray:
@@ -71,6 +72,7 @@ def _observe(t, y, model, scratch, stats, events):
     for e in range(n):
         if tension[e] > stats[_TMAX]:
             stats[_TMAX], stats[_TMAX_T], stats[_TMAX_S] = tension[e], t, s + 0.5 * length[e]
+            stats[_TMAX_SEG] = 1.0 if e <= i1 else 2.0
         stats[_TMIN] = min(stats[_TMIN], tension[e])
         if end == 0.0 and tension[e] > breaking:
             end, where = TETHER_BREAK, s + 0.5 * length[e]

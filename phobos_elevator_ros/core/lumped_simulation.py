@@ -117,8 +117,6 @@ def lumped_summary(s: Scenario, integ: ChainIntegrator) -> dict:
     """summary.json's `lumped` block."""
     st = integ.stats
     y, model = integ.y, integ.model
-    arc = st[2]
-    l1_end = float(np.sum(unstretched_lengths(integ.t, model)[:int(model[0][11]) + 1]))
     masses = node_masses(integ.t, model)
     return {
         'tether': {'linear_density_kg_per_m': s.tether_linear_density_kg_per_m,
@@ -126,8 +124,8 @@ def lumped_summary(s: Scenario, integ: ChainIntegrator) -> dict:
                    'damping_ratio': s.tether_damping_ratio,
                    'max_element_m': s.tether_max_element_m},
         'largest_element_tension': {'tension_N': float(st[0]), 't_s': float(st[1]),
-                                    'arc_from_anchor_m': float(arc),
-                                    'segment': 1 if arc <= l1_end else 2},
+                                    'arc_from_anchor_m': float(st[2]),
+                                    'segment': int(st[18])},
         'smallest_element_tension_N': float(st[15]),
         'slack_intervals': slack_intervals(integ.log.events, integ.t),
         'largest_out_of_plane_rad': {'segment1': float(st[13]), 'segment2': float(st[14])},
