@@ -22,8 +22,8 @@ def _set_ros_environment(domain: int) -> None:
 
 def parse_args(argv=None):
     parser = argparse.ArgumentParser(prog='python -m bench', description=__doc__)
-    parser.add_argument('--rows', default='1,2,3,4,5,6',
-                        help='comma-separated rows to run (default all: 1,2,3,4,5,6)')
+    parser.add_argument('--rows', default='1,2,3,4,5,6,7',
+                        help='comma-separated rows to run (default all: 1,2,3,4,5,6,7)')
     parser.add_argument('--reps', type=int, default=3,
                         help='repetitions of each timed core/baseline run (median reported)')
     parser.add_argument('--sweep-runs', default='auto',
@@ -47,9 +47,9 @@ def parse_args(argv=None):
     try:
         args.rows = sorted({int(r) for r in text.split(',') if r.strip()})
     except ValueError:
-        parser.error(f'--rows {text!r}: comma-separated numbers 1-6')
-    if not args.rows or any(r not in range(1, 7) for r in args.rows):
-        parser.error(f'--rows {text!r}: rows are 1-6')
+        parser.error(f'--rows {text!r}: comma-separated numbers 1-7')
+    if not args.rows or any(r not in range(1, 8) for r in args.rows):
+        parser.error(f'--rows {text!r}: rows are 1-7')
     if args.reps < 1:
         parser.error('--reps must be >= 1')
     return args

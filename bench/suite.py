@@ -150,9 +150,9 @@ class Suite:
         rows = self.args.rows
         meta = self.meta()
         # rclpy (row 4) is initialised in this process last: the sweep (row 6) forks workers.
-        order = [r for r in (1, 2, 5, 3, 6) if r in rows]
+        order = [r for r in (1, 2, 5, 3, 6, 7) if r in rows]
         methods = {1: self.row1, 2: self.row2, 3: self.row3, 4: self.row4, 5: self.row5,
-                   6: self.row6}
+                   6: self.row6, 7: self.row7}
         try:
             for r in order:
                 self.log(f'row {r}')
@@ -588,6 +588,10 @@ class Suite:
         self.raw['5'] = raw
         self.notes.append(f'row 5: core wall grows as duration^{slope:.2f} between 1 and 35 '
                           'simulated days.')
+
+    def row7(self):
+        from .lumped import row7
+        row7(self)
 
     # --- row 6: sweep -----------------------------------------------------------------------
 

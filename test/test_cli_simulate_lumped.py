@@ -1,0 +1,62 @@
+"""`phobos-elevator simulate --set tether_model=lumped`: the lumped tether's parameters, its
+outputs beside the rigid ones, and its refusals of bad values."""
+
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from phobos_elevator_ros.core import scenario
+from phobos_elevator_ros.core.errors import ConfigurationError
+from phobos_elevator_ros.core.lumped_simulation import NODE_COLUMNS
+from phobos_elevator_ros.core.simulation import COLUMNS
+
+TOOL = [sys.executable, '-m', 'phobos_elevator_ros.cli']
+
+
+def test_simulate_lumped_writes_the_rigid_columns_the_nodes_and_the_tether_figures(tmp_path):
+    out = tmp_path / 'run'
+    done = subprocess.run(
+        [*TOOL, 'simulate', 'hovering-ascent', '--set', 'tether_model=lumped',
+         '--set', 'reel_target_m=60000', '--set', 'tether_max_element_m=20000',
+         '--set', 'theta2_out_of_plane_rad=0.05', '--out', str(out)],
+        capture_output=True, text=True, timeout=300, env={**os.environ, 'MPLBACKEND': 'Agg'})
+    assert done.returncode == 0, done.stderr
+    summary = json.loads((out / 'summary.json').read_text())
+    lumped = summary['lumped']
+    table = np.genfromtxt(out / 'timeseries.csv', delimiter=',', names=True)
+    assert table.dtype.names == COLUMNS
+    nodes = np.genfromtxt(out / 'tether_nodes.csv', delimiter=',', names=True)
+    assert nodes.dtype.names == NODE_COLUMNS
+    last = nodes[nodes['t_s'] == table['t_s'][-1]]
+    assert len(last) == lumped['nodes_final'] > 3            # split on the way out
+    assert last['arc_m'][-1] == pytest.approx(10e3 + 60e3)
+    # the series' top tensions are those of the node table's top elements
+    assert table['tension1_N'][-1] == pytest.approx(last['tension_above_N'][0])
+    assert lumped['largest_element_tension']['tension_N'] >= nodes['tension_above_N'].max()
+    assert lumped['largest_out_of_plane_rad']['segment2'] > 0.049     # started at 0.05
+    assert lumped['slack_intervals'][0]['segment'] == 2
+    for name in ('tether_shape.png', 'tether_tension.png'):
+        assert (out / name).read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
+
+
+@pytest.mark.parametrize('name', scenario.builtin_names())
+def test_every_built_in_scenario_takes_the_lumped_tether(name):
+    s = scenario.load(name, {'tether_model': 'lumped'})
+    assert s.tether_model == 'lumped' and s.tether_axial_stiffness_N > 0.0
+    assert scenario.load(name).tether_model == 'rigid'
+
+
+@pytest.mark.parametrize('name, value', [
+    ('tether_model', 'elastic'), ('tether_axial_stiffness_N', 0.0),
+    ('tether_linear_density_kg_per_m', -1e-6), ('tether_damping_ratio', -0.1),
+    ('tether_max_element_m', 0.5), ('theta1_out_of_plane_rad', 2.0),
+    ('theta2_out_of_plane_rad', 'up'), ('tether_breaking_load_N', 0.0)])
+def test_bad_lumped_values_are_refused_naming_the_parameter(name, value):
+    with pytest.raises(ConfigurationError) as info:
+        scenario.load('hovering-ascent', {name: value})
+    assert str(info.value).startswith(f'{name} = ')
+    assert '\n' not in str(info.value)
