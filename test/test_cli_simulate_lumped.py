@@ -1,6 +1,7 @@
 """`phobos-elevator simulate --set tether_model=lumped`: the lumped tether's parameters, its
 outputs beside the rigid ones, and its refusals of bad values."""
 
+import csv
 import json
 import os
 import subprocess
@@ -60,3 +61,19 @@ def test_bad_lumped_values_are_refused_naming_the_parameter(name, value):
         scenario.load('hovering-ascent', {name: value})
     assert str(info.value).startswith(f'{name} = ')
     assert '\n' not in str(info.value)
+
+
+def test_sweep_varies_a_lumped_tether_parameter(tmp_path):
+    out = tmp_path / 'sweep'
+    done = subprocess.run(
+        [*TOOL, 'sweep', 'hovering-ascent', '--vary', 'tether_axial_stiffness_N=500:2000:2',
+         '--set', 'tether_model=lumped', '--set', 'reel_target_m=20000', '--workers', '1',
+         '--out', str(out)],
+        capture_output=True, text=True, timeout=300, env={**os.environ, 'MPLBACKEND': 'Agg'})
+    assert done.returncode == 0, done.stderr
+    with (out / 'sweep.csv').open(newline='') as handle:
+        rows = list(csv.DictReader(handle))
+    assert [float(r['tether_axial_stiffness_N']) for r in rows] == [500.0, 2000.0]
+    assert all(r['error'] == '' and r['termination_reason'] == 'completed' for r in rows)
+    # a stiffer tether snaps harder out of the starting slack
+    assert float(rows[1]['tension2_N_max']) > float(rows[0]['tension2_N_max'])
