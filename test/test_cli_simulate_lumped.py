@@ -77,3 +77,14 @@ def test_sweep_varies_a_lumped_tether_parameter(tmp_path):
     assert all(r['error'] == '' and r['termination_reason'] == 'completed' for r in rows)
     # a stiffer tether snaps harder out of the starting slack
     assert float(rows[1]['tension2_N_max']) > float(rows[0]['tension2_N_max'])
+
+
+def test_launch_refuses_the_lumped_tether_in_one_line(tmp_path):
+    done = subprocess.run(
+        [*TOOL, 'launch', 'classical-ascent', '--set', 'tether_model=lumped',
+         '--bag', str(tmp_path / 'bag')], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2
+    assert done.stderr.strip().splitlines()[-1].endswith(
+        "tether_model = 'lumped': the ROS graph (launch, the nodes) runs the rigid model only; "
+        'simulate and sweep run the lumped tether')
+    assert not (tmp_path / 'bag').exists()

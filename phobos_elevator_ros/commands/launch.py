@@ -114,6 +114,7 @@ def _end_reason(run) -> str | None:
 def handle(args) -> int:
     overrides = dict(scenario.parse_override(item) for item in args.set)
     sc = scenario.load(args.scenario, overrides)
+    scenario.require_rigid(sc)
     bag = args.bag or Path('runs') / f'{sc.scenario}-bag'
     check_bag_path(bag)
     from ..bag_summary import bag_summary

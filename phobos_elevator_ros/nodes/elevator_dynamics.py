@@ -27,6 +27,7 @@ from .. import interfaces as ifc
 from ..core.elevator_dynamics import evaluate
 from ..core.errors import ElevatorError
 from ..core.libration import l1_height_above_anchor
+from ..core import scenario as core_scenario
 from ..core.reel_law import ComplementLength, SampledLengthLaw
 from ..core.integrator import ElevatorIntegrator
 from ..core.simulation import build_elevator, initial_state, release_state, solver_options
@@ -74,6 +75,7 @@ class ElevatorDynamics(Node):
     def __init__(self, **kwargs):
         super().__init__('elevator_dynamics', **kwargs)
         s = declare_scenario(self)
+        core_scenario.require_rigid(s)
         self.declare_parameter('wait_for_subscribers', 0)
         self.elevator, law = build_elevator(s)
         self.joint = ifc.TETHER1_LENGTH if s.reeled_segment == 1 else ifc.TETHER2_LENGTH
