@@ -1,8 +1,6 @@
 """Shared set-up of the lumped-tether tests: a scenario's rigid and lumped integrations side by
 side, and a chain integrator on fixed lengths."""
 
-import math
-
 import numpy as np
 
 from phobos_elevator_ros.core import scenario
@@ -71,5 +69,3 @@ def period(t, x) -> float:
     assert len(c) >= 3
     return float((c[-1] - c[0]) / (len(c) - 1))
 
-
-TWO_PI = 2.0 * math.pi

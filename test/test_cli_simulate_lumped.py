@@ -38,7 +38,7 @@ def test_simulate_lumped_writes_the_rigid_columns_the_nodes_and_the_tether_figur
     # the series' top tensions are those of the node table's top elements
     assert table['tension1_N'][-1] == pytest.approx(last['tension_above_N'][0])
     assert lumped['largest_element_tension']['tension_N'] >= nodes['tension_above_N'].max()
-    assert lumped['largest_out_of_plane_rad']['segment2'] > 0.049     # started at 0.05
+    assert lumped['largest_out_of_plane_rad']['segment2'] >= 0.05 - 1e-12   # its start
     assert lumped['slack_intervals'][0]['segment'] == 2
     for name in ('tether_shape.png', 'tether_tension.png'):
         assert (out / name).read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'

@@ -56,7 +56,7 @@ def test_small_out_of_plane_swing_has_the_linearised_frequency(mode):
     zs = np.array([positions(y)[:, 2] for y in chain.log.y])
     measured = period(chain.log.t, zs[:, 1])
     assert abs(measured / expected - 1.0) < 0.01
-    assert abs(measured / expected - 1.0) < 1e-3       # what it achieves (a margin of 10)
+    assert abs(measured / expected - 1.0) < 1e-4       # what it achieves: 6e-7 and 1.5e-5
     # a single mode: the two offsets keep the mode's ratio
     assert np.ptp(zs[:, 0]) / np.ptp(zs[:, 1]) == pytest.approx(abs(z[0] / z[1]), rel=0.02)
 

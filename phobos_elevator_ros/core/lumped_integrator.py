@@ -211,6 +211,9 @@ class ChainIntegrator:
         self.log = ChainLog()
         self.ended = None            # (kind, t, arc position) of what ended the run
         self._step = 0.0
+        events = List.empty_list(_EVENT)             # the start counts for the extremes too
+        _observe(self.t, self.y, self.model, np.empty_like(self.y), self.stats, events)
+        self.log.events.extend(tuple(e) for e in events)
 
     def _pack(self):
         return pack(self.orbit_packed, self.anchor_radius, self.tether, self.chain,

@@ -61,8 +61,8 @@ def chord_state(y, model):
     rates = (v[i1], v[-1] - v[i1])
     out = []
     for c, w in zip(chords, rates):
-        out.append((math.atan2(-c[1], -c[0]), (c[0] * w[1] - c[1] * w[0]) / (c[0] ** 2 + c[1] ** 2),
-                    math.asin(c[2] / np.linalg.norm(c))))
+        rate = (c[0] * w[1] - c[1] * w[0]) / (c[0] ** 2 + c[1] ** 2)
+        out.append((math.atan2(-c[1], -c[0]), rate, math.asin(c[2] / np.linalg.norm(c))))
     return out[0][0], out[1][0], out[0][1], out[1][1], out[0][2], out[1][2]
 
 

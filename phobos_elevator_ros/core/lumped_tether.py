@@ -23,7 +23,7 @@ reel or the climber it passed), q_j = m_j' (v_m1 - v_j); mass leaving leaves wit
 own velocity (no force).
 """
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 import math
 
 from numba import njit, types
@@ -59,9 +59,6 @@ class Chain:
         variable ones)."""
         L = self.lengths
         return float(L[:self.i1].sum()), float(L[self.i1 + 2:].sum())
-
-    def segment_of(self, element: int) -> int:
-        return 1 if element <= self.i1 else 2
 
 
 @dataclass(frozen=True)
@@ -147,7 +144,8 @@ def chain_forces(t, y, model, out):
         if d > le and le > 0.0:
             k = ea / le
             ddot = (dx * dvx + dy * dvy + dz * dvz) / d
-            te = max(0.0, k * (d - le) + 2.0 * zeta * math.sqrt(k * mu_e) * (ddot - rate[e] * d / le))
+            strain_rate = ddot - rate[e] * d / le        # L_e eps_e'
+            te = max(0.0, k * (d - le) + 2.0 * zeta * math.sqrt(k * mu_e) * strain_rate)
         tension[e] = te
     r, rdot, rddot, fdot, fddot = kinematics_kernel(params[0], params[1], params[2], y[0])
     gm_mars, gm_phobos, mu, nu = params[3], params[4], params[5], params[6]
@@ -214,14 +212,12 @@ def tensions(t: float, y, model) -> np.ndarray:
 
 def node_masses(t: float, model) -> np.ndarray:
     """m_j = M_j + rho (L_j + L_j+1) / 2 at t (kg)."""
-    params, point_mass, lengths = model[:3]
-    n = point_mass.shape[0]
-    L, rate = np.empty(n), np.empty(n)
-    element_lengths(float(t), params, lengths, model[4], model[5], L, rate)
-    return point_mass + 0.5 * params[_RHO] * (L + np.append(L[1:], 0.0))
+    L = unstretched_lengths(t, model)
+    return model[1] + 0.5 * model[0][_RHO] * (L + np.append(L[1:], 0.0))
 
 
 def unstretched_lengths(t: float, model) -> np.ndarray:
+    """L_e at t (m)."""
     params, _, lengths = model[:3]
     n = lengths.shape[0]
     L, rate = np.empty(n), np.empty(n)
@@ -280,7 +276,6 @@ class ChainStart:
     u: np.ndarray
     v: np.ndarray
     f0: float = 0.0
-    extra: dict = field(default_factory=dict)
 
     def state(self) -> np.ndarray:
         return np.concatenate(([self.f0], np.hstack((self.u, self.v)).ravel()))
