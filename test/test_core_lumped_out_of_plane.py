@@ -66,6 +66,6 @@ def test_a_chain_started_in_the_plane_stays_in_it_exactly():
                                           'tether_max_element_m': 25e3})
     result = run(s)
     assert result.summary['lumped']['splits'] > 0        # through topology changes too
-    assert np.all(result.nodes['z_m'] == 0.0)
+    assert np.all(result.nodes['dz_m'] == 0.0)
     assert result.summary['lumped']['largest_out_of_plane_rad'] == {'segment1': 0.0,
                                                                     'segment2': 0.0}
