@@ -21,6 +21,12 @@ from .orbit import MarsPhobosOrbit
 from .reel_law import ramps_fit
 
 INF = math.inf
+# the default tether (docs/model.md): Zylon AS (PBO) fibre, 1560 kg/m^3, E = 180 GPa,
+# strength 5.8 GPa (Toyobo, "PBO fiber ZYLON", technical information 2005), 6e-9 m^2
+TETHER_AREA = 6e-9
+TETHER_LINEAR_DENSITY = 1560.0 * TETHER_AREA      # kg/m
+TETHER_AXIAL_STIFFNESS = 180e9 * TETHER_AREA      # N
+TETHER_STRENGTH = 5.8e9                           # Pa
 MAX_SAMPLES = 1e7     # telemetry samples of one run: beyond, memory and time run out
 MAX_FILE_BYTES = 1024 * 1024     # a scenario file (the built-ins are about 2 KiB)
 MAX_TEXT_CHARS = 256             # a text parameter's value
@@ -143,6 +149,23 @@ PARAMETERS = (
     _f('max_duration_s', 30.0 * 86400.0, 'libration_damping: the run ends (termination '
        'time_limit) if the target is not reached within this sim time after start_time_s, s.',
        0.0, 1e9, True),
+    _s('tether_model', 'rigid', 'rigid: two massless rigid planar segments (the paper\'s); '
+       'lumped: elastic chains of point masses in 3D that go slack (docs/model.md).',
+       ('rigid', 'lumped')),
+    _f('tether_linear_density_kg_per_m', TETHER_LINEAR_DENSITY, 'lumped: mass per unstretched '
+       'metre of tether, kg/m (default: Zylon AS, 6e-9 m^2).', 0.0, 10.0),
+    _f('tether_axial_stiffness_N', TETHER_AXIAL_STIFFNESS, 'lumped: axial stiffness EA of the '
+       'tether, N.', 0.0, 1e9, True),
+    _f('tether_damping_ratio', 0.1, 'lumped: damping ratio of each element\'s axial mode.',
+       0.0, 10.0),
+    _f('tether_max_element_m', 100e3, 'lumped: longest unstretched element, m (longer ones '
+       'are split; variable ones below a quarter of it are merged).', 1.0, 6e6),
+    _f('theta1_out_of_plane_rad', 0.0, 'lumped: initial angle of segment 1 out of the orbit '
+       'plane (towards +z), rad.', -1.5, 1.5),
+    _f('theta2_out_of_plane_rad', 0.0, 'lumped: initial angle of segment 2 out of the orbit '
+       'plane (towards +z), rad.', -1.5, 1.5),
+    _f('tether_breaking_load_N', TETHER_STRENGTH * TETHER_AREA, 'lumped: the run ends '
+       '(tether_break) when an element\'s tension exceeds this, N.', 0.0, INF, True),
 )
 SPECS = {spec.name: spec for spec in PARAMETERS}
 
@@ -199,6 +222,14 @@ class Scenario:
     pull_fraction: float
     lean_angle_rad: float
     max_duration_s: float
+    tether_model: str
+    tether_linear_density_kg_per_m: float
+    tether_axial_stiffness_N: float
+    tether_damping_ratio: float
+    tether_max_element_m: float
+    theta1_out_of_plane_rad: float
+    theta2_out_of_plane_rad: float
+    tether_breaking_load_N: float
 
     @property
     def orbit(self) -> MarsPhobosOrbit:
@@ -283,6 +314,14 @@ def reel_length_bounds(s: Scenario) -> tuple[float, float, str]:
                                  'periapsis')
 
 
+def require_rigid(s: Scenario) -> None:
+    """The ROS graph integrates the rigid model only: refuse a lumped tether there."""
+    if s.tether_model != 'rigid':
+        raise ConfigurationError('tether_model', s.tether_model, 'the ROS graph (launch, the '
+                                 'nodes) runs the rigid model only; simulate and sweep run '
+                                 'the lumped tether')
+
+
 def _check_geometry(s: Scenario) -> None:
     """Rules spanning several parameters: the tether stays between Phobos and Mars, the
     station lies beyond L1, the probe is released inside the reel travel."""
@@ -365,8 +404,12 @@ def _check_geometry(s: Scenario) -> None:
 
 
 def _check_feedback(s: Scenario) -> None:
-    """Rules of the feedback laws: no release (its instant is the prescribed law's), a run
-    short enough to sample."""
+    """Rules of the feedback laws: the rigid model (the law measures its two angles), no
+    release (its instant is the prescribed law's), a run short enough to sample."""
+    if s.tether_model != 'rigid':
+        raise ConfigurationError('tether_model', s.tether_model,
+                                 f'must be rigid with reel_law = {s.reel_law} (the feedback '
+                                 'laws run on the rigid model)')
     if s.release_length_m != 0.0:
         raise ConfigurationError('release_length_m', s.release_length_m,
                                  f'must be 0 with reel_law = {s.reel_law} (a release needs the '

@@ -62,6 +62,7 @@ class SimulationResult:
     summary: dict
     probe: ProbeFlight | None = None
     envelope: dict = field(default_factory=dict)   # hovering: t, l, numeric and A(l)
+    nodes: dict = field(default_factory=dict)      # lumped tether: the node table per sample
 
 
 def time_series(el: Elevator, t, y) -> dict:
@@ -139,6 +140,9 @@ def run(s: Scenario, progress=None, sample_times=None) -> SimulationResult:
     The time series is sampled at the telemetry instants, the phase boundaries and the end, or
     at `sample_times` when given (to compare with a recorded run).
     """
+    if s.tether_model == 'lumped':
+        from . import lumped_simulation
+        return lumped_simulation.run(s, progress, sample_times)
     if s.reel_law != 'three_phase':
         from .controlled_run import run_controlled
         return run_controlled(s, progress, sample_times)

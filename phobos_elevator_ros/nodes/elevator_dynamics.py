@@ -30,6 +30,7 @@ from ..core.elevator_dynamics import evaluate
 from ..core.errors import ElevatorError
 from ..core.reel_command import CommandError, check_points, warm_up
 from ..core.libration import l1_height_above_anchor
+from ..core import scenario as core_scenario
 from ..core.reel_law import ComplementLength, SampledLengthLaw
 from ..core.integrator import ElevatorIntegrator
 from ..core.simulation import build_elevator, initial_state, release_state, solver_options
@@ -88,6 +89,7 @@ class ElevatorDynamics(Node):
     def __init__(self, **kwargs):
         super().__init__(ifc.DYNAMICS_NODE, **kwargs)
         s = declare_scenario(self, live=LIVE_PARAMETERS)
+        core_scenario.require_rigid(s)
         fixed = ParameterDescriptor(read_only=True)
         self.declare_parameter('wait_for_subscribers', 0, fixed)
         self.declare_parameter('recorder_node', '', fixed)
