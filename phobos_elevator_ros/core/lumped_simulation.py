@@ -17,11 +17,9 @@ from .libration import l1_height_above_anchor
 from .lumped_integrator import SLACK_START, SNAP, TAUT_AGAIN, ChainIntegrator, ChainOptions
 from .lumped_tether import (TetherProperties, node_masses, positions, straight_start, tensions,
                             unstretched_lengths, velocities)
-from .probe_propagator import propagate
 from .scenario import Scenario
-from .simulation import (COLUMNS, SimulationResult, build_elevator, flight_state,
-                         initial_state, probe_options, probe_orbit, release_state,
-                         sample_instants, shortest_releases)
+from .simulation import (COLUMNS, SimulationResult, build_elevator, fly_probe, initial_state,
+                         release_state, schedule)
 from .summary import summarize
 
 # per sample and node: unstretched arc from the anchor, position relative to the anchor in the
@@ -156,16 +154,7 @@ def run(s: Scenario, progress=None, sample_times=None) -> SimulationResult:
     """Integrate the scenario with the lumped-mass tether."""
     wall0 = time.perf_counter()
     el, law = build_elevator(s)
-    t_end = law.t_end + s.hold_time_s
-    release_t = law.time_at_length(s.release_length_m) if s.release_length_m > 0.0 else None
-    if release_t is not None:
-        t_end = release_t
-    stops = sorted({b for b in law.phase_boundaries if 0.0 < b < t_end} | {t_end})
-    chunk = max(s.telemetry_period_ns / 1e9, t_end / 200.0)
-    marks = sorted(set(stops) | set(np.arange(chunk, t_end, chunk).tolist()))
-    if sample_times is None:
-        sample_times = sample_instants(s.telemetry_period_ns, t_end) + stops
-    samples = sorted({t for t in sample_times if 0.0 < t <= t_end})
+    t_end, release_t, marks, samples = schedule(s, law, sample_times)
     start = initial_chain(s, el)
     integ = ChainIntegrator(s.orbit.packed, s.anchor_radius_m, tether_properties(s),
                             el.law1, el.law2, start, chain_options(s))
@@ -188,12 +177,7 @@ def run(s: Scenario, progress=None, sample_times=None) -> SimulationResult:
         reason = integ.ended[0]
     elif release_t is not None:
         reason = 'released'
-        z = chain_release_state(s, integ, el)
-        flight_orbit = probe_orbit(s)
-        probe = propagate(flight_orbit, flight_state(s, el.orbit, flight_orbit, z),
-                          probe_options(s))
-        probe_summary = probe.summary()
-        probe_summary.update(shortest_releases(s, flight_orbit))
+        probe, probe_summary = fly_probe(s, el.orbit, chain_release_state(s, integ, el))
     else:
         reason = 'completed'
     run_log = RunLog(nfev=log.nfev, steps=log.steps)

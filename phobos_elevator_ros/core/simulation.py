@@ -133,6 +133,33 @@ def sample_instants(period_ns: int, t_end: float) -> list[float]:
     return [k * period_ns / 1e9 for k in range(1, count + 1)]
 
 
+def schedule(s: Scenario, law: ThreePhaseReel, sample_times=None) -> tuple:
+    """(t_end, release instant or None, the instants to integrate to, the sample times) of a
+    prescribed-law run: the law's phase boundaries (where l'' jumps), every 1/200 of the run
+    (for progress) and, unless `sample_times` are given, the telemetry instants."""
+    t_end = law.t_end + s.hold_time_s
+    release_t = law.time_at_length(s.release_length_m) if s.release_length_m > 0.0 else None
+    if release_t is not None:
+        t_end = release_t
+    stops = sorted({b for b in law.phase_boundaries if 0.0 < b < t_end} | {t_end})
+    chunk = max(s.telemetry_period_ns / 1e9, t_end / 200.0)
+    marks = sorted(set(stops) | set(np.arange(chunk, t_end, chunk).tolist()))
+    if sample_times is None:
+        sample_times = sample_instants(s.telemetry_period_ns, t_end) + stops
+    samples = sorted({t for t in sample_times if 0.0 < t <= t_end})
+    return t_end, release_t, marks, samples
+
+
+def fly_probe(s: Scenario, source: MarsPhobosOrbit, z) -> tuple[ProbeFlight, dict]:
+    """The released probe's flight from state z of the elevator's orbit model, and its summary
+    with the shortest release lengths."""
+    flight_orbit = probe_orbit(s)
+    probe = propagate(flight_orbit, flight_state(s, source, flight_orbit, z), probe_options(s))
+    summary = probe.summary()
+    summary.update(shortest_releases(s, flight_orbit))
+    return probe, summary
+
+
 def run(s: Scenario, progress=None, sample_times=None) -> SimulationResult:
     """Integrate the scenario; `progress(t, t_end)` is called after each phase segment.
     A feedback reel law (`reel_law` other than three_phase) runs in `controlled_run`.
@@ -148,17 +175,7 @@ def run(s: Scenario, progress=None, sample_times=None) -> SimulationResult:
         return run_controlled(s, progress, sample_times)
     wall0 = time.perf_counter()
     el, law = build_elevator(s)
-    t_end = law.t_end + s.hold_time_s
-    release_t = law.time_at_length(s.release_length_m) if s.release_length_m > 0.0 else None
-    if release_t is not None:
-        t_end = release_t
-    stops = sorted({b for b in law.phase_boundaries if 0.0 < b < t_end} | {t_end})
-    period = s.telemetry_period_ns / 1e9
-    chunk = max(period, t_end / 200.0)
-    marks = sorted(set(stops) | set(np.arange(chunk, t_end, chunk).tolist()))
-    if sample_times is None:
-        sample_times = sample_instants(s.telemetry_period_ns, t_end) + stops
-    samples = sorted({t for t in sample_times if 0.0 < t <= t_end})
+    t_end, release_t, marks, samples = schedule(s, law, sample_times)
     integrator = ElevatorIntegrator(el, 0.0, initial_state(s), solver_options(s))
     log = integrator.log
     log.t.append(0.0)
@@ -178,12 +195,8 @@ def run(s: Scenario, progress=None, sample_times=None) -> SimulationResult:
         reason = 'slack_segment' if ev.kind == 'slack' else ev.kind
     elif release_t is not None:
         reason = 'released'
-        z = release_state(s, el, integrator.t, integrator.y)
-        flight_orbit = probe_orbit(s)
-        probe = propagate(flight_orbit, flight_state(s, el.orbit, flight_orbit, z),
-                          probe_options(s))
-        probe_summary = probe.summary()
-        probe_summary.update(shortest_releases(s, flight_orbit))
+        probe, probe_summary = fly_probe(s, el.orbit,
+                                         release_state(s, el, integrator.t, integrator.y))
     else:
         reason = 'completed'
     envelope = hovering_envelope(s, el, log) if s.configuration == 'hovering' else {}
