@@ -101,7 +101,11 @@ class ElevatorDynamics(Node):
         self._set_law(SampledLengthLaw((0.0,), (s.reel_start_m,), (0.0,), (0.0,)))
         self.integrator = ElevatorIntegrator(self.elevator, 0.0, initial_state(s),
                                              solver_options(s))
+        # compile (or load) the kernels now, not inside the first period, where seconds of
+        # Numba compilation after a fresh install would pass for a missing command
         warm_up()
+        ElevatorIntegrator(self.elevator, 0.0, initial_state(s), solver_options(s)).advance(
+            1e-3, [1e-3])
         self.telemetry_ns = s.telemetry_period_ns
         self.control_ns = s.control_period_ns
         self.t_ns = 0
@@ -384,6 +388,7 @@ class ElevatorDynamics(Node):
             if self.t_ns >= self.next_diagnostics_ns:
                 self._publish_diagnostics()
             if self.scenario.stepping == 'lockstep':
+                self.last_progress = self.wall.now()    # the wait for the next answers starts
                 self.try_step()
             else:
                 self._complete()

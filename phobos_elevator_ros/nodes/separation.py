@@ -21,10 +21,21 @@ from std_srvs.srv import Trigger
 
 from .. import conversions as conv
 from .. import interfaces as ifc
+from ..core.probe_propagator import ProbeOptions, propagate, rest_release_state
+from ..core.simulation import probe_options, probe_orbit
 from .parameters import declare_scenario
 from .readiness import HeldPublisher, graph_readers
 from .runner import run
 from .probe_propagator import ProbePropagator
+
+
+def warm_up_flight(s) -> None:
+    """Compile (or load from Numba's cache) the probe's flight kernels before the run starts:
+    compiled at the release, they would stall the lockstep run for seconds after a fresh
+    install. One second of flight from a rest release at the station."""
+    orbit = probe_orbit(s)
+    z = rest_release_state(orbit, 0.0, s.anchor_radius_m, s.l1_m + s.reel_start_m)
+    propagate(orbit, z, ProbeOptions(**{**probe_options(s).__dict__, 'max_time': 1.0}))
 
 
 class Separation(Node):
@@ -43,6 +54,7 @@ class Separation(Node):
         self.create_subscription(JointState, ifc.JOINT_STATES, self.state_callback,
                                  ifc.RELIABLE)
         self.create_service(Trigger, ifc.RELEASE_SERVICE, self.release_callback)
+        warm_up_flight(s)
 
     def destroy_node(self):
         if self.probe_process is not None and self.probe_process.poll() is None:
