@@ -36,8 +36,8 @@ from ..core.integrator import ElevatorIntegrator
 from ..core.simulation import build_elevator, initial_state, release_state, solver_options
 from . import diagnostics as diag
 from .parameters import declare_scenario
-from .readiness import (DISCOVERY_WINDOW_S, check_domain_free, graph_conflict, launcher_name,
-                        missing_readers)
+from .readiness import (LONE_DISCOVERY_WINDOW_S, check_domain_free, graph_conflict,
+                        launcher_name, missing_readers)
 from .runner import run
 
 LIVE_PARAMETERS = ('command_timeout_s', 'startup_timeout_s', 'max_reel_speed_mps',
@@ -488,13 +488,13 @@ class ElevatorDynamics(Node):
 
 
 def _domain_free():
-    """Before a lone node starts: watch the domain for DISCOVERY_WINDOW_S (as `launch` does)
+    """Before a lone node starts: watch the domain for LONE_DISCOVERY_WINDOW_S (as `launch` does)
     and refuse with GraphConflictError if another elevator graph runs there. A node of a
     launched graph (its parameters name the graph's recorder) leaves that to the launcher."""
     node = Node(launcher_name())
     try:
         if not node.declare_parameter('recorder_node', '').value:
-            check_domain_free(node, DISCOVERY_WINDOW_S)
+            check_domain_free(node, LONE_DISCOVERY_WINDOW_S)
     finally:
         node.destroy_node()
 

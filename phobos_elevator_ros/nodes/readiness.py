@@ -20,6 +20,8 @@ from ..core.errors import ConfigurationError
 
 HOLD_RETRY_S = 0.01
 DISCOVERY_WINDOW_S = 2.0    # wall time a graph's start watches the domain for another graph
+LONE_DISCOVERY_WINDOW_S = 5.0   # the same for a lone elevator_dynamics: a fresh process has
+                                # been seen to need more than 2 s to discover a running graph
 
 
 def _can_match(offered, requested) -> bool:
