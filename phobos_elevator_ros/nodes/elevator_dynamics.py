@@ -488,8 +488,8 @@ class ElevatorDynamics(Node):
 
 
 def _domain_free():
-    """Before a lone node starts: watch the domain for LONE_DISCOVERY_WINDOW_S (as `launch` does)
-    and refuse with GraphConflictError if another elevator graph runs there. A node of a
+    """Before a lone node starts: watch the domain for LONE_DISCOVERY_WINDOW_S (as `launch`
+    does) and refuse with GraphConflictError if another elevator graph runs there. A node of a
     launched graph (its parameters name the graph's recorder) leaves that to the launcher."""
     node = Node(launcher_name())
     try:

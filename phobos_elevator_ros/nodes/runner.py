@@ -45,8 +45,9 @@ def run(node_class, args=None, until=None, before=None) -> int:
     runs first, once rclpy is up.
 
     A bad parameter at start-up is one line on stderr and exit status 2; a node may end with
-    its own `exit_status`. Stopped by a signal, a node with an `interrupt()` method is asked to wind up
-    (the dynamics node publishes its termination) and given INTERRUPT_DRAIN_S to send it.
+    its own `exit_status`. Stopped by a signal, a node with an `interrupt()` method is asked to
+    wind up (the dynamics node publishes its termination) and given INTERRUPT_DRAIN_S to send
+    it.
     """
     stop = []
     for sig in (signal.SIGINT, signal.SIGTERM):
