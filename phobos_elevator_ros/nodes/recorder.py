@@ -94,6 +94,8 @@ class BagRecorder(Node):
         self.bag = Rosbag2McapWriter(path, flush_period_s=FLUSH_PERIOD_S,
                                      min_free_bytes=min_free)
         self._subscriptions_by_topic = {}   # topic -> (subscription, type name, qos, n_pubs)
+        self._live = {}                     # topic -> key of the subscription that records it
+        self._retired = []                  # subscriptions replaced by one of matching QoS
         self._failed = set()
         self._stopped = False
         self.failure = None                 # why recording stopped early, or None
@@ -113,10 +115,12 @@ class BagRecorder(Node):
         self._discover()
 
     def _subscribe(self, topic, type_name, msg_type, qos):
-        callback = functools.partial(self._on_message, topic, type_name)
+        key = len(self._retired) + len(self._subscriptions_by_topic) + 1
+        callback = functools.partial(self._on_message, topic, type_name, key)
         sub = self.create_subscription(msg_type, topic, callback, qos, raw=True)
         # -1 publishers: the next discovery pass checks the offers of those already there
         self._subscriptions_by_topic[topic] = (sub, type_name, qos, -1)
+        self._live[topic] = key
 
     def _ensure_channel(self, topic, type_name):
         """Create the bag channel with the offered QoS and type hash of the publishers."""
@@ -127,9 +131,9 @@ class BagRecorder(Node):
         self.bag.add_topic(topic, type_name, [i.qos_profile for i in infos],
                            hashes[0] if hashes else '')
 
-    def _on_message(self, topic, type_name, raw, info=None):
-        if self._stopped:
-            return
+    def _on_message(self, topic, type_name, key, raw, info=None):
+        if self._stopped or self._live.get(topic) != key:
+            return                  # stopped, or a retired subscription of the topic
         log_time = self.get_clock().now().nanoseconds
         publish_time = info.get('source_timestamp', log_time) if isinstance(info, dict) \
             else log_time
@@ -202,7 +206,9 @@ class BagRecorder(Node):
         if weaker:
             self.get_logger().warning(f'{topic}: a publisher offers {" and ".join(weaker)}; '
                                       'resubscribing to match it')
-            self.destroy_subscription(sub)
+            # the old subscription is retired, not destroyed: the executor may still hold an
+            # event of it (destroying it then raises InvalidHandle in the spin)
+            self._retired.append(sub)
             qos = adapted_qos(offers)
             self._subscribe(topic, type_name, sub.msg_type, qos)
 
