@@ -12,19 +12,26 @@ from phobos_elevator_ros.core.lumped_simulation import (chain_options, chord_sta
 from phobos_elevator_ros.core.lumped_tether import (TetherProperties, straight_start,
                                                     tensions as chain_tensions)
 from phobos_elevator_ros.core.reel_law import ConstantLength
-from phobos_elevator_ros.core.simulation import build_elevator, initial_state, solver_options
+from phobos_elevator_ros.core.simulation import (build_elevator, initial_state, sample_instants,
+                                                 solver_options)
 
 
-def rigid_and_lumped(s, span: float, count: int = 200):
-    """Both models of scenario `s` over [0, span], sampled at `count` instants: rows
-    (t, th1 rigid, th2 rigid, T1 rigid, T2 rigid, th1, th2, T1, T2 lumped, l1, l2)."""
+def rigid_and_lumped(s, span: float, rigid_from: float = 0.0):
+    """Both models of scenario `s` over [rigid_from, span], sampled at the scenario's telemetry
+    instants: rows (t, th1 rigid, th2 rigid, T1 rigid, T2 rigid, th1, th2, T1, T2 lumped, l1,
+    l2). The chain runs from t = 0; the rigid model from its own start when rigid_from = 0,
+    else from the chain's chord angles and rates at rigid_from."""
     el, law = build_elevator(s)
-    ts = (np.arange(count) + 0.5) * (span / count)   # off the laws' jumps in l''
-    marks = sorted(set(np.linspace(span / 50, span, 50).tolist())
-                   | {b for b in law.phase_boundaries if 0.0 < b < span})
-    rigid = ElevatorIntegrator(el, 0.0, initial_state(s), solver_options(s))
+    ts = [t for t in sample_instants(s.telemetry_period_ns, span) if t > rigid_from]
+    marks = sorted(set(np.linspace(rigid_from, span, 51)[1:].tolist())
+                   | {b for b in law.phase_boundaries if rigid_from < b < span})
     chain = ChainIntegrator(s.orbit.packed, s.anchor_radius_m, tether_properties(s), el.law1,
                             el.law2, initial_chain(s, el), chain_options(s))
+    y0 = initial_state(s)
+    if rigid_from > 0.0:
+        chain.advance(rigid_from)
+        y0 = np.array((chain.y[0], *chord_state(chain.y, chain.model)[:4]))
+    rigid = ElevatorIntegrator(el, rigid_from, y0, solver_options(s))
     for mark in marks:
         rigid.advance(mark, ts)
         chain.advance(mark, ts)
@@ -39,10 +46,11 @@ def rigid_and_lumped(s, span: float, count: int = 200):
 
 
 def stiff_light(name: str, **values):
-    """A built-in scenario with a very stiff, very light tether, one element per segment."""
-    return scenario.load(name, {'tether_model': 'lumped', 'tether_linear_density_kg_per_m': 1e-9,
+    """A built-in scenario with a very stiff (EA given in `values`), very light tether whose
+    elements are critically damped, one element per segment, that never breaks."""
+    return scenario.load(name, {'tether_model': 'lumped', 'tether_linear_density_kg_per_m': 1e-12,
                                 'tether_damping_ratio': 1.0, 'tether_max_element_m': 6e6,
-                                **values})
+                                'tether_breaking_load_N': 1e12, **values})
 
 
 def fixed_chain(orbit, anchor_radius, m1, m2, l1, l2, angles, tether: TetherProperties,

@@ -175,8 +175,3 @@ def test_bad_gains_are_refused_naming_the_parameter(name, value, words):
 def test_a_release_needs_the_three_phase_law():
     with pytest.raises(ConfigurationError, match='^release_length_m = .*three_phase'):
         scenario.load('hovering-ascent-taut', {'release_length_m': 1e6})
-
-
-def test_the_feedback_laws_run_on_the_rigid_model_only():
-    with pytest.raises(ConfigurationError, match='^tether_model = .*rigid'):
-        scenario.load('hovering-retrieval-controlled', {'tether_model': 'lumped'})

@@ -1,35 +1,61 @@
-"""A very stiff, very light lumped tether behaves as the rigid massless one (issue 12, item 1).
+"""A very stiff, very light lumped tether behaves as the rigid massless one (issue 12, item 1),
+on the paper's classical ascent (the whole run) and the first 5 days of its hovering ascent,
+compared at the scenarios' telemetry instants (1 and 10 min).
 
-EA is chosen so that each element's axial mode is far above the swings: the classical ascent
-needs EA = 1e7 N (its 100 km segment carries the 100 kg station: sqrt(EA / (l m)) = 1 rad/s,
-and the stretch T l1 / EA = 2 cm of segment 1 shortens the final 10 m segment 2 by 0.2 %), the
-hovering ascent 1e5 N. The classical ascent is shortened here to a 20 km climb (the full one
-runs in `make bench`); the hovering ascent runs its first 5 days with t_v = 400 s, for which
-the rigid segment 2 stays taut: with the paper's 200 s it pushes for 116 s, where the elastic
-tether goes slack instead (test_core_lumped_slack).
+How stiff is stiff enough: a short segment's whip (the climber tens of metres from the anchor or
+the station, swinging with sqrt(T / (m l_short))) also moves the long segment along its length,
+which the rigid model forbids and the elastic one resists with EA / l_long; the relative
+difference is about the long segment's stretch over the short segment's length,
+T l_long / (EA l_short): 2 N * 100 km / (EA * 10 m) in the classical ascent. It shrinks as 1/EA
+(1.1e-3 rad at EA = 1e7 N, 3e-4 at 3e7, 1e-4 at 1e8 in the chord angles; `make bench`, row 7),
+and the step of the explicit integrator as EA^-1/2 (the 10 m element's axial mode). The tether's
+own mass, rho L / 2 on the climber, shifts the climber's whip near the station by as much at
+rho = 1e-9 kg/m (1.4e-4 rad), hence 1e-12 kg/m.
+
+The hovering ascent starts slack: the paper's ramp pays segment 2 out faster than the end-mass
+falls away, the rigid model (on_slack: continue) pushes it along for 116 s with T2 < 0, the
+elastic one goes slack until t = 322 s and snaps taut (test_core_lumped_slack). The two models
+describe the same physics only once the tether is taut again: the rigid model starts at
+t = 400 s from the chain's chord angles and rates.
 """
 
 import numpy as np
-import pytest
 
 from lumped_helpers import rigid_and_lumped, stiff_light
+from phobos_elevator_ros.core.lumped_simulation import slack_intervals
+from phobos_elevator_ros.core.simulation import build_elevator
+
+ANGLE, TENSION = 1e-3, 0.01      # rad, relative: issue 12's tolerances
 
 
-@pytest.mark.parametrize('name, values, span', [
-    ('classical-ascent', {'tether_axial_stiffness_N': 1e7, 'reel_target_m': 20e3}, None),
-    ('hovering-ascent', {'tether_axial_stiffness_N': 1e5, 'ramp_time_s': 400.0}, 5 * 86400.0),
-])
-def test_stiff_light_tether_has_the_rigid_angles_and_tensions(name, values, span):
-    s = stiff_light(name, **values)
-    if span is None:
-        from phobos_elevator_ros.core.simulation import build_elevator
-        span = build_elevator(s)[1].t_end
-    rows, chain = rigid_and_lumped(s, span)
-    assert len(rows) == 200
+def assert_rigid_limit(rows, chain, swing):
     angles = np.abs(rows[:, 5:7] - rows[:, 1:3])
     tension = np.abs(rows[:, 7:9] / rows[:, 3:5] - 1.0)
-    assert angles.max() < 1e-3
-    assert tension.max() < 0.01
-    # the comparison means something: the angles swing and the tensions change
-    assert np.ptp(rows[:, 1]) > 0.05 and np.ptp(rows[:, 3]) > 0.1
-    assert chain.chain.nodes == 2          # one element per segment
+    assert angles.max() < ANGLE
+    assert tension.max() < TENSION
+    assert np.all(rows[:, 3:5] > 0.0)           # the rigid tether taut: a tether, not a rod
+    # the comparison means something: the angles swing
+    assert np.ptp(rows[:, 1]) > swing and np.ptp(rows[:, 2]) > swing
+    assert chain.chain.nodes == 2               # one element per segment
+
+
+def test_stiff_light_classical_ascent_has_the_rigid_angles_and_tensions():
+    s = stiff_light('classical-ascent', tether_axial_stiffness_N=3e7)
+    t_end = build_elevator(s)[1].t_end
+    rows, chain = rigid_and_lumped(s, t_end)
+    assert len(rows) == int(t_end // 60.0) == 3332
+    assert rows[-1, 10] < 50.0                  # the climber ends 10 m from the station
+    assert slack_intervals(chain.log.events, chain.t) == []
+    assert_rigid_limit(rows, chain, 0.2)
+
+
+def test_stiff_light_hovering_ascent_has_the_rigid_angles_and_tensions_once_taut():
+    s = stiff_light('hovering-ascent', tether_axial_stiffness_N=1e5)
+    start = 400.0
+    rows, chain = rigid_and_lumped(s, 5 * 86400.0, rigid_from=start)
+    assert len(rows) == 720
+    slack = slack_intervals(chain.log.events, chain.t)
+    # slack from the start, taut (after the snap's last bounce) well before the comparison
+    assert slack[0]['start_s'] < 1.0 and slack[0]['end_s'] > 116.0
+    assert max(i['end_s'] for i in slack) < start - 30.0
+    assert_rigid_limit(rows, chain, 0.2)

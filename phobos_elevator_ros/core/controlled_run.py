@@ -4,6 +4,9 @@ It does what the lockstep graph does: at each control instant t_k the law reads 
 measurement (the joint state the dynamics node would publish), its command's points become a
 `SampledLengthLaw` for [t_k, t_k + T], and the integrator advances one period, sampling the
 telemetry instants in it. The core and the graph thus run the same law on the same samples.
+The plant is the rigid model or the lumped-mass tether (`tether_model`): with the chain the law
+reads the chords anchor-m1 and m1-m2 and the top element of each segment, and its command moves
+the unstretched length at the reel or the climber.
 """
 
 from dataclasses import replace
@@ -12,12 +15,14 @@ import time
 
 import numpy as np
 
-from . import adiabatic
+from . import adiabatic, lumped_simulation
 from .elevator_dynamics import evaluate, sampled_columns
 from .integrator import ElevatorIntegrator
 from .libration import l1_height_above_anchor
 from .libration_damping import LibrationDamping, Measurement, station_position
-from .reel_law import ComplementLength, SampledLengthLaw
+from .lumped_simulation import chord_state
+from .lumped_tether import tensions as chain_tensions
+from .reel_law import ComplementLength, SampledLengthLaw, law_eval
 from .simulation import (COLUMNS, SimulationResult, build_elevator, hovering_envelope,
                          initial_state, solver_options)
 from .summary import summarize
@@ -58,58 +63,118 @@ def final_amplitude(t, theta, extrema, window: float) -> float:
     return 0.5 * (max(values) - min(values))
 
 
+class RigidPlant:
+    """The rigid model under the law: its integrator, and the sampled rows of each period
+    (computed with that period's laws)."""
+
+    def __init__(self, s, el):
+        self.s, self.el = s, el
+        self.integrator = ElevatorIntegrator(el, 0.0, initial_state(s), solver_options(s))
+        self.rows = [sampled_columns(np.zeros(1), self.integrator.y[None, :], *el.packed)[0]]
+
+    def measure(self) -> Measurement:
+        return measure(self.el, self.integrator.t, self.integrator.y)
+
+    def advance(self, el, t_stop: float, stamps) -> bool:
+        """Integrate to t_stop on the laws of `el`; False when a stopping event ended it."""
+        self.el = self.integrator.elevator = el
+        running = self.integrator.advance(t_stop, stamps)
+        log = self.integrator.log
+        if log.t:
+            self.rows.append(sampled_columns(np.array(log.t), np.array(log.y), *el.packed)[0])
+            del log.t[:], log.y[:]
+        if not running:
+            self.rows.append(sampled_columns(np.array([self.integrator.t]),
+                                             self.integrator.y[None, :], *el.packed)[0])
+        return running
+
+    def stop_reason(self) -> str:
+        ev = self.integrator.stopped
+        return 'slack_segment' if ev.kind == 'slack' else ev.kind
+
+    def result(self, reason: str, wall0: float) -> SimulationResult:
+        s, log = self.s, self.integrator.log
+        data = np.concatenate(self.rows)
+        _, keep = np.unique(data[:, 0], return_index=True)
+        series = {name: data[keep, i] for i, name in enumerate(COLUMNS)}
+        log.t[:], log.y[:] = series['t_s'].tolist(), list(data[keep, 1:6])
+        envelope = hovering_envelope(s, self.el, log) if s.configuration == 'hovering' else {}
+        summary = summarize(s, series, log, reason, l1_height_above_anchor(s.orbit,
+                                                                          s.anchor_radius_m),
+                            None, envelope, time.perf_counter() - wall0)
+        return SimulationResult(s, series, log, summary, None, envelope)
+
+
+class LumpedPlant:
+    """The lumped-mass tether under the law: the law measures the chords and the top elements
+    (what /elevator/joint_states carries for it) and moves the unstretched lengths."""
+
+    def __init__(self, s, el):
+        self.s = s
+        self.integrator = lumped_simulation.start(s, el)
+
+    def measure(self) -> Measurement:
+        return measure_chain(self.integrator.t, self.integrator.y, self.integrator.model)
+
+    def advance(self, el, t_stop: float, stamps) -> bool:
+        """Integrate to t_stop on the laws of `el`; False when the tether broke or hit
+        Phobos (slack does not stop it)."""
+        self.integrator.follow(el.law1, el.law2)
+        return self.integrator.advance(t_stop, stamps)
+
+    def stop_reason(self) -> str:
+        return self.integrator.ended[0]
+
+    def result(self, reason: str, wall0: float) -> SimulationResult:
+        return lumped_simulation.result(self.s, self.integrator, reason, wall0)
+
+
+def measure_chain(t: float, y, model) -> Measurement:
+    """The chain's joint state: chord angles and rates, the laws' lengths and rates (the
+    unstretched tether deployed), the top element's tension of each segment."""
+    th1, th2, w1, w2 = chord_state(y, model)[:4]
+    (l1, v1, _), (l2, v2, _) = law_eval(model[4], t), law_eval(model[5], t)
+    top = chain_tensions(t, y, model)
+    return Measurement(th1, th2, w1, w2, l1, v1, l2, v2, float(top[0]),
+                       float(top[int(model[0][11]) + 1]))
+
+
 def run_controlled(s, progress=None, sample_times=None):
-    """Integrate scenario `s` under its feedback law; a SimulationResult as `simulation.run`.
-    The series is sampled at the telemetry instants (or `sample_times`) and the end."""
+    """Integrate scenario `s` under its feedback law with either tether model; a
+    SimulationResult as `simulation.run`. The series is sampled at the telemetry instants (or
+    `sample_times`) and the end."""
     wall0 = time.perf_counter()
     law = LibrationDamping(s)
     el = with_reel(build_elevator(s)[0], s,
                    SampledLengthLaw((0.0,), (s.reel_start_m,), (0.0,), (0.0,)))
-    integrator = ElevatorIntegrator(el, 0.0, initial_state(s), solver_options(s))
-    log = integrator.log
-    rows = [sampled_columns(np.zeros(1), integrator.y[None, :], *el.packed)[0]]
+    plant = (LumpedPlant if s.tether_model == 'lumped' else RigidPlant)(s, el)
     wanted = None if sample_times is None else np.asarray(sorted(sample_times), dtype=float)
     t_ns, periods = 0, 0
-    reason = 'completed'
     while True:
-        points = law.command(t_ns, measure(el, integrator.t, integrator.y))
+        points = law.command(t_ns, plant.measure())
         if points is None:
             reason = 'time_limit' if law.timed_out else 'completed'
             break
         el = with_reel(el, s, SampledLengthLaw(*zip(*points)))
-        integrator.elevator = el
         t_next = t_ns + law.period_ns
         if wanted is None:
             stamps = [ns / 1e9 for ns in range(t_ns + s.telemetry_period_ns, t_next + 1,
                                                s.telemetry_period_ns)]
         else:
             stamps = wanted[(wanted > t_ns / 1e9) & (wanted <= t_next / 1e9)].tolist()
-        running = integrator.advance(t_next / 1e9, stamps)
+        running = plant.advance(el, t_next / 1e9, stamps)
         periods += 1
-        if log.t:
-            rows.append(sampled_columns(np.array(log.t), np.array(log.y), *el.packed)[0])
-            del log.t[:], log.y[:]
         if not running:
-            ev = integrator.stopped
-            reason = 'slack_segment' if ev.kind == 'slack' else ev.kind
-            rows.append(sampled_columns(np.array([integrator.t]), integrator.y[None, :],
-                                        *el.packed)[0])
+            reason = plant.stop_reason()
             break
         t_ns = t_next
         if progress is not None:
-            progress(integrator.t, s.start_time_s + s.max_duration_s)
-    data = np.concatenate(rows)
-    _, keep = np.unique(data[:, 0], return_index=True)
-    series = {name: data[keep, i] for i, name in enumerate(COLUMNS)}
-    log.t[:], log.y[:] = series['t_s'].tolist(), list(data[keep, 1:6])
-    envelope = hovering_envelope(s, el, log) if s.configuration == 'hovering' else {}
-    summary = summarize(s, series, log, reason, l1_height_above_anchor(s.orbit,
-                                                                      s.anchor_radius_m),
-                        None, envelope, time.perf_counter() - wall0)
+            progress(t_ns / 1e9, s.start_time_s + s.max_duration_s)
+    result = plant.result(reason, wall0)
     arrival = float(law.final_end_s) if law.final is not None else None
-    summary['reel_control'] = control_summary(s, series, log.extrema[s.reeled_segment - 1],
-                                              arrival, periods)
-    return SimulationResult(s, series, log, summary, None, envelope)
+    result.summary['reel_control'] = control_summary(
+        s, result.series, result.log.extrema[s.reeled_segment - 1], arrival, periods)
+    return result
 
 
 def control_summary(s, series: dict, extrema, arrival_s, periods: int) -> dict:

@@ -14,8 +14,10 @@ boundaries do in the rigid model. Both changes conserve mass and momentum:
   velocity: v_a <- (m_a v_a + rho L_b / 2 v_j) / (m_a + rho L_b / 2), likewise b.
 After every accepted step the loop logs, at the step's end and middle, the largest element
 tension (where along the tether), the segments' top tensions, the out-of-plane angles of
-the chords, and per segment the slack intervals (some element at zero tension) with the
-first tension peak after the segment is taut again (the snap).
+the chords, per segment the slack intervals (some element at zero tension) with the first
+tension peak after the segment is taut again (the snap), and the swing extrema of the chords'
+in-plane angles (where their rate changes sign, at the vertex of the parabola through the
+two observations' rates), as the rigid integrator keeps them for the summary.
 """
 
 from dataclasses import dataclass, field
@@ -34,15 +36,17 @@ from .lumped_tether import Chain, ChainStart, TetherProperties, chain_forces, pa
 DONE, ENDED = 5, 6
 TETHER_BREAK, PHOBOS_IMPACT = 1.0, 2.0
 SLACK_START, TAUT_AGAIN, SNAP = 0.0, 1.0, 2.0   # and TETHER_BREAK + 2, PHOBOS_IMPACT + 2
+SWING = 5.0                                     # an extremum of a chord's in-plane angle
 _EVENT = types.UniTuple(types.float64, 4)      # (kind, t, segment, value or arc position)
 # the running record `stats`: largest tension (value, t, arc position); per segment (k = 0, 1)
 # slack flag, watching for the snap, last top tension while watching, top tension min/max,
 # largest |out-of-plane angle|; smallest element tension; per segment the last top tension's t;
-# the segment of the largest tension
+# the segment of the largest tension; per segment the chord's in-plane angle rate, and the
+# time of these last observations
 _TMAX, _TMAX_T, _TMAX_S = 0, 1, 2
 _SLACK, _WATCH, _LAST, _TOP_MIN, _TOP_MAX, _PHI = 3, 5, 7, 9, 11, 13
-_TMIN, _LAST_T, _TMAX_SEG = 15, 16, 18
-N_STATS = 19
+_TMIN, _LAST_T, _TMAX_SEG, _RATE, _OBS_T = 15, 16, 18, 19, 21
+N_STATS = 22
 
 
 def new_stats() -> np.ndarray:
@@ -93,11 +97,20 @@ def _observe(t, y, model, scratch, stats, events):
                 slack = True
         ob = 1 + 6 * last
         dx, dy, dz = y[ob], y[ob + 1], y[ob + 2]
+        wx, wy = y[ob + 3], y[ob + 4]
         if k == 1:
             ib = 1 + 6 * i1
             dx, dy, dz = dx - y[ib], dy - y[ib + 1], dz - y[ib + 2]
+            wx, wy = wx - y[ib + 3], wy - y[ib + 4]
         phi = math.asin(dz / math.sqrt(dx * dx + dy * dy + dz * dz))
         stats[_PHI + k] = max(stats[_PHI + k], abs(phi))
+        rate = (dx * wy - dy * wx) / (dx * dx + dy * dy)     # of theta = atan2(-dy, -dx)
+        before = stats[_RATE + k]
+        if before * rate < 0.0:          # a swing extremum: the parabola's vertex through
+            lag = rate * (t - stats[_OBS_T]) / (rate - before)     # both rates
+            events.append((SWING, t - lag, float(k + 1),
+                           math.atan2(-dy, -dx) - 0.5 * rate * lag))
+        stats[_RATE + k] = rate
         if slack and stats[_SLACK + k] == 0.0:
             stats[_SLACK + k] = 1.0
             stats[_WATCH + k] = 0.0
@@ -113,6 +126,7 @@ def _observe(t, y, model, scratch, stats, events):
                 events.append((SNAP, stats[_LAST_T + k], float(k + 1), stats[_LAST + k]))
             else:
                 stats[_LAST + k], stats[_LAST_T + k] = top, t
+    stats[_OBS_T] = t
     return end, where
 
 
@@ -170,12 +184,14 @@ def _run(t, y0, t_stop, h_abs, model, rtol, atol, max_step, samples, stats):
 
 @dataclass
 class ChainLog:
-    """What the chain's integration saw: samples (t, state, model at that time), events."""
+    """What the chain's integration saw: samples (t, state, model at that time), events
+    (kind, t, segment, value), and per segment the swing extrema (t, theta, l)."""
 
     t: list = field(default_factory=list)
     y: list = field(default_factory=list)
     models: list = field(default_factory=list)
     events: list = field(default_factory=list)
+    extrema: tuple = field(default_factory=lambda: ([], []))
     splits: int = 0
     merges: int = 0
     nfev: int = 0
@@ -213,7 +229,13 @@ class ChainIntegrator:
         self._step = 0.0
         events = List.empty_list(_EVENT)             # the start counts for the extremes too
         _observe(self.t, self.y, self.model, np.empty_like(self.y), self.stats, events)
-        self.log.events.extend(tuple(e) for e in events)
+        self._log_events(events)
+
+    def follow(self, law1, law2):
+        """Take new length laws from now on (a feedback law's command for the next period);
+        they must continue the old ones' lengths at self.t, as a reel command does."""
+        self.laws = (law1, law2)
+        self.model = self._pack()
 
     def _pack(self):
         return pack(self.orbit_packed, self.anchor_radius, self.tether, self.chain,
@@ -324,6 +346,17 @@ class ChainIntegrator:
             self.split(which)
 
     # -- integration -----------------------------------------------------------------------
+    def _log_events(self, events):
+        """The compiled loop's events into the log: swing extrema with the segment's length
+        (from the laws of the interval just integrated), the others as they are."""
+        for event in events:
+            kind, t, segment, value = event
+            if kind == SWING:
+                k = int(segment) - 1
+                self.log.extrema[k].append((t, value, self.laws[k](t)[0]))
+            else:
+                self.log.events.append(tuple(event))
+
     def advance(self, t_stop: float, sample_times=()) -> bool:
         """Integrate to t_stop, sampling at `sample_times` (ascending) into the log; False
         when the tether broke or hit Phobos (see `ended`)."""
@@ -350,7 +383,7 @@ class ChainIntegrator:
             log.t.append(float(samples[q]))
             log.y.append(out[q].copy())
             log.models.append(self.model)
-        log.events.extend(tuple(e) for e in events.tolist())
+        self._log_events(events.tolist())
         if status == GUARD:
             raise IntegrationError(f'an element\'s unstretched length reached {detail:.6g} m '
                                    f'at t = {t:.6g} s')

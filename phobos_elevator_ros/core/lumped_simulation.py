@@ -17,6 +17,7 @@ from .libration import l1_height_above_anchor
 from .lumped_integrator import SLACK_START, SNAP, TAUT_AGAIN, ChainIntegrator, ChainOptions
 from .lumped_tether import (TetherProperties, node_masses, positions, straight_start, tensions,
                             unstretched_lengths, velocities)
+from .reel_law import law_eval
 from .scenario import Scenario
 from .simulation import (COLUMNS, SimulationResult, build_elevator, fly_probe, initial_state,
                          release_state, schedule)
@@ -64,8 +65,9 @@ def chord_state(y, model):
     return out[0][0], out[1][0], out[0][1], out[1][1], out[0][2], out[1][2]
 
 
-def sample_rows(s: Scenario, el, log):
-    """The rigid columns and the node table from the logged samples."""
+def sample_rows(s: Scenario, log):
+    """The rigid columns and the node table from the logged samples (the lengths from the laws
+    each sample's model carries)."""
     rows, nodes = [], []
     orbit = s.orbit
     for t, y, model in zip(log.t, log.y, log.models):
@@ -74,8 +76,8 @@ def sample_rows(s: Scenario, el, log):
         i1 = int(model[0][11])
         T = tensions(t, y, model)
         th1, th2, w1, w2, _, _ = chord_state(y, model)
-        l1, l1d, _ = el.law1(t)
-        l2, l2d, _ = el.law2(t)
+        l1, l1d, _ = law_eval(model[4], t)
+        l2, l2d, _ = law_eval(model[5], t)
         p = positions(y) + anchor
         rows.append((t, y[0], th1, th2, w1, w2, l1, l1d, l2, l2d, T[0], T[i1 + 1],
                      p[i1, 0], p[i1, 1], p[-1, 0], p[-1, 1]))
@@ -150,37 +152,29 @@ def chain_release_state(s: Scenario, integ: ChainIntegrator, el) -> np.ndarray:
                      s.orbit.nu * rdot + v[0], v[1]))
 
 
-def run(s: Scenario, progress=None, sample_times=None) -> SimulationResult:
-    """Integrate the scenario with the lumped-mass tether."""
-    wall0 = time.perf_counter()
-    el, law = build_elevator(s)
-    t_end, release_t, marks, samples = schedule(s, law, sample_times)
-    start = initial_chain(s, el)
+def start(s: Scenario, el) -> ChainIntegrator:
+    """The chain of scenario `s` on the length laws of `el`, its t = 0 sample logged."""
     integ = ChainIntegrator(s.orbit.packed, s.anchor_radius_m, tether_properties(s),
-                            el.law1, el.law2, start, chain_options(s))
+                            el.law1, el.law2, initial_chain(s, el), chain_options(s))
+    _log_now(integ)
+    return integ
+
+
+def _log_now(integ: ChainIntegrator):
+    integ.log.t.append(integ.t)
+    integ.log.y.append(integ.y.copy())
+    integ.log.models.append(integ.model)
+
+
+def result(s: Scenario, integ: ChainIntegrator, reason: str, wall0: float, probe=None,
+           probe_summary=None) -> SimulationResult:
+    """The run's result from its logged samples and the end (logged if not sampled): the time
+    series, the node table, the summary with its `lumped` block."""
     log = integ.log
-    log.t.append(0.0)
-    log.y.append(integ.y.copy())
-    log.models.append(integ.model)
-    for mark in marks:
-        if not integ.advance(mark, samples):
-            break
-        if progress is not None:
-            progress(integ.t, t_end)
     if log.t[-1] < integ.t:
-        log.t.append(integ.t)
-        log.y.append(integ.y.copy())
-        log.models.append(integ.model)
-    series, nodes = sample_rows(s, el, log)
-    probe, probe_summary = None, None
-    if integ.ended is not None:
-        reason = integ.ended[0]
-    elif release_t is not None:
-        reason = 'released'
-        probe, probe_summary = fly_probe(s, el.orbit, chain_release_state(s, integ, el))
-    else:
-        reason = 'completed'
-    run_log = RunLog(nfev=log.nfev, steps=log.steps)
+        _log_now(integ)
+    series, nodes = sample_rows(s, log)
+    run_log = RunLog(nfev=log.nfev, steps=log.steps, extrema=log.extrema)
     run_log.tension_min[:] = integ.stats[9:11].tolist()
     run_log.tension_max[:] = integ.stats[11:13].tolist()
     intervals = slack_intervals(log.events, integ.t)
@@ -191,3 +185,22 @@ def run(s: Scenario, progress=None, sample_times=None) -> SimulationResult:
                         time.perf_counter() - wall0)
     summary['lumped'] = lumped_summary(s, integ)
     return SimulationResult(s, series, run_log, summary, probe, {}, nodes)
+
+
+def run(s: Scenario, progress=None, sample_times=None) -> SimulationResult:
+    """Integrate the scenario with the lumped-mass tether under its prescribed law."""
+    wall0 = time.perf_counter()
+    el, law = build_elevator(s)
+    t_end, release_t, marks, samples = schedule(s, law, sample_times)
+    integ = start(s, el)
+    for mark in marks:
+        if not integ.advance(mark, samples):
+            break
+        if progress is not None:
+            progress(integ.t, t_end)
+    if integ.ended is not None:
+        return result(s, integ, integ.ended[0], wall0)
+    if release_t is not None:
+        return result(s, integ, 'released', wall0,
+                      *fly_probe(s, el.orbit, chain_release_state(s, integ, el)))
+    return result(s, integ, 'completed', wall0)

@@ -404,12 +404,8 @@ def _check_geometry(s: Scenario) -> None:
 
 
 def _check_feedback(s: Scenario) -> None:
-    """Rules of the feedback laws: the rigid model (the law measures its two angles), no
-    release (its instant is the prescribed law's), a run short enough to sample."""
-    if s.tether_model != 'rigid':
-        raise ConfigurationError('tether_model', s.tether_model,
-                                 f'must be rigid with reel_law = {s.reel_law} (the feedback '
-                                 'laws run on the rigid model)')
+    """Rules of the feedback laws: no release (its instant is the prescribed law's), a run
+    short enough to sample."""
     if s.release_length_m != 0.0:
         raise ConfigurationError('release_length_m', s.release_length_m,
                                  f'must be 0 with reel_law = {s.reel_law} (a release needs the '

@@ -162,17 +162,18 @@ def fly_probe(s: Scenario, source: MarsPhobosOrbit, z) -> tuple[ProbeFlight, dic
 
 def run(s: Scenario, progress=None, sample_times=None) -> SimulationResult:
     """Integrate the scenario; `progress(t, t_end)` is called after each phase segment.
-    A feedback reel law (`reel_law` other than three_phase) runs in `controlled_run`.
+    A feedback reel law (`reel_law` other than three_phase) runs in `controlled_run`, a
+    lumped tether under the prescribed law in `lumped_simulation`.
 
     The time series is sampled at the telemetry instants, the phase boundaries and the end, or
     at `sample_times` when given (to compare with a recorded run).
     """
-    if s.tether_model == 'lumped':
-        from . import lumped_simulation
-        return lumped_simulation.run(s, progress, sample_times)
     if s.reel_law != 'three_phase':
         from .controlled_run import run_controlled
         return run_controlled(s, progress, sample_times)
+    if s.tether_model == 'lumped':
+        from . import lumped_simulation
+        return lumped_simulation.run(s, progress, sample_times)
     wall0 = time.perf_counter()
     el, law = build_elevator(s)
     t_end, release_t, marks, samples = schedule(s, law, sample_times)
