@@ -1,7 +1,7 @@
 """Row 7: the lumped-mass tether (issue 12). The 35-day hovering ascent with the default
 tether (target < 60 s), its cost against the number of elements (tether_max_element_m 500 km
-down to 25 km), and the stiff, light limit on the full classical ascent against the rigid
-model (too long for CI, where test_core_lumped_rigid_limit runs a 20 km climb)."""
+down to 25 km), the stiff, light limit against the rigid model for several EA and densities,
+and every built-in scenario in full with the default lumped tether beside the rigid model."""
 
 import sys
 import time
@@ -13,7 +13,7 @@ from phobos_elevator_ros.core import scenario as scenario_mod
 from phobos_elevator_ros.core import simulation
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / 'test'))
-from lumped_helpers import rigid_and_lumped, stiff_light  # noqa: E402
+from lumped_helpers import differences, rigid_and_lumped, stiff_light  # noqa: E402
 
 TARGET_S = 60.0
 ELEMENTS_M = (500e3, 250e3, 100e3, 50e3, 25e3)
@@ -27,7 +27,7 @@ def _run(sc):
 
 def row7(suite):
     """Adds row 7's lines and target to `suite` (a bench.suite.Suite)."""
-    raw = {'hovering_ascent': {}, 'elements': {}, 'rigid_limit': {}}
+    raw = {'hovering_ascent': {}, 'elements': {}}
     base = scenario_mod.load('hovering-ascent', {'tether_model': 'lumped'})
     _run(base.with_values(reel_target_m=2e3))       # loads the compiled kernels: untimed
     walls = []
@@ -60,16 +60,70 @@ def row7(suite):
                    'nfev': entry['nfev'], 'largest T N': entry['largest_tension_N'],
                    'th2 end rad': entry['final_theta2_rad']},
                   wall / first['wall_s'], 'wall / wall(500 km)')
-    sc = stiff_light('classical-ascent', tether_axial_stiffness_N=1e7)
-    t0 = time.perf_counter()
-    rows, _ = rigid_and_lumped(sc, simulation.build_elevator(sc)[1].t_end, count=2000)
-    wall = time.perf_counter() - t0
-    angle = np.abs(rows[:, 5:7] - rows[:, 1:3]).max(axis=1)
-    tension = np.abs(rows[:, 7:9] / rows[:, 3:5] - 1.0).max(axis=1)
-    long = rows[:, 10] >= 100.0                        # segment 2 longer than 100 m
-    raw['rigid_limit'] = {'wall_s': wall, 'samples': len(rows)}
-    suite.add(7, 'classical ascent, EA 1e7 N, 1e-9 kg/m vs rigid', 'stiff light limit',
-              {'wall s': wall, 'max dth rad (l2 >= 100 m)': angle[long].max(),
-               'max dT rel (l2 >= 100 m)': tension[long].max(),
-               'max dth rad (all)': angle.max(), 'max dT rel (all)': tension.max()})
+    raw['rigid_limit'] = rigid_limit(suite)
+    raw['builtins'] = builtins(suite)
     suite.raw['7'] = raw
+
+
+def _limit(suite, case, sc, span, rigid_from=0.0):
+    """One stiff, light run against the rigid model: a table line and its raw figures."""
+    t0 = time.perf_counter()
+    rows, chain = rigid_and_lumped(sc, span, rigid_from)
+    wall = time.perf_counter() - t0
+    angle, tension = differences(rows)
+    worst = int(np.argmax(angle.max(axis=1)))
+    values = {'wall s': wall, 'steps': chain.log.steps, 'dth1 rad': angle[:, 0].max(),
+              'dth2 rad': angle[:, 1].max(), 'dT1 rel': tension[:, 0].max(),
+              'dT2 rel': tension[:, 1].max(), 'worst at l2 m': rows[worst, 10]}
+    suite.add(7, case, 'stiff light limit', values)
+    return {'samples': len(rows), **values}
+
+
+def rigid_limit(suite) -> dict:
+    """The stiff, light limit against the rigid model at the telemetry instants, as
+    test_core_lumped_rigid_limit compares them: the whole classical ascent for EA = 1e7, 3e7
+    (the test's) and 1e8 N at 1e-12 kg/m, and 3e7 N at 1e-9 kg/m (the chord-angle difference
+    falls as 1/EA, then as the tether's mass); the hovering ascent's first 5 days with EA =
+    1e5 N, the rigid model from the chain's state at 400 s (the test's) and from t = 0, where
+    it pushes for 116 s while the chain is slack."""
+    raw = {}
+    for ea, rho in ((1e7, 1e-12), (3e7, 1e-12), (1e8, 1e-12), (3e7, 1e-9)):
+        sc = stiff_light('classical-ascent', tether_axial_stiffness_N=ea,
+                         tether_damping_ratio=0.3, tether_linear_density_kg_per_m=rho)
+        raw[f'classical EA {ea:g} rho {rho:g}'] = _limit(
+            suite, f'classical ascent, EA {ea:g} N, {rho:g} kg/m vs rigid', sc,
+            simulation.build_elevator(sc)[1].t_end)
+    sc = stiff_light('hovering-ascent', tether_axial_stiffness_N=1e5)
+    for start in (400.0, 0.0):
+        raw[f'hovering from {start:g} s'] = _limit(
+            suite, f'hovering ascent 5 d, EA 1e5 N, rigid from t = {start:g} s', sc,
+            5 * 86400.0, start)
+    return raw
+
+
+def builtins(suite) -> dict:
+    """Every built-in scenario in full, rigid and with `--set tether_model=lumped` (CI runs
+    them shortened: test_cli_simulate_lumped): walls, ends, largest tensions, slack, and for
+    the feedback laws the arrival and the final swing."""
+    raw = {}
+    for name in scenario_mod.builtin_names():
+        sc = scenario_mod.load(name)
+        rigid_wall, rigid = _run(sc)
+        wall, lumped = _run(sc.with_values(tether_model='lumped'))
+        su, block = lumped.summary, lumped.summary['lumped']
+        values = {'wall s': wall, 'rigid wall s': rigid_wall,
+                  'end': su['termination']['reason'],
+                  'rigid end': rigid.summary['termination']['reason'],
+                  'largest T N': block['largest_element_tension']['tension_N'],
+                  'rigid T max N': max(rigid.summary['tension1_N']['max'],
+                                       rigid.summary['tension2_N']['max']),
+                  'slack intervals': len(block['slack_intervals'])}
+        if 'reel_control' in su:
+            values.update({'arrival s': su['reel_control']['arrival_s'],
+                           'rigid arrival s': rigid.summary['reel_control']['arrival_s'],
+                           'final swing rad': su['reel_control']['final_amplitude_rad'],
+                           'rigid final swing rad':
+                               rigid.summary['reel_control']['final_amplitude_rad']})
+        suite.add(7, f'{name}, lumped default tether', 'built-in in full', values)
+        raw[name] = {**values, 'lumped': block}
+    return raw

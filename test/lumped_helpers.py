@@ -45,6 +45,12 @@ def rigid_and_lumped(s, span: float, rigid_from: float = 0.0):
     return np.array(rows), chain
 
 
+def differences(rows):
+    """Of rigid_and_lumped's rows: |lumped - rigid| of the chord angles (rad) and
+    |lumped / rigid - 1| of the top tensions, per row and segment."""
+    return np.abs(rows[:, 5:7] - rows[:, 1:3]), np.abs(rows[:, 7:9] / rows[:, 3:5] - 1.0)
+
+
 def stiff_light(name: str, **values):
     """A built-in scenario with a very stiff (EA given in `values`), very light tether whose
     elements are critically damped, one element per segment, that never breaks."""

@@ -21,7 +21,7 @@ t = 400 s from the chain's chord angles and rates.
 
 import numpy as np
 
-from lumped_helpers import rigid_and_lumped, stiff_light
+from lumped_helpers import differences, rigid_and_lumped, stiff_light
 from phobos_elevator_ros.core.lumped_simulation import slack_intervals
 from phobos_elevator_ros.core.simulation import build_elevator
 
@@ -29,8 +29,7 @@ ANGLE, TENSION = 1e-3, 0.01      # rad, relative: issue 12's tolerances
 
 
 def assert_rigid_limit(rows, chain, swing):
-    angles = np.abs(rows[:, 5:7] - rows[:, 1:3])
-    tension = np.abs(rows[:, 7:9] / rows[:, 3:5] - 1.0)
+    angles, tension = differences(rows)
     assert angles.max() < ANGLE
     assert tension.max() < TENSION
     assert np.all(rows[:, 3:5] > 0.0)           # the rigid tether taut: a tether, not a rod
@@ -40,7 +39,7 @@ def assert_rigid_limit(rows, chain, swing):
 
 
 def test_stiff_light_classical_ascent_has_the_rigid_angles_and_tensions():
-    s = stiff_light('classical-ascent', tether_axial_stiffness_N=3e7)
+    s = stiff_light('classical-ascent', tether_axial_stiffness_N=3e7, tether_damping_ratio=0.3)
     t_end = build_elevator(s)[1].t_end
     rows, chain = rigid_and_lumped(s, t_end)
     assert len(rows) == int(t_end // 60.0) == 3332
