@@ -45,15 +45,29 @@ def joint_state(stamp_ns: int, y, lengths, tensions, attached: bool = True) -> J
 
 
 def positions(stamp_ns: int, points) -> PoseArray:
-    """Positions (x, y) of the masses in the Phobos-fixed frame, as a PoseArray."""
+    """Points (x, y, z) in the Phobos-fixed frame as a PoseArray (orientation: identity)."""
     msg = PoseArray()
     msg.header.stamp = to_time(stamp_ns)
     msg.header.frame_id = ifc.PHOBOS_FIXED
-    for x, y in points:
+    for x, y, z in points:
         pose = Pose()
-        pose.position.x, pose.position.y = float(x), float(y)
+        pose.position.x, pose.position.y, pose.position.z = float(x), float(y), float(z)
         pose.orientation.w = 1.0
         msg.poses.append(pose)
+    return msg
+
+
+def tether_elements(stamp_ns: int, sample) -> JointState:
+    """The tether's elements from the anchor down as JointState: `tether<segment>_element<k>`
+    (k from 0 at the segment's top), position = stretched length (m), effort = tension (N)."""
+    msg = JointState()
+    msg.header.stamp = to_time(stamp_ns)
+    msg.header.frame_id = ifc.PHOBOS_FIXED
+    split = sample.first_of_segment2
+    msg.name = [f'tether1_element{k}' if k < split else f'tether2_element{k - split}'
+                for k in range(len(sample.element_tensions))]
+    msg.position = [float(v) for v in sample.element_lengths]
+    msg.effort = [float(v) for v in sample.element_tensions]
     return msg
 
 

@@ -112,8 +112,11 @@ def known_topics() -> dict:
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Bool, Header, String
     from trajectory_msgs.msg import JointTrajectory
+    from visualization_msgs.msg import MarkerArray
     return {ifc.CLOCK: (Clock, ifc.CLOCK_QOS), ifc.JOINT_STATES: (JointState, ifc.RELIABLE),
-            ifc.POSITIONS: (PoseArray, ifc.RELIABLE), ifc.DIAGNOSTICS: (DiagnosticArray,
+            ifc.POSITIONS: (PoseArray, ifc.RELIABLE), ifc.TETHER_NODES: (PoseArray, ifc.RELIABLE),
+            ifc.TETHER_ELEMENTS: (JointState, ifc.RELIABLE),
+            ifc.MARKERS: (MarkerArray, ifc.RELIABLE), ifc.DIAGNOSTICS: (DiagnosticArray,
                                                                        ifc.RELIABLE),
             ifc.REEL_COMMAND: (JointTrajectory, ifc.RELIABLE),
             ifc.SEPARATION_STATUS: (Header, ifc.RELIABLE),

@@ -9,6 +9,9 @@ from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityP
 CLOCK = '/clock'
 JOINT_STATES = '/elevator/joint_states'
 POSITIONS = '/elevator/positions'
+TETHER_NODES = '/elevator/tether/nodes'        # lumped tether: every node's position
+TETHER_ELEMENTS = '/elevator/tether/elements'  # lumped tether: element lengths, tensions
+MARKERS = '/elevator/markers'
 REEL_COMMAND = '/elevator/reel_command'
 DIAGNOSTICS = '/diagnostics'
 MANEUVER_COMPLETE = '/elevator/maneuver_complete'

@@ -247,3 +247,28 @@ def test_a_manual_release_through_the_trigger_service(tmp_path):
     # released mid-reel: before the law's end, at a length short of the target
     states = read_run(tmp_path / 'bag')['series']
     assert states['l2_m'][-1] < 200000.0 - 1.0
+
+
+def test_the_bag_holds_the_scene_drawn_from_the_state(classical_run):
+    """/elevator/markers at every sample: the rigid tether's two strips run anchor - m1 - m2
+    through /elevator/positions, coloured by the joint states' tensions."""
+    from phobos_elevator_ros import markers
+    from phobos_elevator_ros.bag.reader import read_messages
+    _, bag, _ = classical_run
+    s = scenario.load('classical-ascent')
+    found = {'/elevator/markers': {}, '/elevator/positions': {}, '/elevator/joint_states': {}}
+    for topic, _, _, _, msg in read_messages(bag, list(found)):
+        stamp = (msg.markers[0] if topic == '/elevator/markers' else msg).header.stamp
+        found[topic][stamp.sec * 10**9 + stamp.nanosec] = msg
+    assert set(found['/elevator/markers']) == set(found['/elevator/joint_states'])
+    for stamp, array in found['/elevator/markers'].items():
+        scene = {(m.ns, m.id): m for m in array.markers}
+        m1, m2 = [(p.position.x, p.position.y) for p in found['/elevator/positions'][stamp].poses]
+        one, two = scene[('tether', 1)], scene[('tether', 2)]
+        assert [(p.x, p.y) for p in one.points] == [(-s.anchor_radius_m, 0.0), m1]
+        assert [(p.x, p.y) for p in two.points] == [m1, m2]
+        t1, t2 = found['/elevator/joint_states'][stamp].effort[2:]
+        np.testing.assert_allclose([(c.r, c.g, c.b) for c in one.colors + two.colors],
+                                   [markers.tension_color(t, s.tether_breaking_load_N)
+                                    for t in (t1, t1, t2, t2)], rtol=0, atol=1e-6)
+        assert scene[('phobos', 0)].scale.x == 2 * s.anchor_radius_m

@@ -105,7 +105,6 @@ def handle(args) -> int:
 def _launch(args, stop) -> int:
     overrides = dict(scenario.parse_override(item) for item in args.set)
     sc = scenario.load(args.scenario, overrides)
-    scenario.require_rigid(sc)
     bag = args.bag or Path('runs') / f'{sc.scenario}-bag'
     check_bag_path(bag)
     from ..bag_summary import bag_summary

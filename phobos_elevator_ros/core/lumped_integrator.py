@@ -219,6 +219,18 @@ class ChainIntegrator:
         return pack(self.orbit_packed, self.anchor_radius, self.tether, self.chain,
                     self.laws[0].spec, self.laws[1].spec)
 
+    def set_laws(self, law1, law2):
+        """New length laws from now on (a reel command): they must continue the old ones."""
+        self.laws = (law1, law2)
+        self.model = self._pack()
+
+    def release_end_mass(self):
+        """The end-mass leaves: the end node keeps its share of tether mass and its velocity."""
+        masses = self.chain.point_mass.copy()
+        masses[-1] = 0.0
+        self.chain = Chain(masses, self.chain.lengths, self.chain.i1)
+        self.model = self._pack()
+
     def _atol(self, n: int) -> np.ndarray:
         o = self.options
         atol = np.tile(np.repeat((o.atol, o.atol * o.rate_scale), 3), n)

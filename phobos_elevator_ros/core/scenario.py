@@ -314,14 +314,6 @@ def reel_length_bounds(s: Scenario) -> tuple[float, float, str]:
                                  'periapsis')
 
 
-def require_rigid(s: Scenario) -> None:
-    """The ROS graph integrates the rigid model only: refuse a lumped tether there."""
-    if s.tether_model != 'rigid':
-        raise ConfigurationError('tether_model', s.tether_model, 'the ROS graph (launch, the '
-                                 'nodes) runs the rigid model only; simulate and sweep run '
-                                 'the lumped tether')
-
-
 def _check_geometry(s: Scenario) -> None:
     """Rules spanning several parameters: the tether stays between Phobos and Mars, the
     station lies beyond L1, the probe is released inside the reel travel."""

@@ -7,7 +7,7 @@ telemetry instant. free_run: a wall timer advances one telemetry period every
 period / real_time_factor seconds with the last command received.
 """
 
-from dataclasses import replace
+from collections import deque
 import math
 import os
 import sys
@@ -22,18 +22,18 @@ from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Header, String
 from trajectory_msgs.msg import JointTrajectory
+from visualization_msgs.msg import MarkerArray
 import yaml
 
 from .. import conversions as conv
 from .. import interfaces as ifc
-from ..core.elevator_dynamics import evaluate
+from .. import markers
+from ..core.elevator_model import elevator_model
 from ..core.errors import ElevatorError
 from ..core.reel_command import CommandError, check_points, warm_up
-from ..core.libration import l1_height_above_anchor
-from ..core import scenario as core_scenario
-from ..core.reel_law import ComplementLength, SampledLengthLaw
-from ..core.integrator import ElevatorIntegrator
-from ..core.simulation import build_elevator, initial_state, release_state, solver_options
+from ..core.libration import l1_distance_from_phobos, l1_height_above_anchor
+from ..core.reel_law import SampledLengthLaw
+from ..core.simulation import probe_orbit
 from . import diagnostics as diag
 from .parameters import declare_scenario
 from .readiness import (LONE_DISCOVERY_WINDOW_S, check_domain_free, graph_conflict,
@@ -43,6 +43,7 @@ from .runner import run
 LIVE_PARAMETERS = ('command_timeout_s', 'startup_timeout_s', 'max_reel_speed_mps',
                    'max_reel_accel_mps2', 'diagnostics_rate_hz')
 STARTUP_LOG_PERIOD_S = 5.0
+PROBE_PATH_POINTS = 2000       # the probe's path in the scene keeps at most this many points
 
 
 def check_command(msg: JointTrajectory, joint: str, t_ns: int | None, scenario, law) -> list:
@@ -84,28 +85,26 @@ def check_command(msg: JointTrajectory, joint: str, t_ns: int | None, scenario, 
 
 
 class ElevatorDynamics(Node):
-    """Integrates the elevator; publishes /clock, the joint states, positions, diagnostics."""
+    """Integrates the elevator (rigid or lumped tether); publishes /clock, the joint states,
+    positions, the tether's shape (lumped), the scene's markers and diagnostics."""
 
     def __init__(self, **kwargs):
         super().__init__(ifc.DYNAMICS_NODE, **kwargs)
         s = declare_scenario(self, live=LIVE_PARAMETERS)
-        core_scenario.require_rigid(s)
         fixed = ParameterDescriptor(read_only=True)
         self.declare_parameter('wait_for_subscribers', 0, fixed)
         self.declare_parameter('recorder_node', '', fixed)
         self.declare_parameter('reader_nodes', '', fixed)
         self.add_on_set_parameters_callback(self.sim_time_callback)
         self.exit_status = None
-        self.elevator, law = build_elevator(s)
         self.joint = ifc.TETHER1_LENGTH if s.reeled_segment == 1 else ifc.TETHER2_LENGTH
-        self._set_law(SampledLengthLaw((0.0,), (s.reel_start_m,), (0.0,), (0.0,)))
-        self.integrator = ElevatorIntegrator(self.elevator, 0.0, initial_state(s),
-                                             solver_options(s))
+        self.model = elevator_model(s, SampledLengthLaw((0.0,), (s.reel_start_m,), (0.0,),
+                                                        (0.0,)))
         # compile (or load) the kernels now, not inside the first period, where seconds of
         # Numba compilation after a fresh install would pass for a missing command
         warm_up()
-        ElevatorIntegrator(self.elevator, 0.0, initial_state(s), solver_options(s)).advance(
-            1e-3, [1e-3])
+        self.model.warm_up()
+        self.lumped = s.tether_model == 'lumped'
         self.telemetry_ns = s.telemetry_period_ns
         self.control_ns = s.control_period_ns
         self.t_ns = 0
@@ -123,13 +122,21 @@ class ElevatorDynamics(Node):
         self.published = {ifc.JOINT_STATES: 0, ifc.CLOCK: 0}
         self.rejected = 0
         self.next_diagnostics_ns = 0
-        self._slack_reported = 0
-        self.theta_range = [[math.inf, -math.inf], [math.inf, -math.inf]]   # swing extrema
         self._logged = 0
         self.l1_height = l1_height_above_anchor(s.orbit, s.anchor_radius_m)
+        self.l1_distance = l1_distance_from_phobos(s.orbit)
+        self.flight_orbit = probe_orbit(s)
+        self.release_anomaly = None     # (t_ns, f) at the release: the flight's frame
+        self.probe_path = deque(maxlen=PROBE_PATH_POINTS)
         self.clock_pub = self.create_publisher(ClockMsg, ifc.CLOCK, ifc.CLOCK_QOS)
         self.state_pub = self.create_publisher(JointState, ifc.JOINT_STATES, ifc.RELIABLE)
         self.pos_pub = self.create_publisher(PoseArray, ifc.POSITIONS, ifc.RELIABLE)
+        self.marker_pub = self.create_publisher(MarkerArray, ifc.MARKERS, ifc.RELIABLE)
+        self.shape_pubs = ()
+        if self.lumped:
+            self.shape_pubs = (self.create_publisher(PoseArray, ifc.TETHER_NODES, ifc.RELIABLE),
+                               self.create_publisher(JointState, ifc.TETHER_ELEMENTS,
+                                                     ifc.RELIABLE))
         self.diag_pub = self.create_publisher(DiagnosticArray, ifc.DIAGNOSTICS, ifc.RELIABLE)
         self.term_pub = self.create_publisher(DiagnosticStatus, ifc.TERMINATION, ifc.LATCHED)
         self.release_pub = self.create_publisher(Odometry, ifc.RELEASE_STATE, ifc.LATCHED)
@@ -156,21 +163,6 @@ class ElevatorDynamics(Node):
         if s.stepping == 'free_run':
             period = self.telemetry_ns / 1e9 / s.real_time_factor
             self.free_timer = self.create_timer(period, self.free_run_callback, clock=wall)
-
-    # -- model --------------------------------------------------------------------------
-    def _set_law(self, law):
-        el = self.elevator
-        if self.joint == ifc.TETHER1_LENGTH:
-            el = replace(el, law1=law, law2=ComplementLength(self.scenario.total_length_m, law))
-        else:
-            el = replace(el, law2=law)
-        self.elevator = el
-        if hasattr(self, 'integrator'):
-            self.integrator.elevator = el
-
-    def _reeled_law(self):
-        el = self.elevator
-        return el.law1 if self.joint == ifc.TETHER1_LENGTH else el.law2
 
     # -- callbacks ----------------------------------------------------------------------
     def sim_time_callback(self, params) -> SetParametersResult:
@@ -207,7 +199,7 @@ class ElevatorDynamics(Node):
         self.scenario_pub.publish(String(data=yaml.safe_dump(
             {'/**': {'ros__parameters': self.scenario.as_parameters()}}, sort_keys=False)))
         self.last_progress = self.wall.now()
-        self._publish_sample(0, self.integrator.y)
+        self._publish_sample(0, self.model.now())
         self._publish_diagnostics()
         self.try_step()         # what arrived before the start (a completion) counts now
 
@@ -217,8 +209,9 @@ class ElevatorDynamics(Node):
         recorder = self.get_parameter('recorder_node').value
         required = [recorder] if recorder else []
         readers = [n for n in self.get_parameter('reader_nodes').value.split(',') if n]
-        for pub in (self.state_pub, self.clock_pub, self.pos_pub, self.diag_pub, self.term_pub,
-                    self.release_pub, self.scenario_pub):
+        for pub in (self.state_pub, self.clock_pub, self.pos_pub, self.marker_pub,
+                    *self.shape_pubs, self.diag_pub, self.term_pub, self.release_pub,
+                    self.scenario_pub):
             if pub is self.state_pub:
                 missing = missing_readers(self, pub, [*required, *readers],
                                           self.get_parameter('wait_for_subscribers').value)
@@ -248,7 +241,7 @@ class ElevatorDynamics(Node):
             return
         # a command continues the law in force; in free run, the newest accepted command,
         # which the integration takes up at its next telemetry period
-        law = (self._reeled_law() if lockstep or self.last_points is None else
+        law = (self.model.reeled_law() if lockstep or self.last_points is None else
                SampledLengthLaw(*zip(*self.last_points)))
         try:
             points = check_command(msg, self.joint, self.t_ns if lockstep else None,
@@ -284,7 +277,16 @@ class ElevatorDynamics(Node):
         self.try_step()
 
     def probe_callback(self, msg: Odometry):
-        self.probe_stamp = max(self.probe_stamp, conv.to_ns(msg.header.stamp))
+        stamp = conv.to_ns(msg.header.stamp)
+        self.probe_stamp = max(self.probe_stamp, stamp)
+        if self.release_anomaly is not None:
+            # Mars-inertial to phobos_fixed, in the orbit model the probe flies in
+            t0_ns, f0 = self.release_anomaly
+            f = self.flight_orbit.true_anomaly_at((stamp - t0_ns) / 1e9, f0)
+            r = self.flight_orbit.kinematics(f)[0]
+            p = msg.pose.pose.position
+            c, s = math.cos(f), math.sin(f)
+            self.probe_path.append((c * p.x + s * p.y - r, -s * p.x + c * p.y, p.z))
         self.try_step()
 
     def outcome_callback(self, msg: DiagnosticStatus):
@@ -323,7 +325,7 @@ class ElevatorDynamics(Node):
         if self.attached and self.t_ns % self.control_ns == 0 and self._release_requested():
             self.detach()
         if self.last_points is not None:
-            self._set_law(SampledLengthLaw(*zip(*self.last_points)))
+            self.model.set_reeled_law(SampledLengthLaw(*zip(*self.last_points)))
         self._advance(self.t_ns + self.telemetry_ns)
 
     # -- stepping -----------------------------------------------------------------------
@@ -340,7 +342,7 @@ class ElevatorDynamics(Node):
             return      # lockstep with the probe propagator too: its flight keeps pace
         if self.attached and self._release_requested():
             self.detach()
-        self._set_law(SampledLengthLaw(*zip(*self.commands.pop(self.t_ns))))
+        self.model.set_reeled_law(SampledLengthLaw(*zip(*self.commands.pop(self.t_ns))))
         self.last_progress = self.wall.now()
         self._advance(self.t_ns + self.control_ns)
 
@@ -353,35 +355,24 @@ class ElevatorDynamics(Node):
         return any(self.separation.pop(k) == ifc.RELEASE for k in seen)
 
     def _advance(self, t_stop_ns: int):
-        log = self.integrator.log
-        first = len(log.t)
         stamps = range(self.t_ns + self.telemetry_ns, t_stop_ns + 1, self.telemetry_ns)
         try:
-            running = self.integrator.advance(t_stop_ns / 1e9, [ns / 1e9 for ns in stamps])
+            samples, events, end = self.model.advance(t_stop_ns / 1e9,
+                                                      [ns / 1e9 for ns in stamps])
         except ElevatorError as exc:
             self.finish('integration_error', diag.ERROR, str(exc))
             return
-        for t, y in zip(log.t[first:], log.y[first:]):
-            self.t_ns = round(t * 1e9)
-            self._publish_sample(self.t_ns, y)
-        del log.t[:], log.y[:]
-        for i in (0, 1):
-            for _, theta, _ in log.extrema[i]:
-                self.theta_range[i] = [min(self.theta_range[i][0], theta),
-                                       max(self.theta_range[i][1], theta)]
-            del log.extrema[i][:]
-        for event in log.events[self._slack_reported:]:
-            if event.kind == 'slack':
-                self.diag_pub.publish(diag.array(round(event.t * 1e9), diag.status(
-                    'elevator_dynamics', diag.ERROR, f'slack segment {event.segment}',
-                    t_s=event.t, segment=event.segment, length_m=event.detail.get('l_m'))))
-        self._slack_reported = len(log.events)
-        if not running:
-            stop = self.integrator.stopped
-            self.t_ns = round(stop.t * 1e9)
-            self._publish_sample(self.t_ns, self.integrator.y)
-            self.finish('slack_segment' if stop.kind == 'slack' else stop.kind, diag.ERROR,
-                        f'{stop.kind} of segment {stop.segment} at t = {stop.t:.3f} s')
+        for sample in samples:
+            self.t_ns = round(sample.t * 1e9)
+            self._publish_sample(self.t_ns, sample)
+        for event in events:
+            self.diag_pub.publish(diag.array(round(event.t * 1e9), diag.status(
+                'elevator_dynamics', getattr(diag, event.level), event.message,
+                **event.values)))
+        if end is not None:
+            self.t_ns = round(self.model.t * 1e9)
+            self._publish_sample(self.t_ns, self.model.now())
+            self.finish(end[0], diag.ERROR, end[1])
             return
         self.t_ns = t_stop_ns
         if self.t_ns % self.control_ns == 0:
@@ -405,67 +396,55 @@ class ElevatorDynamics(Node):
     def detach(self):
         """Release the end-mass at the current instant: publish its state, drop its mass."""
         t = self.t_ns / 1e9
-        z = release_state(self.scenario, self.elevator, t, self.integrator.y)
-        r, rdot = self.elevator.orbit.kinematics(z[0])[:2]
-        nu = self.elevator.orbit.nu
+        z = self.model.release()
+        orbit = self.scenario.orbit
+        r, rdot = orbit.kinematics(z[0])[:2]
+        nu = orbit.nu
         msg = conv.odometry(self.t_ns, ifc.PHOBOS_FIXED, ifc.MASS_FRAMES[1], z[1] - nu * r,
                             z[2], z[3] - nu * rdot, z[4])
         msg.pose.pose.position.z = 0.0
         self.release_pub.publish(msg)
         self.attached = False
-        self.elevator = replace(self.elevator, m2=0.0)
-        self.integrator.elevator = self.elevator
+        self.release_anomaly = (self.t_ns, float(z[0]))
         self.get_logger().info(f'end-mass released at t = {t:.1f} s')
 
     # -- output -------------------------------------------------------------------------
-    def _publish_sample(self, t_ns: int, y):
-        t = t_ns / 1e9
-        _, _, t1, t2, k = evaluate(t, y, self.elevator)
-        el = self.elevator
-        l1, l2 = el.law1(t), el.law2(t)
+    def _publish_sample(self, t_ns: int, sample):
+        s = self.scenario
         self.clock_pub.publish(ClockMsg(clock=conv.to_time(t_ns)))
-        self.state_pub.publish(conv.joint_state(t_ns, y, (l1[:2], l2[:2]), (t1, t2),
+        self.state_pub.publish(conv.joint_state(t_ns, (0.0, *sample.theta, *sample.theta_rate),
+                                                sample.lengths, sample.tensions,
                                                 self.attached))
-        r = el.orbit.kinematics(y[0])[0]
-        phobos_x = el.orbit.nu * r
-        masses = [(k.x1 - phobos_x, k.y1)]
-        if self.attached:
-            masses.append((k.x2 - phobos_x, k.y2))
-        self.pos_pub.publish(conv.positions(t_ns, masses))
+        self.pos_pub.publish(conv.positions(t_ns, sample.points[list(sample.masses)]))
+        if self.shape_pubs:
+            self.shape_pubs[0].publish(conv.positions(t_ns, sample.points[1:]))
+            self.shape_pubs[1].publish(conv.tether_elements(t_ns, sample))
+        r = s.orbit.kinematics(sample.f)[0]
+        self.marker_pub.publish(markers.scene(
+            t_ns, sample, s.tether_breaking_load_N, r, s.mars_radius_m, self.l1_distance,
+            list(self.probe_path)))
         self.published[ifc.CLOCK] += 1
         self.published[ifc.JOINT_STATES] += 1
-        self.tensions = (t1, t2)
+        self.last_sample = sample
 
     def _publish_diagnostics(self):
         period = round(1e9 / self.scenario.diagnostics_rate_hz)
         self.next_diagnostics_ns = (self.t_ns // period + 1) * period
-        s, log = self.scenario, self.integrator.log
-        t1, t2 = self.tensions
+        s = self.scenario
+        t1, t2 = self.last_sample.tensions
+        extremes = self.model.extremes()
         level, message = diag.OK, 'ok'
-        slack = [i + 1 for i, tension in enumerate((t1, t2)) if tension <= 0.0 and
-                 (i == 0 or self.attached)]
+        slack = self.model.slack_segments(self.last_sample)
         station = s.l1_m if s.configuration == 'hovering' else s.total_length_m
         if station <= self.l1_height:
             level, message = diag.ERROR, 'station at or below L1'
         elif slack:
-            level, message = diag.ERROR, f'slack segment {slack}'
-        elif log.slack_events > self._logged:
-            level, message = diag.WARN, f'{log.slack_events} slack events so far'
+            level, message = (diag.WARN if self.lumped else diag.ERROR), f'slack segment {slack}'
+        elif extremes['slack_events'] > self._logged:
+            level, message = diag.WARN, f'{extremes["slack_events"]} slack events so far'
         self.diag_pub.publish(diag.array(self.t_ns, diag.status(
             'elevator_dynamics', level, message, t_s=self.t_ns / 1e9, tension1_N=t1,
-            tension2_N=t2, attached=self.attached, **self._run_extremes())))
-
-    def _run_extremes(self) -> dict:
-        """The run's counts and extremes so far, found inside the integrator's steps (the
-        samples miss what lies between them), for the diagnostics and the termination."""
-        log = self.integrator.log
-        return {'slack_events': log.slack_events, 'rhs_evals': log.nfev,
-                'tension1_min_N': log.tension_min[0], 'tension1_max_N': log.tension_max[0],
-                'tension2_min_N': log.tension_min[1], 'tension2_max_N': log.tension_max[1],
-                'theta1_min_rad': self.theta_range[0][0],
-                'theta1_max_rad': self.theta_range[0][1],
-                'theta2_min_rad': self.theta_range[1][0],
-                'theta2_max_rad': self.theta_range[1][1]}
+            tension2_N=t2, attached=self.attached, **extremes)))
 
     def interrupt(self):
         """Stopped from outside (a signal): end the run here, with its counts and extremes."""
@@ -481,7 +460,7 @@ class ElevatorDynamics(Node):
         self.term_pub.publish(diag.status(
             'elevator_dynamics', level, reason, t_s=self.t_ns / 1e9, detail=message,
             joint_states=self.published[ifc.JOINT_STATES], clock=self.published[ifc.CLOCK],
-            rejected_commands=self.rejected, **self._run_extremes()))
+            rejected_commands=self.rejected, **self.model.extremes()))
         if self.free_timer is not None:
             self.free_timer.cancel()
         self.get_logger().info(f'run ended: {reason} ({message})')

@@ -22,6 +22,12 @@ HOLD_RETRY_S = 0.01
 DISCOVERY_WINDOW_S = 2.0    # wall time a graph's start watches the domain for another graph
 LONE_DISCOVERY_WINDOW_S = 5.0   # the same for a lone elevator_dynamics: a fresh process has
                                 # been seen to need more than 2 s to discover a running graph
+# With localhost discovery, Fast DDS announces a new participant to the first four participant
+# ids of the host; the others find it, or it them, at their periodic announcement (every 3 s):
+# measured here, a running graph showed up 0.1 to 3.9 s after a watcher started. So the watch
+# goes on until the nodes seen have not changed for one period and a margin (at most MAX).
+DISCOVERY_SETTLE_S = 3.5
+MAX_DISCOVERY_WINDOW_S = 15.0
 
 
 def _can_match(offered, requested) -> bool:
@@ -83,14 +89,22 @@ def earlier_launcher(node) -> str | None:
 
 def check_domain_free(node, window_s: float, stop=()) -> None:
     """Watch the domain's graph from `node` (named by launcher_name, not yet spinning elsewhere)
-    for `window_s` of wall time, the time discovery takes to show what already runs; raise
-    GraphConflictError if another elevator graph, or an earlier launcher, shows itself."""
+    for at least `window_s` of wall time and until the nodes it sees have not changed for
+    DISCOVERY_SETTLE_S (at most MAX_DISCOVERY_WINDOW_S), the time discovery takes to show what
+    already runs; raise GraphConflictError if another elevator graph, or an earlier launcher,
+    shows itself."""
     from .runner import make_executor
     executor = make_executor(context=node.context)
     executor.add_node(node)
     try:
-        end = time.monotonic() + window_s
-        while time.monotonic() < end and not stop:
+        start = time.monotonic()
+        changed, seen = start, set()
+        while not stop:
+            now = time.monotonic()
+            if now - start >= MAX_DISCOVERY_WINDOW_S or (
+                    now - start >= window_s and now - changed >= DISCOVERY_SETTLE_S) or (
+                    now - start >= window_s and not seen):
+                break
             executor.spin_once(timeout_sec=0.05)
             found = graph_conflict(node, own=0) or earlier_launcher(node)
             if found is not None:
@@ -98,6 +112,9 @@ def check_domain_free(node, window_s: float, stop=()) -> None:
                     'ROS_DOMAIN_ID', os.environ.get('ROS_DOMAIN_ID', '0'),
                     f'another elevator graph is on this domain ({found}): run each graph in '
                     'its own ROS_DOMAIN_ID (README: "Several graphs at once")')
+            names = set(node.get_node_names_and_namespaces()) - {(node.get_name(), '/')}
+            if names != seen:
+                changed, seen = time.monotonic(), names
     finally:
         executor.remove_node(node)
         executor.shutdown()

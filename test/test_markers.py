@@ -1,0 +1,83 @@
+"""The scene's markers (markers.py) from model samples: the tether strips run through the
+sample's polyline, colours follow the tensions, Phobos, Mars and L1 sit to scale."""
+
+import math
+
+import numpy as np
+import pytest
+from visualization_msgs.msg import Marker
+
+from phobos_elevator_ros import markers
+from phobos_elevator_ros.core import scenario, simulation
+from phobos_elevator_ros.core.elevator_model import elevator_model
+
+
+def _by_key(array):
+    return {(m.ns, m.id): m for m in array.markers}
+
+
+@pytest.mark.parametrize('fraction, rgb', [(0.0, markers.SLACK_COLOR), (1.0, (1.0, 0.0, 0.0)),
+                                           (1 / 16, (0.0, 1.0, 1.0)), (0.25, (0.0, 1.0, 0.0)),
+                                           (9 / 16, (1.0, 1.0, 0.0)),
+                                           (1.5, markers.OVERLOAD_COLOR)])
+def test_tension_colours_at_the_ramp_stops(fraction, rgb):
+    assert markers.tension_color(fraction * 34.8, 34.8) == pytest.approx(rgb, abs=1e-12)
+
+
+def test_colours_run_from_blue_to_red_as_the_tension_grows():
+    colours = [markers.tension_color(t, 10.0) for t in np.linspace(0.01, 10.0, 200)]
+    reds = [c[0] for c in colours]
+    blues = [c[2] for c in colours]
+    assert reds == sorted(reds) and blues == sorted(blues, reverse=True)
+    assert markers.tension_color(-1e-3, 10.0) == markers.SLACK_COLOR
+
+
+@pytest.mark.parametrize('model_name', ['rigid', 'lumped'])
+def test_the_scene_follows_the_sample(model_name):
+    s = scenario.load('hovering-ascent', {'tether_model': model_name,
+                                          'tether_max_element_m': 20e3})
+    model = elevator_model(s, simulation.build_elevator(s)[1])
+    sample = model.advance(3000.0, [3000.0])[0][-1]
+    r = s.orbit.kinematics(sample.f)[0]
+    found = _by_key(markers.scene(3_000_000_000_000, sample, s.tether_breaking_load_N, r,
+                                  s.mars_radius_m, 6e6))
+    assert {m.header.frame_id for m in found.values()} == {'phobos_fixed'}
+    pts = sample.points
+    one, two = found[('tether', 1)], found[('tether', 2)]
+    strip = np.array([[p.x, p.y, p.z] for p in one.points + two.points[1:]])
+    np.testing.assert_allclose(strip, pts)                  # anchor, every node, end-mass
+    np.testing.assert_allclose([one.points[0].x, one.points[0].y], (-s.anchor_radius_m, 0.0))
+    for k, mass in enumerate(sample.masses):
+        sphere = found[('masses', k + 1)].pose.position
+        np.testing.assert_allclose((sphere.x, sphere.y, sphere.z), pts[mass])
+    end1, end2 = one.points[-1], two.points[-1]
+    np.testing.assert_allclose((end1.x, end1.y), pts[sample.masses[0], :2])
+    np.testing.assert_allclose((end2.x, end2.y), pts[sample.masses[1], :2])
+    colours = [(c.r, c.g, c.b) for c in one.colors + two.colors[1:]]
+    expected = [sample.element_tensions[0]] + list(sample.element_tensions)
+    for got, tension in zip(colours, expected):
+        assert got == pytest.approx(markers.tension_color(tension, s.tether_breaking_load_N))
+    phobos = found[('phobos', 0)]
+    assert (phobos.scale.x, phobos.scale.y, phobos.scale.z) == (26e3, 22.8e3, 18.2e3)
+    mars = found[('mars', 0)]
+    assert mars.pose.position.x == pytest.approx(-r) and mars.scale.x == 2 * s.mars_radius_m
+    assert f'{r / 1e3:,.1f} km' in found[('mars', 1)].text
+    assert found[('l1', 0)].pose.position.x == -6e6
+    assert ('probe', 0) not in found
+
+
+def test_after_a_release_the_end_mass_goes_and_the_probe_path_appears():
+    s = scenario.load('hovering-ascent')
+    model = elevator_model(s, simulation.build_elevator(s)[1])
+    model.advance(600.0, [600.0])
+    model.release()
+    sample = model.now()
+    path = [(-5e6, 1e5, 0.0), (-5.1e6, 2e5, 0.0)]
+    found = _by_key(markers.scene(0, sample, 34.8, 9.4e6, 3.39e6, 6e6, path))
+    assert found[('masses', 2)].action == Marker.DELETE
+    assert found[('tether', 2)].action == Marker.DELETE     # the rigid segment 2 is gone
+    assert found[('masses', 1)].action == Marker.ADD
+    probe = found[('probe', 0)]
+    assert probe.type == Marker.LINE_STRIP
+    assert [(p.x, p.y, p.z) for p in probe.points] == path
+    assert math.isfinite(found[('tether', 1)].points[-1].x)
