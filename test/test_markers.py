@@ -39,8 +39,8 @@ def test_the_scene_follows_the_sample(model_name):
     model = elevator_model(s, simulation.build_elevator(s)[1])
     sample = model.advance(3000.0, [3000.0])[0][-1]
     r = s.orbit.kinematics(sample.f)[0]
-    found = _by_key(markers.scene(3_000_000_000_000, sample, s.tether_breaking_load_N, r,
-                                  s.mars_radius_m, 6e6))
+    scene = markers.Scene(s.tether_breaking_load_N, s.mars_radius_m, 6e6)
+    found = _by_key(scene.update(3_000_000_000_000, sample, r))
     assert {m.header.frame_id for m in found.values()} == {'phobos_fixed'}
     pts = sample.points
     one, two = found[('tether', 1)], found[('tether', 2)]
@@ -70,10 +70,15 @@ def test_after_a_release_the_end_mass_goes_and_the_probe_path_appears():
     s = scenario.load('hovering-ascent')
     model = elevator_model(s, simulation.build_elevator(s)[1])
     model.advance(600.0, [600.0])
+    before = model.now()
     model.release()
     sample = model.now()
     path = [(-5e6, 1e5, 0.0), (-5.1e6, 2e5, 0.0)]
-    found = _by_key(markers.scene(0, sample, 34.8, 9.4e6, 3.39e6, 6e6, path))
+    scene = markers.Scene(34.8, 3.39e6, 6e6)
+    assert ('probe', 0) not in _by_key(scene.update(0, before, 9.4e6))
+    for p in path:
+        scene.add_probe_point(p)
+    found = _by_key(scene.update(1, sample, 9.4e6))
     assert found[('masses', 2)].action == Marker.DELETE
     assert found[('tether', 2)].action == Marker.DELETE     # the rigid segment 2 is gone
     assert found[('masses', 1)].action == Marker.ADD

@@ -7,7 +7,6 @@ telemetry instant. free_run: a wall timer advances one telemetry period every
 period / real_time_factor seconds with the last command received.
 """
 
-from collections import deque
 import math
 import os
 import sys
@@ -43,7 +42,6 @@ from .runner import run
 LIVE_PARAMETERS = ('command_timeout_s', 'startup_timeout_s', 'max_reel_speed_mps',
                    'max_reel_accel_mps2', 'diagnostics_rate_hz')
 STARTUP_LOG_PERIOD_S = 5.0
-PROBE_PATH_POINTS = 2000       # the probe's path in the scene keeps at most this many points
 
 
 def check_command(msg: JointTrajectory, joint: str, t_ns: int | None, scenario, law) -> list:
@@ -124,10 +122,10 @@ class ElevatorDynamics(Node):
         self.next_diagnostics_ns = 0
         self._logged = 0
         self.l1_height = l1_height_above_anchor(s.orbit, s.anchor_radius_m)
-        self.l1_distance = l1_distance_from_phobos(s.orbit)
+        self.scene = markers.Scene(s.tether_breaking_load_N, s.mars_radius_m,
+                                   l1_distance_from_phobos(s.orbit))
         self.flight_orbit = probe_orbit(s)
         self.release_anomaly = None     # (t_ns, f) at the release: the flight's frame
-        self.probe_path = deque(maxlen=PROBE_PATH_POINTS)
         self.clock_pub = self.create_publisher(ClockMsg, ifc.CLOCK, ifc.CLOCK_QOS)
         self.state_pub = self.create_publisher(JointState, ifc.JOINT_STATES, ifc.RELIABLE)
         self.pos_pub = self.create_publisher(PoseArray, ifc.POSITIONS, ifc.RELIABLE)
@@ -286,7 +284,7 @@ class ElevatorDynamics(Node):
             r = self.flight_orbit.kinematics(f)[0]
             p = msg.pose.pose.position
             c, s = math.cos(f), math.sin(f)
-            self.probe_path.append((c * p.x + s * p.y - r, -s * p.x + c * p.y, p.z))
+            self.scene.add_probe_point((c * p.x + s * p.y - r, -s * p.x + c * p.y, p.z))
         self.try_step()
 
     def outcome_callback(self, msg: DiagnosticStatus):
@@ -420,9 +418,7 @@ class ElevatorDynamics(Node):
             self.shape_pubs[0].publish(conv.positions(t_ns, sample.points[1:]))
             self.shape_pubs[1].publish(conv.tether_elements(t_ns, sample))
         r = s.orbit.kinematics(sample.f)[0]
-        self.marker_pub.publish(markers.scene(
-            t_ns, sample, s.tether_breaking_load_N, r, s.mars_radius_m, self.l1_distance,
-            list(self.probe_path)))
+        self.marker_pub.publish(self.scene.update(t_ns, sample, r))
         self.published[ifc.CLOCK] += 1
         self.published[ifc.JOINT_STATES] += 1
         self.last_sample = sample
