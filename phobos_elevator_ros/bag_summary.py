@@ -12,9 +12,11 @@ from . import interfaces as ifc
 from .bag.reader import read_messages, topic_counts
 from .core import scenario as core_scenario
 from .core.controlled_run import control_summary
+from .core.elevator_model import CHAIN_EVENTS
 from .core.errors import ConfigurationError
 from .core.integrator import RunLog
 from .core.libration import l1_height_above_anchor
+from .core.lumped_simulation import slack_intervals
 from .core.simulation import COLUMNS
 from .core.summary import summarize
 
@@ -28,6 +30,7 @@ def read_run(bag_dir) -> dict:
               ifc.PROBE_OUTCOME, ifc.DIAGNOSTICS]
     rows, xy, counts = [], {}, {}
     sc, termination, probe, progress = None, None, None, None
+    chain_events = []
     for topic, _, _, _, msg in read_messages(bag_dir, topics):
         counts[topic] = counts.get(topic, 0) + 1
         if topic == ifc.SCENARIO:
@@ -44,6 +47,8 @@ def read_run(bag_dir) -> dict:
                 values = {kv.key: kv.value for kv in status.values}
                 if status.name == 'elevator_dynamics' and 'rhs_evals' in values:
                     progress = values
+                if status.name == 'elevator_dynamics' and 'event' in values:
+                    chain_events.append(values)         # a lumped tether's slack and snaps
         elif topic == ifc.TERMINATION:
             termination = {'reason': msg.message, **{kv.key: kv.value for kv in msg.values}}
         elif topic == ifc.PROBE_OUTCOME:
@@ -73,7 +78,8 @@ def read_run(bag_dir) -> dict:
                                 for t in series['t_s']])
     series = {c: series[c] for c in COLUMNS}
     return {'scenario': sc, 'series': series, 'termination': termination, 'probe': probe,
-            'counts': counts, 'extremes': _extremes(termination or progress or {})}
+            'counts': counts, 'extremes': _extremes(termination or progress or {}),
+            'chain_events': chain_events}
 
 
 def _extremes(values: dict) -> RunLog | None:
@@ -90,6 +96,28 @@ def _extremes(values: dict) -> RunLog | None:
     except (KeyError, ValueError):
         return None          # a bag of an older recorder: the samples alone
     return log
+
+
+def lumped_block(values: dict, chain_events: list, t_end: float) -> dict:
+    """summary.json's `lumped` block of a recorded run, from the dynamics node's termination
+    (or latest diagnostics) and its slack and snap events."""
+    codes = {name: code for code, (_, _, name) in CHAIN_EVENTS.items()}
+    events = [(codes[e['event']], float(e['t_s']), int(e['segment']), float(e['tension_N']))
+              for e in chain_events if e.get('event') in codes]
+    block = {'slack_intervals': slack_intervals(events, t_end)}
+    try:
+        block.update({
+            'largest_element_tension': {
+                'tension_N': float(values['element_tension_max_N']),
+                't_s': float(values['element_tension_max_t_s']),
+                'arc_from_anchor_m': float(values['element_tension_max_arc_m'])},
+            'smallest_element_tension_N': float(values['element_tension_min_N']),
+            'largest_out_of_plane_rad': {'segment1': float(values['out_of_plane1_max_rad']),
+                                         'segment2': float(values['out_of_plane2_max_rad'])},
+            'nodes_final': int(values['nodes'])})
+    except (KeyError, ValueError):
+        pass                # the run stopped before its first diagnostics
+    return block
 
 
 def count_slack(series) -> int:
@@ -116,6 +144,9 @@ def bag_summary(bag_dir) -> dict:
     if 't_s' in term:
         summary['termination']['t_s'] = float(term['t_s'])
     summary['messages'] = topic_counts(bag_dir)
+    if sc.tether_model == 'lumped':
+        summary['lumped'] = lumped_block(term or {}, run['chain_events'],
+                                         float(term.get('t_s', series['t_s'][-1])))
     if sc.reel_law != 'three_phase':
         length = series['l1_m' if sc.reeled_segment == 1 else 'l2_m']
         arrived = np.flatnonzero(length == sc.reel_target_m)

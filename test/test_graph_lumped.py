@@ -172,3 +172,30 @@ def test_a_release_through_the_graph_leaves_the_tether_and_draws_the_probe(relea
         x = np.interp(tau, flight.t, flight.rotating[:, 0]) - flown.nu * flown.kinematics(f)[0]
         y = np.interp(tau, flight.t, flight.rotating[:, 1])
         assert (point.x, point.y) == pytest.approx((x, y), abs=50.0)      # m
+
+
+def test_the_bag_summary_reports_the_slack_start_and_its_snap_as_the_core_does(tmp_path):
+    """The paper's hovering ascent starts with segment 2 slack: the graph runs through it and
+    the bag's summary.json holds the slack interval, its snap and the largest tension."""
+    overrides = {'reel_target_m': 20000.0, 'tether_model': 'lumped'}
+    done = launch(tmp_path / 'bag', 'hovering-ascent',
+                  *[a for k, v in overrides.items() for a in ('--set', f'{k}={v}')])
+    assert done.returncode == 0, done.stderr[-3000:]
+    import json
+    graph = json.loads((tmp_path / 'bag' / 'summary.json').read_text())['lumped']
+    core = simulation.run(scenario.load('hovering-ascent', overrides)).summary['lumped']
+    assert core['slack_intervals'], 'the core run has no slack at the start'
+    # the chain bounces: slack, snap, slack again (11 intervals in the first 830 s)
+    assert len(graph['slack_intervals']) == len(core['slack_intervals']) >= 3
+    # the loop looks at the chain at each step's end and middle, and the graph's steps differ
+    # from the core's (it restarts every control period, on the controller's quintic law):
+    # instants agree to a fraction of a step, the snap's peak to its sampling
+    for g, c in zip(graph['slack_intervals'], core['slack_intervals']):
+        assert g['segment'] == c['segment'] == 2
+        assert g['start_s'] == pytest.approx(c['start_s'], abs=0.05)
+        assert g['end_s'] == pytest.approx(c['end_s'], abs=0.05)
+        assert g['snap_t_s'] == pytest.approx(c['snap_t_s'], abs=1.0)
+        assert g['snap_tension_N'] == pytest.approx(c['snap_tension_N'], rel=0.02)
+    assert graph['largest_element_tension']['tension_N'] == pytest.approx(
+        core['largest_element_tension']['tension_N'], rel=0.02)
+    assert graph['nodes_final'] == core['nodes_final']

@@ -173,9 +173,10 @@ class RigidElevator(_Model):
                 'theta2_max_rad': self.theta_range[1][1]}
 
 
-_CHAIN_EVENTS = {SLACK_START: ('WARN', 'segment {} slack'),
-                 TAUT_AGAIN: ('WARN', 'segment {} taut again'),
-                 SNAP: ('WARN', 'segment {} snap tension {:.6g} N')}
+# the chain loop's events as diagnostics: (level, message, `event` value)
+CHAIN_EVENTS = {SLACK_START: ('WARN', 'segment {} slack', 'slack_start'),
+                TAUT_AGAIN: ('WARN', 'segment {} taut again', 'taut_again'),
+                SNAP: ('WARN', 'segment {} snap tension {:.6g} N', 'snap')}
 
 
 class LumpedElevator(_Model):
@@ -210,10 +211,10 @@ class LumpedElevator(_Model):
             self._track_angle(1, sample.theta[1])
         events = []
         for kind, t, segment, value in log.events[self._events_seen:]:
-            if kind in _CHAIN_EVENTS:
-                level, text = _CHAIN_EVENTS[kind]
+            if kind in CHAIN_EVENTS:
+                level, text, name = CHAIN_EVENTS[kind]
                 events.append(TetherEvent(t, level, text.format(int(segment), value),
-                                          {'t_s': t, 'segment': int(segment),
+                                          {'event': name, 't_s': t, 'segment': int(segment),
                                            'tension_N': value}))
         self._events_seen = len(log.events)
         if running:
