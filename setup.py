@@ -1,5 +1,6 @@
 from glob import glob
 import os
+import sys
 
 from setuptools import find_packages, setup
 
@@ -14,6 +15,14 @@ NODE_EXECUTABLES = [
     'probe_propagator = phobos_elevator_ros.nodes.probe_propagator:main',
     'recorder = phobos_elevator_ros.nodes.recorder:main',
 ]
+
+# A ROS build (colcon, bloom: `setup.py install` or `develop`) installs every
+# script to lib/<package>/ (setup.cfg). A wheel (pip, `pip install -e .`
+# too) can only put scripts in bin/, where the node names would shadow
+# other programs: it gets the CLI alone, and `make install` writes the nodes
+# to <prefix>/lib/<package>/ (tools/ament_install.py).
+WHEEL_COMMANDS = {'bdist_wheel', 'editable_wheel', 'dist_info'}
+building_wheel = not WHEEL_COMMANDS.isdisjoint(sys.argv[1:])
 
 setup(
     name=package_name,
@@ -34,6 +43,6 @@ setup(
     entry_points={
         'console_scripts': [
             'phobos-elevator = phobos_elevator_ros.cli:main',
-        ] + NODE_EXECUTABLES,
+        ] + ([] if building_wheel else NODE_EXECUTABLES),
     },
 )

@@ -1,28 +1,19 @@
 """Build the package with colcon in a scratch workspace and check the install tree."""
 
-import ast
 import os
 import shutil
 import subprocess
 import sys
-from pathlib import Path
 
-PKG = 'phobos_elevator_ros'
-ROOT = Path(__file__).resolve().parent.parent
+import pytest
+
+from package_helpers import config_files, node_executables, PKG, ROOT
+
 PKG_ITEMS = ['package.xml', 'setup.py', 'setup.cfg', 'resource', 'config', PKG]
 
 
-def _node_executables():
-    """Names from setup.py's NODE_EXECUTABLES, read with ast (no import)."""
-    tree = ast.parse((ROOT / 'setup.py').read_text())
-    for node in tree.body:
-        if isinstance(node, ast.Assign) and any(
-                isinstance(t, ast.Name) and t.id == 'NODE_EXECUTABLES' for t in node.targets):
-            return [entry.split('=', 1)[0].strip() for entry in ast.literal_eval(node.value)]
-    raise AssertionError('NODE_EXECUTABLES not found in setup.py')
-
-
-def test_colcon_build_installs_package(tmp_path):
+@pytest.mark.parametrize('symlink', [False, True], ids=['install', 'symlink-install'])
+def test_colcon_build_installs_package(tmp_path, symlink):
     import colcon_core  # noqa: F401  -- fail (not skip) if colcon is missing
     import ament_package  # noqa: F401  -- needed by colcon-ros for ament_python
 
@@ -47,7 +38,8 @@ def test_colcon_build_installs_package(tmp_path):
     proc = subprocess.run(
         [sys.executable, '-m', 'colcon', 'build',
          '--packages-select', PKG, '--event-handlers', 'console_direct+',
-         'desktop_notification-', 'status-', 'terminal_title-'],
+         'desktop_notification-', 'status-', 'terminal_title-'] +
+        (['--symlink-install'] if symlink else []),
         cwd=ws, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
         text=True, timeout=300)
     out = proc.stdout[-8000:]
@@ -55,7 +47,7 @@ def test_colcon_build_installs_package(tmp_path):
 
     inst = ws / 'install' / PKG
     share = inst / 'share' / PKG
-    expected_exes = ['phobos-elevator'] + _node_executables()
+    expected_exes = ['phobos-elevator'] + node_executables()
     missing = []
     for exe in expected_exes:
         path = inst / 'lib' / PKG / exe
@@ -65,8 +57,10 @@ def test_colcon_build_installs_package(tmp_path):
         share / 'package.xml',
         inst / 'share' / 'ament_index' / 'resource_index' / 'packages' / PKG,
     ]
-    config = ROOT / 'config'
-    config_files = sorted(p.name for p in config.iterdir() if p.is_file()) if config.is_dir() else []
-    expected_files += [share / 'config' / name for name in config_files]
+    expected_files += [share / 'config' / name for name in config_files()]
     missing += [str(p.relative_to(ws)) for p in expected_files if not p.is_file()]
-    assert not missing, 'missing from install tree: ' + ', '.join(missing) + f'\ncolcon output:\n{out}'
+    assert not missing, ('missing from install tree: ' + ', '.join(missing) +
+                         f'\ncolcon output:\n{out}')
+    # as ROS does: every executable in lib/<package>/, none in bin/ to shadow a user's PATH
+    assert sorted(p.name for p in (inst / 'lib' / PKG).iterdir()) == sorted(expected_exes)
+    assert not (inst / 'bin').exists(), sorted(p.name for p in (inst / 'bin').iterdir())

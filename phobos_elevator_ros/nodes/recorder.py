@@ -38,7 +38,7 @@ from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityP
 
 from phobos_elevator_ros import interfaces
 from phobos_elevator_ros.bag.writer import CHUNK_SIZE, RecordingError, Rosbag2McapWriter
-from phobos_elevator_ros.nodes.runner import make_executor
+from phobos_elevator_ros.nodes.runner import BAD_INPUT, make_executor, refused
 
 EXCLUDED_TOPICS = frozenset({'/rosout', '/parameter_events'})
 DISCOVERY_PERIOD_S = 0.1
@@ -239,8 +239,9 @@ def main(args=None, topics=None):
 
     rclpy's own signal handlers are not installed (they would shut the context down under a
     running callback); the first SIGINT/SIGTERM ends the spin loop, the messages already
-    delivered are taken, the bag closed and logged, then rclpy shut down. Exit status 0, or 1 if
-    recording failed."""
+    delivered are taken, the bag closed and logged, then rclpy shut down. Exit status 0, 1 if
+    recording failed, 2 if the recorder could not start (one line: a bag_path that is not a new
+    or empty directory, a bad parameter)."""
     from phobos_elevator_ros.graph import known_topics
     stop = []
     previous = {sig: signal.signal(sig, lambda signum, frame: stop.append(signum))
@@ -249,7 +250,10 @@ def main(args=None, topics=None):
     node = None
     executor = make_executor()
     try:
-        node = BagRecorder(known_topics() if topics is None else topics)
+        try:
+            node = BagRecorder(known_topics() if topics is None else topics)
+        except BAD_INPUT as exc:
+            return refused(BagRecorder.__name__, exc)
         executor.add_node(node)
         while not stop and node.failure is None and rclpy.ok():
             executor.spin_once(timeout_sec=0.1)

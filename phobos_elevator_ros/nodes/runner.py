@@ -15,6 +15,7 @@ import signal
 import sys
 
 import rclpy
+from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.signals import SignalHandlerOptions
@@ -24,6 +25,9 @@ from ..core.errors import ElevatorError
 
 DISCOVERY_RANGE = 'ROS_AUTOMATIC_DISCOVERY_RANGE'
 INTERRUPT_DRAIN_S = 0.3
+# what refuses a node's start: a value outside its range (rclpy's descriptors, e.g. a
+# `-p m1_kg:=-5.0`), or a rule of the scenario or of the node
+BAD_INPUT = (ParameterException, ElevatorError)
 
 
 def restrict_discovery(value: str | None = None) -> None:
@@ -33,6 +37,12 @@ def restrict_discovery(value: str | None = None) -> None:
         os.environ.setdefault(DISCOVERY_RANGE, 'LOCALHOST')
     else:
         os.environ[DISCOVERY_RANGE] = value
+
+
+def refused(name: str, exc: Exception) -> int:
+    """One line on stderr for a node refused at start-up; returns its exit status, 2."""
+    print(f'{name}: error: {exc}', file=sys.stderr)
+    return 2
 
 
 def make_executor(context=None):
@@ -72,9 +82,8 @@ def run(node_class, args=None, until=None, before=None) -> int:
                 executor.spin_once(timeout_sec=0.05)
     except ExternalShutdownException:
         pass
-    except ElevatorError as exc:
-        print(f'{node_class.__name__}: error: {exc}', file=sys.stderr)
-        return 2
+    except BAD_INPUT as exc:
+        return refused(node_class.__name__, exc)
     finally:
         if node is not None:
             executor.remove_node(node)
