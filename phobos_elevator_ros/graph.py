@@ -16,7 +16,7 @@ With `processes`, each node runs in its own process group (a terminal's Ctrl-C r
 launcher only, which stops them in order; a node's own children, such as the probe propagator
 the separation node spawns, are stopped with it) and is asked by the kernel to die with SIGTERM
 if the launcher itself dies (PR_SET_PDEATHSIG). The children's PIDs are logged at INFO
-(`started recorder (pid 1234)`).
+(`started phobos_recorder (pid 1234)`).
 """
 
 import contextlib
@@ -44,10 +44,11 @@ from .core.scenario import Scenario
 from .nodes.readiness import DISCOVERY_WINDOW_S, check_domain_free, launcher_name
 from .nodes.runner import make_executor
 
-NODE_MODULES = {'recorder': 'phobos_elevator_ros.nodes.recorder',
-                'elevator_dynamics': 'phobos_elevator_ros.nodes.elevator_dynamics',
-                'climber_controller': 'phobos_elevator_ros.nodes.climber_controller',
-                'separation': 'phobos_elevator_ros.nodes.separation'}
+# each node's process: `python -m MODULE` (the module of its lib/phobos_elevator_ros executable)
+NODE_MODULES = {ifc.RECORDER_NODE: 'phobos_elevator_ros.nodes.recorder',
+                ifc.DYNAMICS_NODE: 'phobos_elevator_ros.nodes.elevator_dynamics',
+                ifc.CONTROLLER_NODE: 'phobos_elevator_ros.nodes.climber_controller',
+                ifc.SEPARATION_NODE: 'phobos_elevator_ros.nodes.separation'}
 
 
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
@@ -125,11 +126,11 @@ def known_topics() -> dict:
 
 
 def node_names(s: Scenario, controller: bool) -> list[str]:
-    names = ['recorder', 'elevator_dynamics']
+    names = [ifc.RECORDER_NODE, ifc.DYNAMICS_NODE]
     if controller:
-        names.append('climber_controller')
+        names.append(ifc.CONTROLLER_NODE)
     if s.configuration == 'hovering':       # also for a manual /separation/release
-        names.append('separation')
+        names.append(ifc.SEPARATION_NODE)
     return names
 
 
@@ -143,12 +144,13 @@ def parameters_document(s: Scenario, bag: Path, names, params_file: Path,
     extra = extra_subscribers + (ifc.CONTROLLER_NODE not in names)
     doc = {'/**': {'ros__parameters': {**s.as_parameters(), 'use_sim_time': True,
                                        'recorder_node': ifc.RECORDER_NODE}},
-           'elevator_dynamics': {'ros__parameters': {
+           ifc.DYNAMICS_NODE: {'ros__parameters': {
                'use_sim_time': False, 'wait_for_subscribers': extra,
                'reader_nodes': ','.join(readers)}},
-           'recorder': {'ros__parameters': {'bag_path': str(bag)}},
-           'separation': {'ros__parameters': {'spawn': 'process' if processes else 'in_process',
-                                              'params_file': str(params_file)}}}
+           ifc.RECORDER_NODE: {'ros__parameters': {'bag_path': str(bag)}},
+           ifc.SEPARATION_NODE: {'ros__parameters': {
+               'spawn': 'process' if processes else 'in_process',
+               'params_file': str(params_file)}}}
     return doc
 
 
@@ -194,8 +196,8 @@ def _run_in_process(names, doc, params_file, monitor, max_wall_s, stop):
     from .nodes.elevator_dynamics import ElevatorDynamics
     from .nodes.recorder import BagRecorder
     from .nodes.separation import Separation
-    classes = {'recorder': BagRecorder, 'elevator_dynamics': ElevatorDynamics,
-               'climber_controller': ClimberController, 'separation': Separation}
+    classes = {ifc.RECORDER_NODE: BagRecorder, ifc.DYNAMICS_NODE: ElevatorDynamics,
+               ifc.CONTROLLER_NODE: ClimberController, ifc.SEPARATION_NODE: Separation}
     known = known_topics()
     executor = make_executor()
     executor.add_node(monitor)
@@ -206,11 +208,11 @@ def _run_in_process(names, doc, params_file, monitor, max_wall_s, stop):
         for name in names:
             if stop:
                 break
-            extra = {'topics': known} if name == 'recorder' else {}
+            extra = {'topics': known} if name == ifc.RECORDER_NODE else {}
             node = classes[name](parameter_overrides=_overrides(doc, name), **extra)
             nodes.append(node)
             executor.add_node(node)
-            recorder = node if name == 'recorder' else recorder
+            recorder = node if name == ifc.RECORDER_NODE else recorder
         deadline = time.monotonic() + max_wall_s
         while monitor.termination is None and not stop and recorder.failure is None:
             if time.monotonic() > deadline:
@@ -296,7 +298,7 @@ def _run_processes(names, doc, params_file, monitor, max_wall_s, stop):
             if dead:
                 log.error('node process ended early: ' + ', '.join(
                     f'{n} (exit status {children[n].returncode})' for n in dead))
-                failure = ('recording_failed: the recorder stopped' if 'recorder' in dead
+                failure = ('recording_failed: the recorder stopped' if ifc.RECORDER_NODE in dead
                            else f'node_failed: {", ".join(dead)}')
                 break
         end = time.monotonic() + 1.0
@@ -307,7 +309,8 @@ def _run_processes(names, doc, params_file, monitor, max_wall_s, stop):
     finally:
         # the publishers first (the controller before the dynamics: it then stops idle,
         # waiting for a command), the recorder last: it takes what was delivered, closes the bag
-        for name in [n for n in reversed(names) if n != 'recorder'] + ['recorder']:
+        last = ifc.RECORDER_NODE
+        for name in [n for n in reversed(names) if n != last] + [last]:
             if name in children:
                 status = _stop(children[name])
                 log.info(f'stopped {name} (pid {children[name].pid}, exit status {status})')

@@ -23,12 +23,12 @@ PROBE_OUTCOME = '/probe/outcome'
 # services
 RELEASE_SERVICE = '/separation/release'
 
-# node names of the graph
-DYNAMICS_NODE = 'elevator_dynamics'
-CONTROLLER_NODE = 'climber_controller'
-SEPARATION_NODE = 'separation'
-PROBE_NODE = 'probe_propagator'
-RECORDER_NODE = 'recorder'
+# node names of the graph, all prefixed `phobos_` (the executables keep the short names)
+DYNAMICS_NODE = 'phobos_elevator_dynamics'
+CONTROLLER_NODE = 'phobos_climber_controller'
+SEPARATION_NODE = 'phobos_separation'
+PROBE_NODE = 'phobos_probe_propagator'
+RECORDER_NODE = 'phobos_recorder'
 LAUNCHER_PREFIX = 'phobos_launcher_'     # + start time in ms + '_' + pid
 
 # joints of /elevator/joint_states: angles (position rad, velocity rad/s) and lengths

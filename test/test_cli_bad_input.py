@@ -23,7 +23,7 @@ FILES = {
     'flat.yaml': 'scenario: flat\nconfiguration: classical\nm1_kg: 10.0\n',   # no /** block
     'empty.yaml': '',
     'list.yaml': '/**:\n  ros__parameters:\n    - m1_kg\n',
-    'node-only.yaml': 'elevator_dynamics:\n  ros__parameters:\n    m1_kg: 10.0\n',
+    'node-only.yaml': 'phobos_elevator_dynamics:\n  ros__parameters:\n    m1_kg: 10.0\n',
     'bad-value.yaml': '/**:\n  ros__parameters:\n    scenario: mine\n    m1_kg: heavy\n',
     'bad-geometry.yaml': ('/**:\n  ros__parameters:\n    configuration: hovering\n'
                           '    l1_m: 2000.0\n    reel_start_m: 10.0\n    reel_target_m: 5e4\n'),

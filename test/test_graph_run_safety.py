@@ -16,6 +16,7 @@ import rclpy.context
 import rclpy.executors
 
 from graph_helpers import launch, SHORT_CLASSICAL, TOOL
+from phobos_elevator_ros import interfaces as ifc
 from phobos_elevator_ros.bag.reader import read_messages
 from phobos_elevator_ros.bag_summary import bag_summary, read_run
 
@@ -79,9 +80,11 @@ def test_a_second_graph_on_the_domain_is_refused_and_the_first_runs_on(tmp_path)
     first = _start(tmp_path / 'a', 'classical-ascent', *SHORT_CLASSICAL,
                    '--wait-for-subscribers', '1')
     try:
-        # the first graph is up, waiting for this tool before it starts
-        tool.wait(lambda: 'elevator_dynamics' in tool.node.get_node_names(),
-                  what='the first graph')
+        # the first graph is up, waiting for this tool before it starts; its nodes say whose
+        # they are next to other graphs'
+        stack = {'phobos_recorder', 'phobos_elevator_dynamics', 'phobos_climber_controller'}
+        tool.wait(lambda: stack <= set(tool.node.get_node_names()), what='the first graph')
+        seen = set(tool.node.get_node_names()) - {'user_tool'}
         second = subprocess.run([*TOOL, 'launch', 'classical-descent', '--bag',
                                  str(tmp_path / 'b')], capture_output=True, text=True,
                                 timeout=120)
@@ -95,6 +98,8 @@ def test_a_second_graph_on_the_domain_is_refused_and_the_first_runs_on(tmp_path)
         tool.close()
         if first.poll() is None:
             first.kill()
+    launchers = {n for n in seen if n.startswith(ifc.LAUNCHER_PREFIX)}
+    assert len(launchers) == 1 and seen - launchers == stack, seen
     lines = second.stderr.strip().splitlines()
     assert second.returncode == 2 and len(lines) == 1, second.stderr[-3000:]
     assert lines[0].startswith('phobos-elevator: error: ROS_DOMAIN_ID = ')
@@ -151,6 +156,8 @@ VOLATILE_COMPLETER = textwrap.dedent('''
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Bool
 
+    from phobos_elevator_ros import interfaces as ifc
+
     rclpy.init()
     node = Node('plain_user')
     # what `ros2 topic pub /elevator/maneuver_complete std_msgs/msg/Bool` creates: volatile
@@ -161,7 +168,7 @@ VOLATILE_COMPLETER = textwrap.dedent('''
         rclpy.spin_once(node, timeout_sec=0.05)
         readers = {i.node_name for i in node.get_subscriptions_info_by_topic(
             '/elevator/maneuver_complete')}
-        if {'elevator_dynamics', 'recorder'} <= readers and pub.get_subscription_count() >= 2:
+        if {ifc.DYNAMICS_NODE, ifc.RECORDER_NODE} <= readers and pub.get_subscription_count() >= 2:
             pub.publish(Bool(data=True))
             sent = True
     for _ in range(40):

@@ -6,6 +6,7 @@ import rclpy.context
 from rclpy.parameter import Parameter
 
 from phobos_elevator_ros import conversions as conv
+from phobos_elevator_ros import interfaces as ifc
 from phobos_elevator_ros.nodes.climber_controller import ClimberController
 from phobos_elevator_ros.nodes.elevator_dynamics import ElevatorDynamics
 
@@ -85,7 +86,7 @@ def test_parameter_service_of_a_running_node_refuses_fixed_values():
         node = rclpy.create_node('param_tool', context=context)
         executor = rclpy.executors.SingleThreadedExecutor(context=context)
         executor.add_node(node)
-        client = AsyncParameterClient(node, 'elevator_dynamics')
+        client = AsyncParameterClient(node, ifc.DYNAMICS_NODE)
         assert client.wait_for_services(timeout_sec=20.0)
 
         def call(future):

@@ -2,8 +2,9 @@
 
 A scenario is a ROS 2 parameters YAML file whose `/**: ros__parameters:` block holds the names
 below, so that one file describes a run for the core and for every node. Node-specific blocks
-(`elevator_dynamics: ros__parameters: ...`) are left to the nodes. Every value is validated here:
-a bad value raises ConfigurationError naming the parameter, the value and what is allowed.
+(`phobos_elevator_dynamics: ros__parameters: ...`) are left to the nodes. Every value is
+validated here: a bad value raises ConfigurationError naming the parameter, the value and what
+is allowed.
 """
 
 from dataclasses import dataclass, fields, replace

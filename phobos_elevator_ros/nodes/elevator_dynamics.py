@@ -178,7 +178,7 @@ class ElevatorDynamics(Node):
         for p in params:
             if p.name == 'use_sim_time' and p.value is True:
                 return SetParametersResult(successful=False, reason=(
-                    'use_sim_time = True: elevator_dynamics publishes /clock and runs on '
+                    f'use_sim_time = True: {ifc.DYNAMICS_NODE} publishes /clock and runs on '
                     'wall time; only the other nodes use sim time'))
         return SetParametersResult(successful=True)
 

@@ -105,7 +105,7 @@ def check_domain_free(node, window_s: float, stop=()) -> None:
 
 def graph_conflict(node, own: int = 1) -> str | None:
     """What shows another elevator graph on this domain (more /clock or joint-state publishers,
-    or elevator_dynamics nodes, than the `own` graph has: 1 for a node of a graph, 0 for a
+    or phobos_elevator_dynamics nodes, than the `own` graph has: 1 for a node of a graph, 0 for a
     watcher before its graph starts)."""
     for topic in (ifc.CLOCK, ifc.JOINT_STATES):
         count = node.count_publishers(topic)

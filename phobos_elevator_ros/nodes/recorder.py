@@ -86,7 +86,7 @@ class BagRecorder(Node):
     """
 
     def __init__(self, topics=None, bag_path: str = '', **node_kwargs):
-        super().__init__('recorder', **node_kwargs)
+        super().__init__(interfaces.RECORDER_NODE, **node_kwargs)
         path = self.declare_parameter('bag_path', bag_path).value
         min_free = self.declare_parameter('min_free_bytes', MIN_FREE_BYTES).value
         if not path:
@@ -225,7 +225,7 @@ class BagRecorder(Node):
             if self.context.ok():
                 self.get_logger().info(text)
             else:                 # rosout is gone with the context
-                print(f'[recorder] {text}', file=sys.stderr)
+                print(f'[{interfaces.RECORDER_NODE}] {text}', file=sys.stderr)
 
     def destroy_node(self):
         self.stop()
