@@ -42,6 +42,9 @@ class Separation(Node):
     def __init__(self, **kwargs):
         super().__init__(ifc.SEPARATION_NODE, **kwargs)
         s = declare_scenario(self)
+        # compile the flight's kernels before the subscription shows this node to the graph:
+        # the dynamics starts once it sees it, and waits for its first status
+        warm_up_flight(s)
         self.declare_parameter('spawn', 'in_process')
         self.declare_parameter('params_file', '')
         self.control_ns = s.control_period_ns
@@ -54,7 +57,6 @@ class Separation(Node):
         self.create_subscription(JointState, ifc.JOINT_STATES, self.state_callback,
                                  ifc.RELIABLE)
         self.create_service(Trigger, ifc.RELEASE_SERVICE, self.release_callback)
-        warm_up_flight(s)
 
     def destroy_node(self):
         if self.probe_process is not None and self.probe_process.poll() is None:
