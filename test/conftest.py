@@ -14,3 +14,54 @@ def ros_test_environment():
     os.environ.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     yield
+
+
+# -- tiers ---------------------------------------------------------------------------------
+# Each test file belongs to one tier by its name (the layout mirrors the package):
+#   core  test_core_*: the physics, no ROS
+#   unit  the package's other modules, alone (bag files, markers, conversions, plots, ...)
+#   cli   test_cli_*: the command line in subprocesses
+#   graph real nodes in separate processes talking over DDS
+# and `slow` marks the tests of the core and unit tiers that take seconds each (listed below,
+# each checked to exist), so that `make test-fast` (core and unit, not slow) stays short.
+TIERS = {'test_core_': 'core', 'test_cli_': 'cli', 'test_graph_': 'graph',
+         'test_node_parameters': 'graph', 'test_ros_pubsub_roundtrip': 'graph'}
+SLOW = {
+    'test_core_determinism.py::test_two_processes_write_identical_outputs',
+    'test_core_lumped_energy.py::test_jacobi_integral_of_the_chain_is_conserved_over_ten_orbits',
+    'test_core_lumped_energy.py::test_with_damping_the_jacobi_integral_only_decreases',
+    'test_core_lumped_mass.py::test_tether_mass_to_each_node_is_density_times_unstretched_length',
+    'test_core_lumped_out_of_plane.py::test_a_chain_started_in_the_plane_stays_in_it_exactly',
+    'test_core_lumped_rigid_limit.py::test_stiff_light_tether_has_the_rigid_angles_and_tensions',
+    'test_core_properties.py::test_cli_refuses_a_drawn_bad_override',
+    'test_bag_recover.py::test_a_killed_recorder_s_bag_is_recovered',
+    'test_bag_recover.py::test_a_write_failing_on_a_full_disk_stops_the_recorder_and_leaves_a_'
+    'recoverable_bag',
+    'test_package_ament_index.py::test_each_node_executable_starts_and_refuses_bad_input_in_one_'
+    'line',
+}
+
+
+def _tier(filename: str) -> str:
+    for prefix, tier in TIERS.items():
+        if filename.startswith(prefix):
+            return tier
+    return 'unit'
+
+
+@pytest.hookimpl(tryfirst=True)         # before -m and -k deselect by these marks
+def pytest_collection_modifyitems(config, items):
+    found = set()
+    for item in items:
+        filename = item.path.name
+        item.add_marker(getattr(pytest.mark, _tier(filename)))
+        key = f'{filename}::{item.originalname}'
+        if key in SLOW:
+            item.add_marker(pytest.mark.slow)
+            found.add(key)
+    if any('::' in arg for arg in config.args):
+        return                           # single tests chosen: the rest of a file is absent
+    collected = {item.path.name for item in items}
+    stale = {key for key in SLOW - found if key.split('::')[0] in collected}
+    if stale:
+        raise pytest.UsageError(f'conftest SLOW names tests that do not exist: {sorted(stale)}')
