@@ -16,7 +16,7 @@ from sensor_msgs.msg import JointState
 from phobos_elevator_ros import interfaces
 from phobos_elevator_ros.bag import (RecordingError, Rosbag2McapWriter, read_messages,
                                      topic_counts)
-from phobos_elevator_ros.bag.writer import message_definition
+from phobos_elevator_ros.bag.types import message_definition
 from phobos_elevator_ros.core.errors import ElevatorError
 
 N = 5
@@ -88,7 +88,7 @@ def test_files_and_metadata_yaml(bag):
     assert qos[0]['reliability'] == 'reliable' and qos[0]['durability'] == 'volatile'
     assert qos[0]['liveliness'] == interfaces.RELIABLE.liveliness.short_key  # system_default
     assert set(qos[0]['deadline']) == {'sec', 'nsec'}
-    # the hash read from the installed type description (rosbags checks it against its own)
+    # the type store's hash, that of the installed type description (test_bag_types)
     assert topics[interfaces.CLOCK]['topic_metadata']['type_description_hash'] == \
         'RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564'
 

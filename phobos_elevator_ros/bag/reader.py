@@ -15,15 +15,11 @@ from typing import Dict, Iterable, Iterator, Optional, Tuple
 import yaml
 from mcap.reader import make_reader
 from rosbags.highlevel import AnyReader
-from rosbags.typesys import Stores, get_typestore
 
 from ..core.errors import ConfigurationError
+from .types import typestore
 
 MCAP_MAGIC = b'\x89MCAP0\r\n'      # the first and the last 8 bytes of a complete MCAP file
-
-
-def _typestore():
-    return get_typestore(Stores.ROS2_JAZZY)
 
 
 def check_closed(bag_dir) -> list:
@@ -68,7 +64,7 @@ def read_messages(bag_dir, topics: Optional[Iterable[str]] = None
     bag_dir = Path(bag_dir)
     files = check_closed(bag_dir)
     wanted = None if topics is None else set(topics)
-    with AnyReader([bag_dir], default_typestore=_typestore()) as reader:
+    with AnyReader([bag_dir], default_typestore=typestore()) as reader:
         types = {c.topic: c.msgtype for c in reader.connections}
         for path in files:
             with open(path, 'rb') as stream:
@@ -86,7 +82,7 @@ def topic_counts(bag_dir) -> Dict[str, int]:
     """Return {topic: message count} of the bag (from its metadata)."""
     check_closed(bag_dir)
     counts: Dict[str, int] = {}
-    with AnyReader([Path(bag_dir)], default_typestore=_typestore()) as reader:
+    with AnyReader([Path(bag_dir)], default_typestore=typestore()) as reader:
         for connection in reader.connections:
             counts[connection.topic] = counts.get(connection.topic, 0) + connection.msgcount
     return counts

@@ -20,10 +20,7 @@ and the bag can still be closed normally: the open chunk is small then). A faili
 `phobos-elevator recover` can rebuild a bag from it.
 """
 
-import json
 import os
-import re
-import sys
 import threading
 import time
 from pathlib import Path
@@ -31,6 +28,7 @@ from pathlib import Path
 import yaml
 from mcap.writer import CompressionType, Writer
 
+from phobos_elevator_ros.bag import types
 from phobos_elevator_ros.core.errors import ElevatorError
 
 ROS_DISTRO = 'jazzy'
@@ -38,11 +36,6 @@ METADATA_VERSION = 9
 CHUNK_SIZE = 768 * 1024
 _COMPRESSION = {'none': CompressionType.NONE, '': CompressionType.NONE,
                 'zstd': CompressionType.ZSTD, 'lz4': CompressionType.LZ4}
-_PRIMITIVES = {'bool', 'byte', 'char', 'float32', 'float64', 'int8', 'uint8', 'int16', 'uint16',
-               'int32', 'uint32', 'int64', 'uint64', 'string', 'wstring'}
-# the field-type pattern of rosbag2's LocalMessageDefinitionSource ("pkg/Type[] name")
-_FIELD_TYPE = re.compile(r'(?:^|\n)\s*([a-zA-Z0-9_/]+)(?:\[[^\]]*\])?\s+')
-_DELIMITER = '=' * 80 + '\n'
 
 
 class RecordingError(ElevatorError):
@@ -57,72 +50,6 @@ def free_bytes(path) -> int:
     """Bytes available to an unprivileged writer on the file system of `path`."""
     st = os.statvfs(path)
     return st.f_bavail * st.f_frsize
-
-
-def _share_dir(package: str) -> Path:
-    if os.environ.get('AMENT_PREFIX_PATH'):
-        from ament_index_python.packages import (PackageNotFoundError,
-                                                 get_package_share_directory)
-        try:
-            return Path(get_package_share_directory(package))
-        except PackageNotFoundError:
-            pass
-    return Path(sys.prefix) / 'share' / package
-
-
-def _split(type_name: str):
-    parts = type_name.split('/')
-    if len(parts) == 2:
-        return parts[0], 'msg', parts[1]
-    if len(parts) == 3:
-        return tuple(parts)
-    raise RecordingError(f'type name not understood: {type_name!r}')
-
-
-def _msg_path(type_name: str) -> Path:
-    pkg, ns, name = _split(type_name)
-    path = _share_dir(pkg) / ns / f'{name}.msg'
-    if not path.is_file():
-        if name == 'Header' and pkg != 'std_msgs':
-            return _msg_path('std_msgs/Header')
-        raise RecordingError(f'no .msg definition for {type_name} ({path})')
-    return path
-
-
-def message_definition(type_name: str) -> str:
-    """Return the `ros2msg` full text of type_name, dependencies appended as rosbag2 does."""
-    seen = set()
-
-    def text_of(type_ref: str) -> str:
-        path = _msg_path(type_ref)
-        pkg = path.parent.parent.name
-        text = path.read_text()
-        deps = set()
-        for field_type in _FIELD_TYPE.findall(text):
-            if field_type in _PRIMITIVES:
-                continue
-            if '/' not in field_type:
-                field_type = 'std_msgs/Header' if field_type == 'Header' else f'{pkg}/{field_type}'
-            deps.add(field_type)
-        for dep in sorted(deps):
-            if dep not in seen:
-                seen.add(dep)
-                text += f'\n{_DELIMITER}MSG: {dep}\n' + text_of(dep)
-        return text
-
-    return text_of(type_name)
-
-
-def type_description_hash(type_name: str) -> str:
-    """Return the RIHS01 hash of type_name from its installed .json type description, or ''."""
-    pkg, ns, name = _split(type_name)
-    try:
-        data = json.loads((_share_dir(pkg) / ns / f'{name}.json').read_text())
-    except (OSError, ValueError):
-        return ''
-    full = f'{pkg}/{ns}/{name}'
-    return next((h['hash_string'] for h in data.get('type_hashes', [])
-                 if h.get('type_name') == full), '')
 
 
 def _duration(value) -> dict:
@@ -192,18 +119,25 @@ class Rosbag2McapWriter:
                   type_hash: str = '', schema_data: bytes | None = None) -> None:
         """Create the channel of topic name (type `pkg/msg/Type`); a second call is ignored.
 
-        schema_data: the `ros2msg` schema text to store (default: from the installed .msg)."""
+        schema_data: the `ros2msg` schema text to store (default: from the type store)."""
         with self._lock:
             self._check_open()
             if name in self._topics:
                 return
             if type_name not in self._schemas:
-                data = message_definition(type_name).encode() if schema_data is None \
-                    else bytes(schema_data)
+                try:
+                    data = types.message_definition(type_name).encode() \
+                        if schema_data is None else bytes(schema_data)
+                except types.UnknownTypeError as error:
+                    raise RecordingError(str(error)) from None
                 self._schemas[type_name] = self._writer.register_schema(
                     name=type_name, encoding='ros2msg', data=data)
             qos = [qos_to_dict(q) for q in offered_qos_profiles]
-            type_hash = type_hash or type_description_hash(type_name)
+            if not type_hash:
+                try:
+                    type_hash = types.type_hash(type_name)
+                except types.UnknownTypeError:
+                    type_hash = ''          # a recovered bag's type no longer installed
             channel_id = self._writer.register_channel(
                 topic=name, message_encoding='cdr', schema_id=self._schemas[type_name],
                 metadata={'offered_qos_profiles': _dump(qos) if qos else '',

@@ -66,13 +66,13 @@ def _remove(created) -> None:
 def last_joint_state_s(bag) -> float | None:
     """The header stamp (s) of the last joint state recorded in the bag, or None."""
     from mcap.reader import make_reader
-    from rosbags.typesys import Stores, get_typestore
     from .. import interfaces as ifc
+    from ..bag.types import typestore
     for path in sorted(Path(bag).glob('*.mcap')):
         with open(path, 'rb') as stream:
             for _, _, message in make_reader(stream).iter_messages(
                     topics=[ifc.JOINT_STATES], reverse=True):
-                msg = get_typestore(Stores.ROS2_JAZZY).deserialize_cdr(
+                msg = typestore().deserialize_cdr(
                     message.data, 'sensor_msgs/msg/JointState')
                 return msg.header.stamp.sec + msg.header.stamp.nanosec / 1e9
     return None
