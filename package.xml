@@ -8,6 +8,8 @@
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
@@ -25,8 +27,8 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
-  <!-- mcap and mcap-ros2-support have no rosdep key: they are installed
-       from pip (see requirements.txt and README.md). -->
+  <!-- pip-only, no rosdep key (requirements.txt; dask's scheduler is `distributed`):
+       mcap rosbags distributed -->
 
   <test_depend>python3-pytest</test_depend>
 
