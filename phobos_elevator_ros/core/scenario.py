@@ -7,7 +7,7 @@ validated here: a bad value raises ConfigurationError naming the parameter, the 
 is allowed.
 """
 
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, fields, make_dataclass, replace
 import math
 import os
 from pathlib import Path
@@ -171,66 +171,8 @@ PARAMETERS = (
 SPECS = {spec.name: spec for spec in PARAMETERS}
 
 
-@dataclass(frozen=True)
-class Scenario:
-    """A validated scenario; build it with `from_parameters` or `load`."""
-
-    scenario: str
-    configuration: str
-    m1_kg: float
-    m2_kg: float
-    total_length_m: float
-    l1_m: float
-    reel_start_m: float
-    reel_target_m: float
-    reel_speed_mps: float
-    ramp_time_s: float
-    start_time_s: float
-    hold_time_s: float
-    theta1_rad: float
-    theta2_rad: float
-    theta1_rate_radps: float
-    theta2_rate_radps: float
-    gm_mars_m3ps2: float
-    gm_phobos_m3ps2: float
-    semi_major_axis_m: float
-    eccentricity: float
-    initial_true_anomaly_rad: float
-    anchor_radius_m: float
-    mars_radius_m: float
-    rtol: float
-    atol: float
-    telemetry_rate_hz: float
-    control_rate_hz: float
-    diagnostics_rate_hz: float
-    stepping: str
-    real_time_factor: float
-    max_reel_speed_mps: float
-    max_reel_accel_mps2: float
-    command_timeout_s: float
-    startup_timeout_s: float
-    on_slack: str
-    max_swing_rad: float
-    release_length_m: float
-    probe_release_velocity: str
-    probe_model: str
-    entry_interface_altitude_m: float
-    probe_max_time_s: float
-    reel_law: str
-    damping_gain: float
-    reel_rate_per_s: float
-    end_speed_mps: float
-    pull_fraction: float
-    lean_angle_rad: float
-    max_duration_s: float
-    tether_model: str
-    tether_linear_density_kg_per_m: float
-    tether_axial_stiffness_N: float
-    tether_damping_ratio: float
-    tether_max_element_m: float
-    theta1_out_of_plane_rad: float
-    theta2_out_of_plane_rad: float
-    tether_breaking_load_N: float
+class _ScenarioViews:
+    """What a scenario derives from its parameters (the fields come from PARAMETERS)."""
 
     @property
     def orbit(self) -> MarsPhobosOrbit:
@@ -256,6 +198,13 @@ class Scenario:
     def with_values(self, **values) -> 'Scenario':
         """A copy with some parameters changed, validated as a whole again."""
         return from_parameters({**self.as_parameters(), **values})
+
+
+# the parameters are written once, in PARAMETERS: the dataclass takes its fields from there
+Scenario = make_dataclass('Scenario', [(spec.name, spec.kind) for spec in PARAMETERS],
+                          bases=(_ScenarioViews,), frozen=True)
+Scenario.__module__ = __name__          # picklable (sweep workers) as core.scenario.Scenario
+Scenario.__doc__ = 'A validated scenario; build it with `from_parameters` or `load`.'
 
 
 def validate_value(name: str, value):
