@@ -16,7 +16,7 @@ from .core.elevator_model import CHAIN_EVENTS
 from .core.errors import ConfigurationError
 from .core.integrator import RunLog
 from .core.libration import l1_height_above_anchor
-from .core.lumped_simulation import slack_intervals
+from .core.lumped_simulation import NODE_COLUMNS, slack_intervals
 from .core.simulation import COLUMNS
 from .core.summary import summarize
 
@@ -27,10 +27,11 @@ _FLOAT_KEYS = ('periapsis_altitude_km', 'time_of_flight_s', 'entry_interface_tim
 def read_run(bag_dir) -> dict:
     """{'scenario', 'series', 'termination', 'probe', 'counts'} of a recorded run."""
     topics = [ifc.SCENARIO, ifc.JOINT_STATES, ifc.POSITIONS, ifc.TERMINATION,
-              ifc.PROBE_OUTCOME, ifc.DIAGNOSTICS]
+              ifc.PROBE_OUTCOME, ifc.DIAGNOSTICS, ifc.TETHER_NODES, ifc.TETHER_ELEMENTS]
     rows, xy, counts = [], {}, {}
     sc, termination, probe, progress = None, None, None, None
     chain_events = []
+    shape, elements = {}, {}
     for topic, _, _, _, msg in read_messages(bag_dir, topics):
         counts[topic] = counts.get(topic, 0) + 1
         if topic == ifc.SCENARIO:
@@ -42,6 +43,11 @@ def read_run(bag_dir) -> dict:
         elif topic == ifc.POSITIONS and len(msg.poses) == 2:
             ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
             xy[ns] = [(p.position.x, p.position.y) for p in msg.poses]
+        elif topic == ifc.TETHER_NODES:
+            shape[_stamp_ns(msg)] = [(p.position.x, p.position.y, p.position.z)
+                                     for p in msg.poses]
+        elif topic == ifc.TETHER_ELEMENTS:
+            elements[_stamp_ns(msg)] = (list(msg.position), list(msg.effort))
         elif topic == ifc.DIAGNOSTICS:
             for status in msg.status:       # the dynamics node's running counts and extremes
                 values = {kv.key: kv.value for kv in status.values}
@@ -79,7 +85,25 @@ def read_run(bag_dir) -> dict:
     series = {c: series[c] for c in COLUMNS}
     return {'scenario': sc, 'series': series, 'termination': termination, 'probe': probe,
             'counts': counts, 'extremes': _extremes(termination or progress or {}),
-            'chain_events': chain_events}
+            'chain_events': chain_events, 'nodes': _node_table(sc, shape, elements)}
+
+
+def _stamp_ns(msg) -> int:
+    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+
+
+def _node_table(sc, shape: dict, elements: dict) -> dict | None:
+    """A lumped run's node table (core.lumped_simulation.NODE_COLUMNS) from its recorded
+    shape; `arc_m` is the stretched arc here (the bag holds the elements' stretched lengths)."""
+    rows = []
+    for ns in sorted(set(shape) & set(elements)):
+        lengths, tensions = elements[ns]
+        arc = np.cumsum(lengths)
+        for j, (x, y, z) in enumerate(shape[ns]):
+            rows.append((ns / 1e9, j, arc[j], x + sc.anchor_radius_m, y, z, tensions[j]))
+    if not rows:
+        return None
+    return {name: np.array([row[i] for row in rows]) for i, name in enumerate(NODE_COLUMNS)}
 
 
 def _extremes(values: dict) -> RunLog | None:

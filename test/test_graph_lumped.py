@@ -199,3 +199,19 @@ def test_the_bag_summary_reports_the_slack_start_and_its_snap_as_the_core_does(t
     assert graph['largest_element_tension']['tension_N'] == pytest.approx(
         core['largest_element_tension']['tension_N'], rel=0.02)
     assert graph['nodes_final'] == core['nodes_final']
+
+
+def test_plot_draws_the_recorded_tether_shape(classical, tmp_path):
+    import subprocess
+    from graph_helpers import TOOL
+    _, bag = classical
+    done = subprocess.run([*TOOL, 'plot', str(bag), '--out', str(tmp_path / 'fig')],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr[-2000:]
+    drawn = {line.rsplit('/', 1)[-1] for line in done.stdout.split()}
+    assert {'angles.png', 'tether_shape.png', 'tether_tension.png'} <= drawn
+    nodes = read_run(bag)['nodes']
+    # relative to the anchor, the end-mass hangs towards Mars (-x) at about the whole length
+    last = nodes['t_s'] == nodes['t_s'].max()
+    assert -nodes['dx_m'][last][-1] == pytest.approx(100e3, rel=0.01)
+    assert nodes['arc_m'][last][-1] == pytest.approx(100e3, rel=0.01)

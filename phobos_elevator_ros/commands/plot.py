@@ -15,7 +15,7 @@ def handle(args) -> int:
     check_output_path(args.out, '--out', MIN_FREE_BYTES, 'the figures need', non_empty=None)
     run = read_run(args.bag)
     result = SimpleNamespace(series=run['series'], envelope={}, scenario=run['scenario'],
-                             summary=bag_summary(args.bag), probe=None)
+                             summary=bag_summary(args.bag), probe=None, nodes=run['nodes'])
     for path in plotting.write_figures(result, args.out):
         print(path)
     return 0
