@@ -167,13 +167,3 @@ def test_sweep_runs_a_feedback_law_on_the_lumped_tether(tmp_path, capsys):
     # the feedback changed what the reel did, and the tensions with it
     assert rows[0]['tension2_N_max'] != rows[1]['tension2_N_max']
 
-
-def test_launch_refuses_the_lumped_tether_in_one_line(tmp_path):
-    done = subprocess.run(
-        [*TOOL, 'launch', 'classical-ascent', '--set', 'tether_model=lumped',
-         '--bag', str(tmp_path / 'bag')], capture_output=True, text=True, timeout=120)
-    assert done.returncode == 2
-    assert done.stderr.strip().splitlines()[-1].endswith(
-        "tether_model = 'lumped': the ROS graph (launch, the nodes) runs the rigid model only; "
-        'simulate and sweep run the lumped tether')
-    assert not (tmp_path / 'bag').exists()

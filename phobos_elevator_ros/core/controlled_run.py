@@ -119,7 +119,7 @@ class LumpedPlant:
     def advance(self, el, t_stop: float, stamps) -> bool:
         """Integrate to t_stop on the laws of `el`; False when the tether broke or hit
         Phobos (slack does not stop it)."""
-        self.integrator.follow(el.law1, el.law2)
+        self.integrator.set_laws(el.law1, el.law2)
         return self.integrator.advance(t_stop, stamps)
 
     def stop_reason(self) -> str:
