@@ -3,20 +3,22 @@ on the paper's classical ascent (the whole run) and the first 5 days of its hove
 compared at the scenarios' telemetry instants (1 and 10 min).
 
 How stiff is stiff enough: a short segment's whip (the climber tens of metres from the anchor or
-the station, swinging with sqrt(T / (m l_short))) also moves the long segment along its length,
+the station, swinging at sqrt(T / (m l_short))) also moves the long segment along its length,
 which the rigid model forbids and the elastic one resists with EA / l_long; the relative
 difference is about the long segment's stretch over the short segment's length,
-T l_long / (EA l_short): 2 N * 100 km / (EA * 10 m) in the classical ascent. It shrinks as 1/EA
-(1.1e-3 rad at EA = 1e7 N, 3e-4 at 3e7, 1e-4 at 1e8 in the chord angles; `make bench`, row 7),
-and the step of the explicit integrator as EA^-1/2 (the 10 m element's axial mode). The tether's
-own mass, rho L / 2 on the climber, shifts the climber's whip near the station by as much at
-rho = 1e-9 kg/m (1.4e-4 rad), hence 1e-12 kg/m.
+T l_long / (EA l_short): 2 N * 100 km / (EA * 10 m) in the classical ascent. The chord angles
+differ as 1/EA (1.1e-3 rad at EA = 1e7 N, 3.7e-4 at 3e7, 1.1e-4 at 1e8; `make bench`, row 7),
+whatever the damping ratio and the tolerances, while the explicit integrator's step shrinks as
+EA^-1/2 (the 10 m element's axial mode): 3e7 N, with damping ratio 0.3, whose longer steps
+change no figure. The tether's own mass, rho L / 2 on the climber, shifts the climber's final
+whip near the station by another 1.5e-4 rad at rho = 1e-9 kg/m, hence 1e-12 kg/m.
 
-The hovering ascent starts slack: the paper's ramp pays segment 2 out faster than the end-mass
-falls away, the rigid model (on_slack: continue) pushes it along for 116 s with T2 < 0, the
-elastic one goes slack until t = 322 s and snaps taut (test_core_lumped_slack). The two models
+The hovering ascent starts slack: the paper's 200 s ramp pays segment 2 out faster than the
+end-mass falls away; the rigid model (on_slack: continue) pushes it along for 116 s with T2 < 0,
+the elastic one goes slack until t = 322 s and snaps taut (test_core_lumped_slack). The two
 describe the same physics only once the tether is taut again: the rigid model starts at
-t = 400 s from the chain's chord angles and rates.
+t = 400 s from the chain's chord angles and rates (from t = 0 it differs by up to 9e-3 rad in
+th2 after the slack, the slack's doing; bench row 7). Its segments carry 0.2-0.6 N: EA = 1e5 N.
 """
 
 import numpy as np
