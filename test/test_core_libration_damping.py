@@ -6,8 +6,7 @@ import numpy as np
 import pytest
 
 from phobos_elevator_ros.core import scenario, simulation
-from phobos_elevator_ros.core.controlled_run import (final_amplitude, measure, swing_window,
-                                                      with_reel)
+from phobos_elevator_ros.core.controlled_run import final_amplitude, measure, swing_window
 from phobos_elevator_ros.core.elevator_dynamics import tensions
 from phobos_elevator_ros.core.errors import ConfigurationError
 from phobos_elevator_ros.core.libration_damping import (LibrationDamping, Measurement, net_pull,
@@ -138,7 +137,7 @@ def test_net_pull_is_the_static_tension_per_unit_mass():
                                           'theta2_rad': 0.0})
     el = simulation.build_elevator(s)[0]
     for l2 in (10.0, 1e4, 1e6):
-        el2 = with_reel(el, s, SampledLengthLaw((0.0,), (l2,), (0.0,), (0.0,)))
+        el2 = simulation.with_reel(el, s, SampledLengthLaw((0.0,), (l2,), (0.0,), (0.0,)))
         t2 = tensions(0.0, simulation.initial_state(s), el2)[1]
         assert t2 == pytest.approx(s.m2_kg * net_pull(s.orbit, station_position(s), l2),
                                    rel=1e-9)
@@ -146,7 +145,7 @@ def test_net_pull_is_the_static_tension_per_unit_mass():
 
 def test_measurement_is_what_the_joint_state_carries():
     s = scenario.load('hovering-retrieval-controlled')
-    el = with_reel(simulation.build_elevator(s)[0], s,
+    el = simulation.with_reel(simulation.build_elevator(s)[0], s,
                    SampledLengthLaw((0.0,), (s.reel_start_m,), (0.0,), (0.0,)))
     m = measure(el, 0.0, simulation.initial_state(s))
     again = Measurement.from_joints((m.theta1, m.theta2, m.l1, m.l2),

@@ -9,7 +9,6 @@ reads the chords anchor-m1 and m1-m2 and the top element of each segment, and it
 the unstretched length at the reel or the climber.
 """
 
-from dataclasses import replace
 import math
 import time
 
@@ -22,17 +21,10 @@ from .libration import l1_height_above_anchor
 from .libration_damping import LibrationDamping, Measurement, station_position
 from .lumped_simulation import chord_state
 from .lumped_tether import tensions as chain_tensions
-from .reel_law import ComplementLength, SampledLengthLaw, law_eval
+from .reel_law import SampledLengthLaw, law_eval
 from .simulation import (COLUMNS, SimulationResult, build_elevator, hovering_envelope,
-                         initial_state, solver_options)
+                         initial_state, solver_options, with_reel)
 from .summary import summarize
-
-
-def with_reel(el, s, law):
-    """The elevator with the reeled segment following `law` (classical: l2 = L - l1)."""
-    if s.configuration == 'classical':
-        return replace(el, law1=law, law2=ComplementLength(s.total_length_m, law))
-    return replace(el, law2=law)
 
 
 def measure(el, t: float, y) -> Measurement:

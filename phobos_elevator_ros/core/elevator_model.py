@@ -18,9 +18,8 @@ from .lumped_integrator import SLACK_START, SNAP, TAUT_AGAIN, ChainIntegrator
 from .lumped_simulation import (chain_options, chain_release_state, chord_state,
                                 initial_chain, tether_properties)
 from .lumped_tether import positions, tensions
-from .reel_law import ComplementLength
 from .scenario import Scenario
-from .simulation import build_elevator, initial_state, release_state, solver_options
+from .simulation import build_elevator, initial_state, release_state, solver_options, with_reel
 
 
 @dataclass(frozen=True)
@@ -68,13 +67,7 @@ class _Model:
         self.attached = True
         self.theta_range = [[math.inf, -math.inf], [math.inf, -math.inf]]
         self._events_seen = 0
-        self.elevator = self._with_law(reeled_law)
-
-    def _with_law(self, law):
-        if self.scenario.reeled_segment == 1:
-            return replace(self.elevator, law1=law,
-                           law2=ComplementLength(self.scenario.total_length_m, law))
-        return replace(self.elevator, law2=law)
+        self.elevator = with_reel(self.elevator, s, reeled_law)
 
     def reeled_law(self):
         el = self.elevator
@@ -105,7 +98,7 @@ class RigidElevator(_Model):
             1e-3, [1e-3])
 
     def set_reeled_law(self, law):
-        self.elevator = self._with_law(law)
+        self.elevator = with_reel(self.elevator, self.scenario, law)
         self.integrator.elevator = self.elevator
 
     def advance(self, t_stop: float, stamps) -> tuple:
@@ -196,7 +189,7 @@ class LumpedElevator(_Model):
         self._chain().advance(1e-3, [1e-3])
 
     def set_reeled_law(self, law):
-        self.elevator = self._with_law(law)
+        self.elevator = with_reel(self.elevator, self.scenario, law)
         self.integrator.set_laws(self.elevator.law1, self.elevator.law2)
 
     def advance(self, t_stop: float, stamps) -> tuple:

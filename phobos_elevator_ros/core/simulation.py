@@ -5,7 +5,7 @@ law's phase boundaries, samples the time series, detects the events, flies the p
 returns a `SimulationResult` whose `summary` is what `summary.json` holds.
 """
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 import time
 
 import numpy as np
@@ -36,6 +36,13 @@ def build_elevator(s: Scenario) -> tuple[Elevator, ThreePhaseReel]:
     else:
         law1, law2 = ConstantLength(s.l1_m), law
     return Elevator(s.orbit, s.anchor_radius_m, s.m1_kg, s.m2_kg, law1, law2), law
+
+
+def with_reel(el: Elevator, s: Scenario, law) -> Elevator:
+    """The elevator with the reeled segment following `law` (classical: l2 = L - l1)."""
+    if s.configuration == 'classical':
+        return replace(el, law1=law, law2=ComplementLength(s.total_length_m, law))
+    return replace(el, law2=law)
 
 
 def initial_state(s: Scenario) -> np.ndarray:
