@@ -6,6 +6,7 @@ from pathlib import Path
 import subprocess
 import sys
 
+from graph_helpers import example_process, launch
 from phobos_elevator_ros.bag.reader import read_messages
 from phobos_elevator_ros.bag_summary import bag_summary
 
@@ -26,23 +27,13 @@ def test_external_controller_drives_the_launched_graph(tmp_path):
     # the controller, which started first, before the run ends
     target = 30000.0
     overrides = ['--set', f'reel_target_m={target}']
-    controller_log = open(tmp_path / 'controller.log', 'w')
-    controller = subprocess.Popen(
-        [sys.executable, str(EXAMPLES / 'external_controller.py'),
-         '--scenario', 'classical-ascent', *overrides],
-        cwd=ROOT, env=dict(os.environ), stdout=controller_log, stderr=subprocess.STDOUT)
-    try:
-        launch = _run(['-m', 'phobos_elevator_ros.cli', 'launch', 'classical-ascent',
-                       '--no-controller', '--processes', *overrides, '--bag', str(bag)],
-                      LAUNCH_TIMEOUT_S, tmp_path / 'launch.log')
+    with example_process(tmp_path / 'controller.log', 'external_controller.py',
+                         '--scenario', 'classical-ascent', *overrides) as controller:
+        done = launch(bag, 'classical-ascent', '--no-controller', '--processes', *overrides,
+                      timeout=LAUNCH_TIMEOUT_S)
         controller_rc = controller.wait(timeout=20)   # it exits on /elevator/termination
-    finally:
-        if controller.poll() is None:
-            controller.kill()
-            controller.wait()
-        controller_log.close()
-    output = (tmp_path / 'launch.log').read_text()
-    assert launch.returncode == 0, output
+    output = done.stdout + done.stderr
+    assert done.returncode == 0, output
     assert 'completed' in output, output
     assert controller_rc == 0, (tmp_path / 'controller.log').read_text()
 

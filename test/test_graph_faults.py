@@ -2,20 +2,18 @@
 malformed, jumping or stale commands, a slack segment. Each ends in a diagnostic and an intact
 bag."""
 
-import os
-from pathlib import Path
+import math
 import subprocess
-import sys
-import textwrap
-import time
 
 import pytest
+from sensor_msgs.msg import JointState
 
-from graph_helpers import launch, raw_messages, TOOL
+from graph_helpers import example_process, Launch, launch, raw_messages, ScriptedController, \
+    UserTool
+from phobos_elevator_ros import conversions as conv
+from phobos_elevator_ros import interfaces as ifc
 from phobos_elevator_ros.bag.reader import read_messages
 from phobos_elevator_ros.bag_summary import read_run
-
-EXAMPLES = Path(__file__).resolve().parent.parent / 'examples'
 
 
 def diagnostics(bag):
@@ -26,48 +24,22 @@ def level(status) -> int:
     return status.level[0] if isinstance(status.level, bytes) else status.level
 
 
-def wait_for_progress(timeout: float) -> None:
-    """Watch the joint states like a user's tool until sim time has moved past 0."""
-    import rclpy
-    import rclpy.context
-    import rclpy.executors
-    from sensor_msgs.msg import JointState
-    context = rclpy.context.Context()
-    rclpy.init(context=context)
-    try:
-        node = rclpy.create_node('progress_watch', context=context)
-        executor = rclpy.executors.SingleThreadedExecutor(context=context)
-        executor.add_node(node)
-        seen = []
-        node.create_subscription(JointState, '/elevator/joint_states',
-                                 lambda m: seen.append(m.header.stamp.sec), 100)
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline and not any(s > 0 for s in seen):
-            executor.spin_once(timeout_sec=0.05)
-        node.destroy_node()
-    finally:
-        rclpy.shutdown(context=context)
-    assert any(s > 0 for s in seen), 'the run never got going'
-
-
 def test_a_controller_that_dies_ends_the_run_cleanly(tmp_path):
     overrides = ['--set', 'command_timeout_s=2.0']
-    controller = subprocess.Popen([sys.executable, str(EXAMPLES / 'external_controller.py'),
-                                   '--scenario', 'classical-ascent', *overrides],
-                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    graph = subprocess.Popen([*TOOL, 'launch', 'classical-ascent', '--no-controller',
-                              '--processes', *overrides, '--bag', str(tmp_path / 'bag')],
-                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     bag = tmp_path / 'bag'
-    try:
-        wait_for_progress(60.0)           # kill the controller once the run is under way
+    with UserTool('progress_watch') as tool, \
+            example_process(tmp_path / 'controller.log', 'external_controller.py',
+                            '--scenario', 'classical-ascent', *overrides) as controller, \
+            Launch(bag, 'classical-ascent', '--no-controller', '--processes',
+                   *overrides) as graph:
+        states = tool.received(JointState, ifc.JOINT_STATES)
+        # kill the controller once the run is under way: sim time has moved past 0
+        graph.wait_until(lambda: any(m.header.stamp.sec > 0 for m in states), 60.0,
+                         'the run to get going', tool)
         controller.kill()
-        out, err = graph.communicate(timeout=90)
-    finally:
-        controller.kill()
-        graph.kill()
-    assert graph.returncode == 1, err[-2000:]
-    assert 'command_timeout' in out
+        done = graph.finish(90.0)
+    assert done.returncode == 1, done.stderr[-2000:]
+    assert 'command_timeout' in done.stdout
     run = read_run(bag)
     assert run['termination']['reason'] == 'command_timeout'
     assert float(run['termination']['t_s']) > 0.0
@@ -77,62 +49,28 @@ def test_a_controller_that_dies_ends_the_run_cleanly(tmp_path):
     assert left.stdout.strip() == '', 'graph processes left running'
 
 
-BAD_CONTROLLER = textwrap.dedent('''
-    import math, sys
-    import rclpy
-    from rclpy.node import Node
-    from sensor_msgs.msg import JointState
-    from phobos_elevator_ros import conversions as conv, interfaces as ifc
-    from phobos_elevator_ros.core import scenario, simulation
-
-    sc = scenario.load('classical-ascent', {'reel_target_m': 2000.0, 'start_time_s': 300.0})
-    _, law = simulation.build_elevator(sc)
-    period = sc.control_period_ns
-    rclpy.init()
-    node = Node('half_finished_controller')
-    pub = node.create_publisher(type(conv.reel_command(0, 'x', [(0, 1, 0, 0)])),
-                                ifc.REEL_COMMAND, ifc.RELIABLE)
-
-    def answer(msg):
-        t = conv.to_ns(msg.header.stamp)
-        if t % period:
-            return
-        k = t // period
-        cmd = conv.reel_command(t, ifc.TETHER1_LENGTH, law.command_points(t / 1e9,
-                                                                          (t + period) / 1e9))
-        if k == 1:
-            cmd.points[1].positions[0] = math.nan
-        elif k == 2:
-            cmd.joint_names = ['tether2_length']
-        elif k == 3:
-            cmd.points[1].velocities[0] = 50.0
-        elif t / 1e9 >= law.t_end:
-            from std_msgs.msg import Bool
-            done.publish(Bool(data=True))
-            return
-        pub.publish(cmd)
-
-    from std_msgs.msg import Bool
-    done = node.create_publisher(Bool, ifc.MANEUVER_COMPLETE, ifc.LATCHED)
-    node.create_subscription(JointState, ifc.JOINT_STATES, answer, ifc.RELIABLE)
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
-        pass
-''')
+def _malformed(index):
+    """Period k's command of the law, spoilt as the k-th malformed command."""
+    def spoil(controller, t_ns):
+        command = controller.command(t_ns)
+        if index == 1:
+            command.points[1].positions[0] = math.nan
+        elif index == 2:
+            command.joint_names = ['tether2_length']
+        else:
+            command.points[1].velocities[0] = 50.0
+        return [command]
+    return spoil
 
 
 def test_malformed_commands_are_rejected_and_the_last_valid_one_held(tmp_path):
-    script = tmp_path / 'bad_controller.py'
-    script.write_text(BAD_CONTROLLER)
-    overrides = ['--set', 'reel_target_m=2000.0', '--set', 'start_time_s=300.0']
-    controller = subprocess.Popen([sys.executable, str(script)], env=os.environ.copy(),
-                                  stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    try:
+    values = {'reel_target_m': 2000.0, 'start_time_s': 300.0}
+    overrides = [arg for k, v in values.items() for arg in ('--set', f'{k}={v}')]
+    with ScriptedController('classical-ascent', values, {k: _malformed(k) for k in (1, 2, 3)},
+                            name='half_finished_controller') as controller, \
+            controller.spinning():
         done = launch(tmp_path / 'bag', 'classical-ascent', '--no-controller', *overrides,
                       timeout=120)
-    finally:
-        controller.kill()
     assert done.returncode == 0, done.stderr[-3000:]
     run = read_run(tmp_path / 'bag')
     assert run['termination']['reason'] == 'completed'
@@ -179,65 +117,30 @@ def test_a_slack_segment_is_an_error_diagnostic_with_time_and_segment(tmp_path):
     assert bag_sum['solver']['rhs_evals'] == int(run['termination']['rhs_evals']) > 0
 
 
-JUMPING_CONTROLLER = textwrap.dedent('''
-    import rclpy
-    from rclpy.node import Node
-    from sensor_msgs.msg import JointState
-    from phobos_elevator_ros import conversions as conv, interfaces as ifc
-    from phobos_elevator_ros.core import scenario, simulation
-
-    sc = scenario.load('classical-ascent', {'reel_target_m': 2000.0, 'start_time_s': 600.0})
-    _, law = simulation.build_elevator(sc)
-    period = sc.control_period_ns
-    rclpy.init()
-    node = Node('jumping_controller')
-    pub = node.create_publisher(type(conv.reel_command(0, 'x', [(0, 1, 0, 0)])),
-                                ifc.REEL_COMMAND, ifc.RELIABLE)
-
-    def answer(msg):
-        t = conv.to_ns(msg.header.stamp)
-        if t % period:
-            return
-        k, s = t // period, t / 1e9
-        good = law.command_points(s, s + period / 1e9)
+def _jumping(k):
+    """Period k's command: one that jumps, is too fast, runs past the station, lists an instant
+    twice (k = 1 to 4), or a stale copy (stamp 0) before the law's command (k = 5)."""
+    def commands(controller, t_ns):
+        s = t_ns / 1e9
         bad = {1: [(s, 10.0 + 1e6, 0.0, 0.0), (s + 60.0, 10.0 + 1e6, 0.0, 0.0)],  # a jump
                2: [(s, 10.0, 0.0, 0.0), (s + 600.0, 200e3, 0.0, 0.0)],   # 625 m/s between
                3: [(s, 10.0, 0.0, 0.0), (s + 1e5, 150e3, 0.0, 0.0)],     # past the station
                4: [(s, 10.0, 0.0, 0.0), (s, 20.0, 0.0, 0.0), (s + 60.0, 20.0, 0.0, 0.0)]}
         if k in bad:
-            pub.publish(conv.reel_command(t, ifc.TETHER1_LENGTH, bad[k]))
-            return
-        if k == 5:       # a command without a header first: stamp 0, long past
-            stale = conv.reel_command(t, ifc.TETHER1_LENGTH, good)
-            stale.header.stamp = conv.to_time(0)
-            pub.publish(stale)
-        if s >= law.t_end:
-            from std_msgs.msg import Bool
-            done.publish(Bool(data=True))
-            return
-        pub.publish(conv.reel_command(t, ifc.TETHER1_LENGTH, good))
-
-    from std_msgs.msg import Bool
-    done = node.create_publisher(Bool, ifc.MANEUVER_COMPLETE, ifc.LATCHED)
-    node.create_subscription(JointState, ifc.JOINT_STATES, answer, ifc.RELIABLE)
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
-        pass
-''')
+            return [conv.reel_command(t_ns, ifc.TETHER1_LENGTH, bad[k])]
+        stale = controller.command(t_ns)      # a command without a header: stamp 0, long past
+        stale.header.stamp = conv.to_time(0)
+        return [stale, controller.command(t_ns)]
+    return commands
 
 
 def test_commands_that_jump_or_come_stale_are_rejected_with_a_reason(tmp_path):
-    script = tmp_path / 'jumping_controller.py'
-    script.write_text(JUMPING_CONTROLLER)
-    overrides = ['--set', 'reel_target_m=2000.0', '--set', 'start_time_s=600.0']
-    controller = subprocess.Popen([sys.executable, str(script)], env=os.environ.copy(),
-                                  stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    try:
+    values = {'reel_target_m': 2000.0, 'start_time_s': 600.0}
+    overrides = [arg for k, v in values.items() for arg in ('--set', f'{k}={v}')]
+    with ScriptedController('classical-ascent', values, {k: _jumping(k) for k in range(1, 6)},
+                            name='jumping_controller') as controller, controller.spinning():
         done = launch(tmp_path / 'bag', 'classical-ascent', '--no-controller', *overrides,
                       timeout=120)
-    finally:
-        controller.kill()
     assert done.returncode == 0, done.stderr[-3000:]
     run = read_run(tmp_path / 'bag')
     assert run['termination']['reason'] == 'completed'

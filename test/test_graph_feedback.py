@@ -8,20 +8,14 @@ the tensions); they are in fact bit-identical today. The bag's summary finds the
 first sample at the target (within one control period of the core's instant) and the final
 swing from the samples only."""
 
-import os
-from pathlib import Path
-import subprocess
-import sys
-
 import numpy as np
 import pytest
 
-from graph_helpers import launch
+from graph_helpers import example_process, launch
 from phobos_elevator_ros.bag.reader import read_messages
 from phobos_elevator_ros.bag_summary import bag_summary, read_run
 from phobos_elevator_ros.core import scenario, simulation
 
-ROOT = Path(__file__).resolve().parents[1]
 DAY = 86400.0
 GRAPH_TOLERANCE = 1e-9
 SWING_WINDOW_S = 18000.0     # a swing period of the 100 km classical tether, 2 pi / (3^0.5 n)
@@ -106,19 +100,10 @@ def test_external_feedback_controller_retrieves_without_wind_up(tmp_path):
     bag = tmp_path / 'bag'
     sets = ['--set', 'reel_speed_mps=1.5', '--set', 'reel_rate_per_s=1e-4',
             '--set', 'damping_gain=1.0']
-    log = open(tmp_path / 'controller.log', 'w')
-    controller = subprocess.Popen(
-        [sys.executable, str(ROOT / 'examples' / 'feedback_controller.py'),
-         '--scenario', 'hovering-retrieval-controlled', *sets],
-        cwd=ROOT, env=dict(os.environ), stdout=log, stderr=subprocess.STDOUT)
-    try:
+    with example_process(tmp_path / 'controller.log', 'feedback_controller.py',
+                         '--scenario', 'hovering-retrieval-controlled', *sets) as controller:
         done = launch(bag, 'hovering-retrieval-controlled', '--no-controller', *sets)
         controller_rc = controller.wait(timeout=30)    # it exits on /elevator/termination
-    finally:
-        if controller.poll() is None:
-            controller.kill()
-            controller.wait()
-        log.close()
     assert done.returncode == 0, done.stdout + done.stderr
     assert controller_rc == 0, (tmp_path / 'controller.log').read_text()
     run = read_run(bag)
