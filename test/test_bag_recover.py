@@ -1,32 +1,27 @@
 """A recorder killed with SIGKILL: `phobos-elevator recover` rebuilds a complete bag from the
 chunks it had flushed (every FLUSH_PERIOD_S), with the same bytes, order, schemas and QoS."""
 
-import os
+import itertools
 import signal
 import subprocess
-import sys
 import time
 
-import rclpy
-import rclpy.context
 import yaml
 from builtin_interfaces.msg import Time
 from mcap.reader import make_reader
 from mcap.stream_reader import StreamReader
 from mcap.records import Channel, Schema
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.serialization import deserialize_message, serialize_message
+from rclpy.serialization import deserialize_message
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 from sensor_msgs.msg import JointState
 
-from graph_helpers import TOOL
+from graph_helpers import flushed_messages, recorder_process, TOOL, UserTool, wait_for
 from phobos_elevator_ros import interfaces
-from phobos_elevator_ros.nodes.recorder import FLUSH_PERIOD_S
 
-PUBLISH_S = 6.0
 RATE_HZ = 100.0
-MARGIN_S = FLUSH_PERIOD_S + 1.0        # what a kill may lose: the open chunk, plus delivery
+N_FLUSHED = 200                # messages the file must hold before the kill
+PRIMING = ['priming']          # joint names of the messages sent until the recorder has matched
 
 
 def _channels_and_schemas(path):
@@ -45,50 +40,50 @@ def _channels_and_schemas(path):
     return found
 
 
+def _stream(messages):
+    """The decoded joint states but those sent while priming."""
+    return [msg for msg in messages if list(msg.name) != PRIMING]
+
+
 def test_a_killed_recorder_s_bag_is_recovered(tmp_path):
     bag = tmp_path / 'killed'
-    log = open(tmp_path / 'recorder.log', 'w')
-    recorder = subprocess.Popen(
-        [sys.executable, '-m', 'phobos_elevator_ros.nodes.recorder', '--ros-args',
-         '-p', f'bag_path:={bag}'], stdout=log, stderr=subprocess.STDOUT, env=dict(os.environ))
-    ctx = rclpy.context.Context()
-    rclpy.init(context=ctx)
-    node = rclpy.create_node('phobos_test_recover_publisher', context=ctx)
-    executor = SingleThreadedExecutor(context=ctx)
-    executor.add_node(node)
-    sent = []                      # (wall time of publishing, serialized bytes)
-    try:
-        pub = node.create_publisher(JointState, interfaces.JOINT_STATES, interfaces.RELIABLE)
-        deadline = time.monotonic() + 20.0
-        while pub.get_subscription_count() < 1:
-            assert time.monotonic() < deadline and recorder.poll() is None, 'no recorder'
-            executor.spin_once(timeout_sec=0.05)
-        time.sleep(0.5)            # the recorder has created its channel from our offer
-        start = time.monotonic()
-        i = 0
-        while time.monotonic() - start < PUBLISH_S:
-            msg = JointState(name=list(interfaces.JOINTS),
-                             position=[0.001 * i, -0.002 * i, 5.0 + i, 6.0],
-                             velocity=[float(i)] * 4, effort=[0.0, 0.0, 1.5, 2.5])
-            msg.header.stamp = Time(sec=1000 + i // 100, nanosec=(i % 100) * 10_000_000)
-            pub.publish(msg)
-            sent.append((time.monotonic(), bytes(serialize_message(msg))))
-            i += 1
-            time.sleep(1.0 / RATE_HZ)
+    mcap_file = bag / 'killed_0.mcap'
+    sent = []
+
+    def publish_next():
+        i = len(sent)
+        msg = JointState(name=list(interfaces.JOINTS),
+                         position=[0.001 * i, -0.002 * i, 5.0 + i, 6.0],
+                         velocity=[float(i)] * 4, effort=[0.0, 0.0, 1.5, 2.5])
+        msg.header.stamp = Time(sec=1000 + i // 100, nanosec=(i % 100) * 10_000_000)
+        pub.publish(msg)
+        sent.append(msg)
+        time.sleep(1.0 / RATE_HZ)     # paces the stream; the kill waits on the file, not on time
+
+    def on_disk():
+        data = flushed_messages(mcap_file, [interfaces.JOINT_STATES])[interfaces.JOINT_STATES]
+        return len(_stream(deserialize_message(d, JointState) for _, d in data))
+
+    def flushed_enough():
+        assert recorder.poll() is None, recorder.log.read_text()[-3000:]
+        for _ in range(20):
+            publish_next()
+        return on_disk() >= N_FLUSHED
+
+    with recorder_process(bag) as recorder, UserTool('phobos_test_recover_publisher') as tool:
+        pub = tool.node.create_publisher(JointState, interfaces.JOINT_STATES,
+                                         interfaces.RELIABLE)
+        tool.wait_until_recorded(
+            mcap_file, lambda: pub.publish(JointState(name=PRIMING)),
+            {interfaces.JOINT_STATES: lambda t, data: True}, recorder)
+        wait_for(flushed_enough, 60.0, f'{N_FLUSHED} messages flushed to {mcap_file}', 0.0)
+        flushed = on_disk()
+        for _ in range(50):           # and an open chunk at the kill
+            publish_next()
         recorder.send_signal(signal.SIGKILL)
-        killed_at = time.monotonic()
         assert recorder.wait(timeout=10) == -signal.SIGKILL
-    finally:
-        if recorder.poll() is None:
-            recorder.kill()
-            recorder.wait()
-        log.close()
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.shutdown(context=ctx)
 
     # the killed bag: no metadata.yaml, no summary
-    mcap_file = bag / 'killed_0.mcap'
     assert mcap_file.is_file() and not (bag / 'metadata.yaml').exists()
     with open(mcap_file, 'rb') as stream:
         try:
@@ -121,15 +116,15 @@ def test_a_killed_recorder_s_bag_is_recovered(tmp_path):
     assert counts[interfaces.JOINT_STATES] == len(recovered)
     assert f'{interfaces.JOINT_STATES}: {len(recovered)}' in done.stdout
 
-    # every message published MARGIN_S before the kill is there, in order, the same message
-    # (compared decoded: rclpy's serialize_message leaves the CDR padding bytes uninitialised)
+    # every message flushed before the kill is there, in order, the same message, after those
+    # sent while priming (compared decoded: rclpy's serialize_message leaves the CDR padding
+    # bytes uninitialised)
     recovered = [deserialize_message(data, JointState) for data in recovered]
-    sent = [(t, deserialize_message(data, JointState)) for t, data in sent]
-    must = [msg for t, msg in sent if t < killed_at - MARGIN_S]
-    assert len(must) > 200
-    assert recovered[:len(must)] == must, (len(recovered), len(must), len(sent))
-    assert recovered == [msg for _, msg in sent[:len(recovered)]]
-    print(f'published {len(sent)}, recovered {len(recovered)}, required {len(must)}')
+    stream = _stream(recovered)
+    assert recovered[len(recovered) - len(stream):] == stream     # priming only before it
+    assert len(stream) >= flushed >= N_FLUSHED
+    assert stream == sent[:len(stream)], (len(stream), flushed, len(sent))
+    print(f'published {len(sent)}, recovered {len(stream)}, flushed before the kill {flushed}')
 
     # the same schemas, channels and QoS metadata
     again = _channels_and_schemas(out / 'killed-recovered_0.mcap')
@@ -149,32 +144,24 @@ def test_a_write_failing_on_a_full_disk_stops_the_recorder_and_leaves_a_recovera
         import pytest
         pytest.skip(f'cannot mount a tmpfs here: {mounted.stderr.strip()}')
     bag = disk / 'full'
-    ctx = rclpy.context.Context()
+    log = tmp_path / 'recorder.log'          # not on the small disk
     try:
-        recorder = subprocess.Popen(
-            [sys.executable, '-m', 'phobos_elevator_ros.nodes.recorder', '--ros-args',
-             '-p', f'bag_path:={bag}', '-p', 'min_free_bytes:=0'],
-            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=dict(os.environ))
-        rclpy.init(context=ctx)
-        node = rclpy.create_node('phobos_test_disk_filler', context=ctx)
-        executor = SingleThreadedExecutor(context=ctx)
-        executor.add_node(node)
-        pub = node.create_publisher(JointState, interfaces.JOINT_STATES, interfaces.RELIABLE)
-        deadline = time.monotonic() + 20.0
-        while pub.get_subscription_count() < 1:
-            assert time.monotonic() < deadline and recorder.poll() is None, 'no recorder'
-            executor.spin_once(timeout_sec=0.05)
-        time.sleep(0.5)
-        deadline = time.monotonic() + 20.0
-        i = 0
-        while recorder.poll() is None and time.monotonic() < deadline:
-            msg = JointState(name=['big'], position=[float(i)] * 10_000)   # 80 kB each
-            pub.publish(msg)
-            i += 1
-            time.sleep(0.01)
-        output = recorder.communicate(timeout=10)[0]
-        executor.shutdown()
-        node.destroy_node()
+        with recorder_process(bag, 'min_free_bytes:=0', log=log) as recorder, \
+                UserTool('phobos_test_disk_filler') as tool:
+            pub = tool.node.create_publisher(JointState, interfaces.JOINT_STATES,
+                                             interfaces.RELIABLE)
+            # matched here only: messages lost before the recorder's side matches are not
+            # missed below (no gap is asked from the first one recorded on)
+            tool.wait(lambda: pub.get_subscription_count() >= 1, 20.0, 'the recorder')
+
+            count = itertools.count()
+
+            def filling():
+                pub.publish(JointState(name=['big'], position=[float(next(count))] * 10_000))
+                time.sleep(0.01)        # paces the 80 kB messages; the pass waits on the exit
+                return recorder.poll() is not None
+            wait_for(filling, 20.0, 'the recorder to stop on the full disk', 0.0)
+        output = recorder.log.read_text()
         assert recorder.returncode == 1, output
         assert 'recording stopped: OSError' in output and 'No space left' in output, output
         assert 'cut back to its last whole chunk' in output, output
@@ -191,6 +178,4 @@ def test_a_write_failing_on_a_full_disk_stops_the_recorder_and_leaves_a_recovera
         assert len(values) >= 5, values
         assert values == [values[0] + k for k in range(len(values))], values   # order, no gap
     finally:
-        if rclpy.ok(context=ctx):
-            rclpy.shutdown(context=ctx)
         subprocess.run(['umount', '-l', str(disk)], check=False)

@@ -1,100 +1,78 @@
 """The recorder node over real DDS: a subprocess records topics published by this process."""
 
-import os
 import signal
-import subprocess
-import sys
-import time
 
-import rclpy
-import rclpy.context
-import yaml
-from builtin_interfaces.msg import Time
-from rclpy.executors import SingleThreadedExecutor
+from rclpy.duration import Duration
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
+import yaml
 
+from graph_helpers import recorder_process, UserTool
+from phobos_elevator_ros import conversions as conv
 from phobos_elevator_ros import interfaces
 
 LATCHED_TOPIC = '/phobos_test/latched_status'
 N_JOINT_STATES = 20
 SIM_START_S = 1000
-TIMEOUT_S = 10.0
-
-
-def _wait(executor, condition, timeout=TIMEOUT_S, tick=None):
-    deadline = time.monotonic() + timeout
-    while not condition():
-        if time.monotonic() > deadline:
-            return False
-        if tick is not None:
-            tick()
-        executor.spin_once(timeout_sec=0.01)
-    return True
+PRIMING = [-1.0] * 4           # positions of the joint states sent until the recorder has matched
+TIMEOUT_S = 30.0
 
 
 def test_recorder_records_known_and_late_topics(tmp_path):
     bag = tmp_path / 'graph_bag'
-    log = open(tmp_path / 'recorder.log', 'w')
-    recorder = subprocess.Popen(
-        [sys.executable, '-m', 'phobos_elevator_ros.nodes.recorder', '--ros-args',
-         '-p', f'bag_path:={bag}', '-p', 'use_sim_time:=true'],
-        stdout=log, stderr=subprocess.STDOUT, env=dict(os.environ))
-    ctx = rclpy.context.Context()
-    rclpy.init(context=ctx)
-    node = rclpy.create_node('phobos_test_graph_publisher', context=ctx)
-    executor = SingleThreadedExecutor(context=ctx)
-    executor.add_node(node)
-    sent_clock, sent_joints = [], []
+    primed_clock, sent_clock, sent_joints = [], [], []
     sim_ns = [SIM_START_S * 1_000_000_000]
 
-    def tick_clock():
+    def tick_clock(sent):
         sim_ns[0] += 10_000_000
-        msg = Clock(clock=Time(sec=sim_ns[0] // 1_000_000_000, nanosec=sim_ns[0] % 1_000_000_000))
-        clock_pub.publish(msg)
-        sent_clock.append(sim_ns[0])
-        time.sleep(0.005)
+        clock_pub.publish(Clock(clock=conv.to_time(sim_ns[0])))
+        sent.append(sim_ns[0])
 
-    try:
-        clock_pub = node.create_publisher(Clock, interfaces.CLOCK, interfaces.CLOCK_QOS)
-        joint_pub = node.create_publisher(JointState, interfaces.JOINT_STATES,
-                                          interfaces.RELIABLE)
-        # the recorder's time source and its recording subscription on /clock; JointState found
-        # by discovery (publisher present from the start)
-        assert _wait(executor, lambda: clock_pub.get_subscription_count() >= 2 and
-                     joint_pub.get_subscription_count() >= 1), 'recorder did not subscribe'
-        time.sleep(0.5)     # matched here does not yet mean matched on the recorder's side
-        for _ in range(20):          # let the recorder's clock reach sim time
-            tick_clock()
+    def joint_state(position):
+        msg = JointState(name=list(interfaces.JOINTS), position=position)
+        msg.header.stamp = conv.to_time(SIM_START_S * 1_000_000_000)
+        return msg
+
+    def prime():
+        tick_clock(primed_clock)
+        joint_pub.publish(joint_state(PRIMING))
+
+    with recorder_process(bag, 'use_sim_time:=true') as recorder, \
+            UserTool('phobos_test_graph_publisher') as tool:
+        clock_pub = tool.node.create_publisher(Clock, interfaces.CLOCK, interfaces.CLOCK_QOS)
+        joint_pub = tool.node.create_publisher(JointState, interfaces.JOINT_STATES,
+                                               interfaces.RELIABLE)
+        # the recorder's subscriptions of both topics (known at its start) have matched these
+        # publishers, and its clock reads sim time, once it has written a /clock message and
+        # a joint state at a log time from SIM_START_S on
+        tool.wait_until_recorded(
+            bag / 'graph_bag_0.mcap', prime,
+            {interfaces.CLOCK: lambda t, data: True,
+             interfaces.JOINT_STATES: lambda t, data: t >= SIM_START_S * 1_000_000_000},
+            recorder, TIMEOUT_S)
+        # ten /clock messages at most: the recorder's reader keeps the last ten (CLOCK_QOS),
+        # so none is lost however late it takes them
         for i in range(N_JOINT_STATES):
-            msg = JointState(name=list(interfaces.JOINTS), position=[0.01 * i, 0.0, 5.0, 6.0])
-            msg.header.stamp = Time(sec=SIM_START_S, nanosec=i)
+            msg = joint_state([0.01 * i, 0.0, 5.0, 6.0])
+            msg.header.stamp.nanosec = i
             joint_pub.publish(msg)
             sent_joints.append(list(msg.position))
-            tick_clock()
+            if i % 4 == 3:
+                tick_clock(sent_clock)
         # a latched topic appears later: published once before the recorder can know it
-        latched_pub = node.create_publisher(String, LATCHED_TOPIC, interfaces.LATCHED)
+        latched_pub = tool.node.create_publisher(String, LATCHED_TOPIC, interfaces.LATCHED)
         latched_pub.publish(String(data='release armed'))
-        assert _wait(executor, lambda: latched_pub.get_subscription_count() >= 1,
-                     tick=tick_clock), 'recorder did not discover the latched topic'
-        for _ in range(30):          # delivery of the latched sample and the last messages
-            tick_clock()
-            executor.spin_once(timeout_sec=0.0)
-    finally:
+        tool.wait(lambda: latched_pub.get_subscription_count() >= 1, TIMEOUT_S,
+                  'the recorder to discover the latched topic')
+        # every message delivered to the recorder's reader before it is stopped
+        for pub in (clock_pub, joint_pub, latched_pub):
+            assert pub.wait_for_all_acked(Duration(seconds=TIMEOUT_S)), pub.topic_name
         recorder.send_signal(signal.SIGINT)
-        try:
-            returncode = recorder.wait(timeout=TIMEOUT_S)
-        except subprocess.TimeoutExpired:
-            recorder.kill()
-            returncode = recorder.wait(timeout=TIMEOUT_S)
-        log.close()
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.shutdown(context=ctx)
-    output = (tmp_path / 'recorder.log').read_text()
+        returncode = recorder.wait(timeout=TIMEOUT_S)
+    output = recorder.log.read_text()
     assert returncode == 0, output
 
     info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
@@ -121,7 +99,12 @@ def test_recorder_records_known_and_late_topics(tmp_path):
             elif connection.topic == LATCHED_TOPIC:
                 received[connection.topic].append(msg.data)
     assert received[LATCHED_TOPIC] == ['release armed'], output
-    assert received[interfaces.JOINT_STATES] == sent_joints
-    assert sorted(received[interfaces.CLOCK]) == sent_clock
+    # all that was sent after priming, after some of the priming messages
+    joints = received[interfaces.JOINT_STATES]
+    n = len(joints) - len(sent_joints)
+    assert joints[:n] == [PRIMING] * n and joints[n:] == sent_joints
+    clock = sorted(received[interfaces.CLOCK])
+    n_clock = len(clock) - len(sent_clock)
+    assert clock[n_clock:] == sent_clock and set(clock[:n_clock]) <= set(primed_clock)
     # log time is the recorder's sim time
-    assert all(SIM_START_S * 10**9 <= t <= sent_clock[-1] for t in joint_log_times)
+    assert all(SIM_START_S * 10**9 <= t <= sent_clock[-1] for t in joint_log_times[n:])
