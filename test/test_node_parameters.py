@@ -74,40 +74,27 @@ def test_parameter_service_of_a_running_node_refuses_fixed_values():
     import os
     import subprocess
     import sys
-    import time
-    import rclpy.executors
     from rclpy.parameter_client import AsyncParameterClient
+    from graph_helpers import UserTool
     proc = subprocess.Popen([sys.executable, '-m', 'phobos_elevator_ros.nodes.elevator_dynamics'],
                             env=os.environ.copy(), stdout=subprocess.DEVNULL,
                             stderr=subprocess.PIPE, text=True)
-    context = rclpy.context.Context()
-    rclpy.init(context=context)
     try:
-        node = rclpy.create_node('param_tool', context=context)
-        executor = rclpy.executors.SingleThreadedExecutor(context=context)
-        executor.add_node(node)
-        client = AsyncParameterClient(node, ifc.DYNAMICS_NODE)
-        assert client.wait_for_services(timeout_sec=20.0)
-
-        def call(future):
-            deadline = time.monotonic() + 10.0
-            while not future.done() and time.monotonic() < deadline:
-                executor.spin_once(timeout_sec=0.05)
-            return future.result()
-
-        refused = call(client.set_parameters([Parameter('ramp_time_s', value=30.0)]))
-        assert not refused.results[0].successful
-        assert 'read-only' in refused.results[0].reason
-        assert 'ramp_time_s' in refused.results[0].reason
-        kept = call(client.get_parameters(['ramp_time_s']))
-        assert kept.values[0].double_value == 25.0
-        accepted = call(client.set_parameters([Parameter('max_reel_accel_mps2', value=0.5)]))
-        assert accepted.results[0].successful
-        now = call(client.get_parameters(['max_reel_accel_mps2']))
-        assert now.values[0].double_value == 0.5
-        assert proc.poll() is None                       # still running
-        node.destroy_node()
+        with UserTool('param_tool') as tool:
+            client = AsyncParameterClient(tool.node, ifc.DYNAMICS_NODE)
+            assert client.wait_for_services(timeout_sec=20.0)
+            refused = tool.call(client.set_parameters([Parameter('ramp_time_s', value=30.0)]))
+            assert not refused.results[0].successful
+            assert 'read-only' in refused.results[0].reason
+            assert 'ramp_time_s' in refused.results[0].reason
+            kept = tool.call(client.get_parameters(['ramp_time_s']))
+            assert kept.values[0].double_value == 25.0
+            accepted = tool.call(client.set_parameters([Parameter('max_reel_accel_mps2',
+                                                                  value=0.5)]))
+            assert accepted.results[0].successful
+            now = tool.call(client.get_parameters(['max_reel_accel_mps2']))
+            assert now.values[0].double_value == 0.5
+            assert proc.poll() is None                       # still running
     finally:
-        rclpy.shutdown(context=context)
         proc.terminate()
         proc.wait(10)

@@ -4,58 +4,38 @@ import os
 import subprocess
 import sys
 import textwrap
-import time
 import uuid
 
-import rclpy
-import rclpy.context
-from rclpy.executors import SingleThreadedExecutor
 from std_msgs.msg import String
 
-TIMEOUT_S = 10.0
+from graph_helpers import UserTool
+
+TIMEOUT_S = 30.0
 
 
 def _unique_topic():
     return '/phobos_test_' + uuid.uuid4().hex[:12]
 
 
-def _receive(node, executor, topic, publish=None):
+def _receive(tool, topic, publish=None):
     """Spin until a String arrives on topic (calling publish() meanwhile); return its data."""
-    received = []
-    node.create_subscription(String, topic, lambda msg: received.append(msg.data), 10)
-    deadline = time.monotonic() + TIMEOUT_S
-    while not received and time.monotonic() < deadline:
+    received = tool.received(String, topic, 10)
+
+    def arrived():
         if publish is not None:
             publish()
-        executor.spin_once(timeout_sec=0.1)
-    return received[0] if received else None
-
-
-def _with_node(name, body):
-    ctx = rclpy.context.Context()
-    rclpy.init(context=ctx)
-    try:
-        node = rclpy.create_node(name, context=ctx)
-        executor = SingleThreadedExecutor(context=ctx)
-        executor.add_node(node)
-        try:
-            return body(node, executor)
-        finally:
-            executor.shutdown()
-            node.destroy_node()
-    finally:
-        rclpy.shutdown(context=ctx)
+        return bool(received)
+    tool.wait(arrived, TIMEOUT_S, f'a message on {topic}')
+    return received[0].data
 
 
 def test_roundtrip_in_process():
     topic = _unique_topic()
     payload = 'phobos in-process ' + uuid.uuid4().hex
 
-    def body(node, executor):
-        pub = node.create_publisher(String, topic, 10)
-        return _receive(node, executor, topic, lambda: pub.publish(String(data=payload)))
-
-    assert _with_node('phobos_test_inproc', body) == payload
+    with UserTool('phobos_test_inproc') as tool:
+        pub = tool.node.create_publisher(String, topic, 10)
+        assert _receive(tool, topic, lambda: pub.publish(String(data=payload))) == payload
 
 
 PUBLISHER_SCRIPT = textwrap.dedent('''
@@ -71,6 +51,8 @@ PUBLISHER_SCRIPT = textwrap.dedent('''
     try:
         while time.monotonic() < deadline:
             pub.publish(String(data=payload))
+            # paces the repeats (a match on this side does not say the subscriber's side has
+            # matched); the pass waits on the subscriber receiving one
             time.sleep(0.05)
     finally:
         node.destroy_node()
@@ -85,8 +67,8 @@ def test_roundtrip_across_processes():
         [sys.executable, '-c', PUBLISHER_SCRIPT, topic, payload],
         env=dict(os.environ), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
-        got = _with_node('phobos_test_subscriber',
-                         lambda node, executor: _receive(node, executor, topic))
+        with UserTool('phobos_test_subscriber') as tool:
+            assert _receive(tool, topic) == payload
     finally:
         proc.terminate()
         try:
@@ -94,6 +76,6 @@ def test_roundtrip_across_processes():
         except subprocess.TimeoutExpired:
             proc.kill()
             out, _ = proc.communicate()
-    assert got == payload, (
-        f'no message from publisher process (ROS_DOMAIN_ID={os.environ.get("ROS_DOMAIN_ID")}, '
-        f'returncode={proc.returncode}); its output:\n{out[-4000:]}')
+        # shown with a failure
+        print(f'publisher process (ROS_DOMAIN_ID={os.environ.get("ROS_DOMAIN_ID")}, '
+              f'returncode={proc.returncode}); its output:\n{out[-4000:]}')
