@@ -136,6 +136,11 @@ def _launch(args, stop) -> int:
     try:
         summary = bag_summary(bag)
     except (ValueError, IndexError):   # ended before the first state
+        if stopped_by:                 # a signal in start-up (waiting for readers): nothing ran
+            _remove(created)
+            print(f'phobos-elevator: stopped by {stopped_by}: {reason} before a state was '
+                  f'recorded; {bag} not kept', file=sys.stderr)
+            return status
         end = _termination(bag)
         print(f'phobos-elevator: error: {reason or end.get("reason", "run ended")} before a state '
               f'was recorded{": " + end["detail"] if "detail" in end else ""}; bag {bag}',
