@@ -3,17 +3,12 @@ a user's subscriber sees the documented topics, the bag reads back with two inde
 readers and agrees with the core, lockstep is deterministic, a release flies like the core."""
 
 import json
-import subprocess
-import time
 
 import numpy as np
 import pytest
-import rclpy
-import rclpy.context
-import rclpy.executors
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-from graph_helpers import launch, raw_messages, SHORT_CLASSICAL, TOOL
+from graph_helpers import Launch, launch, raw_messages, SHORT_CLASSICAL, UserTool
 from phobos_elevator_ros.bag_summary import bag_summary, read_run
 from phobos_elevator_ros.core import scenario, simulation
 
@@ -26,39 +21,14 @@ def classical_run(tmp_path_factory):
     from diagnostic_msgs.msg import DiagnosticArray
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import JointState
-    folder = tmp_path_factory.mktemp('graph')
-    bag = folder / 'bag'
-    context = rclpy.context.Context()
-    rclpy.init(context=context)
-    executor = rclpy.executors.SingleThreadedExecutor(context=context)
-    node = rclpy.create_node('user_tool', context=context)
-    executor.add_node(node)
-    seen = {'states': [], 'clock': [], 'diagnostics': []}
-    node.create_subscription(JointState, '/elevator/joint_states',
-                             lambda m: seen['states'].append(m), 100)
-    node.create_subscription(Clock, '/clock', lambda m: seen['clock'].append(m),
-                             QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))
-    node.create_subscription(DiagnosticArray, '/diagnostics',
-                             lambda m: seen['diagnostics'].append(m), 100)
-    out, err = open(folder / 'stdout', 'w+'), open(folder / 'stderr', 'w+')
-    try:
-        proc = subprocess.Popen([*TOOL, 'launch', 'classical-ascent', *SHORT_CLASSICAL,
-                                 '--processes', '--wait-for-subscribers', '1',
-                                 '--bag', str(bag)], stdout=out, stderr=err)
-        deadline = time.monotonic() + 180.0
-        while proc.poll() is None and time.monotonic() < deadline:
-            executor.spin_once(timeout_sec=0.05)
-        if proc.poll() is None:
-            proc.kill()
-        proc.wait()
-        out.seek(0)
-        err.seek(0)
-        done = subprocess.CompletedProcess(proc.args, proc.returncode, out.read(), err.read())
-    finally:
-        out.close()
-        err.close()
-        node.destroy_node()
-        rclpy.shutdown(context=context)
+    bag = tmp_path_factory.mktemp('graph') / 'bag'
+    with UserTool() as tool, Launch(bag, 'classical-ascent', *SHORT_CLASSICAL, '--processes',
+                                    '--wait-for-subscribers', '1') as graph:
+        seen = {'states': tool.received(JointState, '/elevator/joint_states', 100),
+                'clock': tool.received(Clock, '/clock', QoSProfile(
+                    depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)),
+                'diagnostics': tool.received(DiagnosticArray, '/diagnostics', 100)}
+        done = graph.finish(180.0, tool)
     return done, bag, seen
 
 
@@ -194,59 +164,67 @@ def test_a_release_flies_like_the_core(tmp_path, mode):
     assert raw_messages(tmp_path / 'bag', '/probe/path')
 
 
-def test_free_run_follows_wall_time_at_the_real_time_factor(tmp_path):
-    """free_run: 6000 s of sim time at 3000x should take about 2 s of wall time."""
-    start = time.monotonic()
-    done = launch(tmp_path / 'bag', 'classical-ascent', *SHORT_CLASSICAL,
-                  '--set', 'stepping=free_run', '--set', 'real_time_factor=3000.0')
-    wall = time.monotonic() - start
+def test_free_run_never_runs_ahead_of_the_real_time_factor(tmp_path):
+    """free_run: a wall timer advances one telemetry period (60 s) every 60 s / 3000: 6000 s of
+    sim time take at least 2 s of wall time, seen in the publish times of the joint states.
+
+    A timer call is never earlier than its slot, and each call is one period: between the
+    calls publishing samples i < j at least (j - i - 1) periods of wall time pass, and one more
+    for the time a call takes before it publishes. How much slower a busy machine runs is not
+    promised, so there is no upper bound."""
+    from sensor_msgs.msg import JointState
+    factor, period_s = 3000.0, 60.0
+    with UserTool() as tool, Launch(tmp_path / 'bag', 'classical-ascent', *SHORT_CLASSICAL,
+                                    '--set', 'stepping=free_run',
+                                    '--set', f'real_time_factor={factor}',
+                                    '--wait-for-subscribers', '1') as graph:
+        states = tool.received(JointState, '/elevator/joint_states', with_info=True)
+        done = graph.finish(180.0, tool)
     assert done.returncode == 0, done.stderr[-3000:]
     run = read_run(tmp_path / 'bag')
     assert run['termination']['reason'] == 'completed'
     t = run['series']['t_s']
     assert t[-1] >= 5998.0
     assert np.all(np.diff(t) == 60.0)
-    # at least the sim time over the factor; start-up and shut-down add a few seconds
-    assert 6000.0 / 3000.0 <= wall < 6000.0 / 3000.0 + 15.0
     assert run['series']['l1_m'][-1] == pytest.approx(3000.0, abs=1e-6)
+    # the tool was waited for: it saw every sample; the first (t = 0) is published at the
+    # start, not by the timer
+    assert len(states) == len(t)
+    sim_s = [m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for m, _ in states[1:]]
+    wall_s = [info['source_timestamp'] * 1e-9 for _, info in states[1:]]
+    periods = (sim_s[-1] - sim_s[0]) / period_s
+    assert periods >= 98
+    assert wall_s[-1] - wall_s[0] >= (periods - 2) * period_s / factor, \
+        (wall_s[-1] - wall_s[0], periods)
 
 
 def test_a_manual_release_through_the_trigger_service(tmp_path):
-    """`/separation/release` (std_srvs/Trigger) mid-run, in free run so that there is time."""
+    """`/separation/release` (std_srvs/Trigger) mid-run, in free run so that there is time:
+    called once the joint states show the end-mass reeled out past RELEASE_AFTER_M."""
+    from sensor_msgs.msg import JointState
     from std_srvs.srv import Trigger
-    overrides = ['--set', 'reel_target_m=200000.0', '--set', 'reel_speed_mps=10.0',
+    release_after_m, target_m = 20000.0, 200000.0
+    overrides = ['--set', f'reel_target_m={target_m}', '--set', 'reel_speed_mps=10.0',
                  '--set', 'ramp_time_s=5000.0', '--set', 'stepping=free_run',
                  '--set', 'real_time_factor=3000.0', '--set', 'probe_max_time_s=20000.0']
-    proc = subprocess.Popen([*TOOL, 'launch', 'hovering-ascent', *overrides,
-                             '--bag', str(tmp_path / 'bag')], stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True)
-    context = rclpy.context.Context()
-    rclpy.init(context=context)
-    try:
-        node = rclpy.create_node('operator', context=context)
-        executor = rclpy.executors.SingleThreadedExecutor(context=context)
-        executor.add_node(node)
-        client = node.create_client(Trigger, '/separation/release')
+    with UserTool('operator') as tool, Launch(tmp_path / 'bag', 'hovering-ascent',
+                                              *overrides) as graph:
+        states = tool.received(JointState, '/elevator/joint_states')
+        client = tool.node.create_client(Trigger, '/separation/release')
+        graph.wait_until(lambda: any(m.position[3] >= release_after_m for m in states),
+                         60.0, f'the end-mass reeled out past {release_after_m:g} m', tool)
         assert client.wait_for_service(timeout_sec=30.0)
-        time.sleep(2.0)                                   # let the reel run a while
-        future = client.call_async(Trigger.Request())
-        deadline = time.monotonic() + 10.0
-        while not future.done() and time.monotonic() < deadline:
-            executor.spin_once(timeout_sec=0.05)
-        assert future.result().success
-        node.destroy_node()
-    finally:
-        rclpy.shutdown(context=context)
-    out, _ = proc.communicate(timeout=120)
-    assert proc.returncode == 0, out[-3000:]
+        assert tool.call(client.call_async(Trigger.Request()), what='the release').success
+        done = graph.finish(120.0, tool)
+    assert done.returncode == 0, done.stderr[-3000:]
     run = read_run(tmp_path / 'bag')
     assert run['probe'] is not None and run['probe']['outcome'] == 'orbit'
     assert run['termination']['reason'] == 'completed'
     release = raw_messages(tmp_path / 'bag', '/elevator/release_state')
     assert len(release) == 1
-    # released mid-reel: before the law's end, at a length short of the target
+    # released mid-reel: after the length seen, before the law's end, short of the target
     states = read_run(tmp_path / 'bag')['series']
-    assert states['l2_m'][-1] < 200000.0 - 1.0
+    assert release_after_m <= states['l2_m'][-1] < target_m - 1.0
 
 
 def test_the_bag_holds_the_scene_drawn_from_the_state(classical_run):

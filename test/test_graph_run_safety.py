@@ -8,66 +8,15 @@ from pathlib import Path
 import subprocess
 import sys
 import textwrap
-import time
 
 import pytest
-import rclpy
-import rclpy.context
-import rclpy.executors
 
-from graph_helpers import launch, SHORT_CLASSICAL, TOOL
+from graph_helpers import Launch, launch, SHORT_CLASSICAL, TOOL, UserTool
 from phobos_elevator_ros import interfaces as ifc
 from phobos_elevator_ros.bag.reader import read_messages
 from phobos_elevator_ros.bag_summary import bag_summary, read_run
 
 SLOWER = ('--set', 'telemetry_rate_hz=0.1', '--set', 'control_rate_hz=0.1')   # ~20,000 periods
-
-
-class UserTool:
-    """A plain rclpy node in the test process, as a user's tool on the same domain."""
-
-    def __init__(self, name='user_tool'):
-        self.context = rclpy.context.Context()
-        rclpy.init(context=self.context)
-        self.node = rclpy.create_node(name, context=self.context)
-        self.executor = rclpy.executors.SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-
-    def wait(self, condition, timeout=60.0, what='the condition'):
-        deadline = time.monotonic() + timeout
-        while not condition():
-            assert time.monotonic() < deadline, f'timed out waiting for {what}'
-            self.executor.spin_once(timeout_sec=0.05)
-
-    def close(self):
-        self.node.destroy_node()
-        rclpy.shutdown(context=self.context)
-
-
-def _start(bag, *args, env=None):
-    """`launch ... --bag BAG` in its own process, its output into files beside the bag."""
-    out = open(f'{bag}.stdout', 'w+')
-    err = open(f'{bag}.stderr', 'w+')
-    proc = subprocess.Popen([*TOOL, 'launch', *args, '--bag', str(bag)], text=True,
-                            stdout=out, stderr=err, env=env)
-    proc.outputs = (out, err)
-    return proc
-
-
-def _finish(proc, tool, timeout=120):
-    """Spin the user's tool until the launch ends; its (stdout, stderr)."""
-    try:
-        tool.wait(lambda: proc.poll() is not None, timeout=timeout, what='the launch to end')
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-    texts = []
-    for stream in proc.outputs:
-        stream.seek(0)
-        texts.append(stream.read())
-        stream.close()
-    return tuple(texts)
 
 
 def _terminations(bag):
@@ -76,10 +25,8 @@ def _terminations(bag):
 
 def test_a_second_graph_on_the_domain_is_refused_and_the_first_runs_on(tmp_path):
     from sensor_msgs.msg import JointState
-    tool = UserTool()
-    first = _start(tmp_path / 'a', 'classical-ascent', *SHORT_CLASSICAL,
-                   '--wait-for-subscribers', '1')
-    try:
+    with UserTool() as tool, Launch(tmp_path / 'a', 'classical-ascent', *SHORT_CLASSICAL,
+                                    '--wait-for-subscribers', '1') as first:
         # the first graph is up, waiting for this tool before it starts; its nodes say whose
         # they are next to other graphs'
         stack = {'phobos_recorder', 'phobos_elevator_dynamics', 'phobos_climber_controller'}
@@ -90,14 +37,8 @@ def test_a_second_graph_on_the_domain_is_refused_and_the_first_runs_on(tmp_path)
                                 timeout=120)
         lone = subprocess.run([sys.executable, '-m', 'phobos_elevator_ros.nodes.'
                                'elevator_dynamics'], capture_output=True, text=True, timeout=120)
-        states = []
-        tool.node.create_subscription(JointState, '/elevator/joint_states',
-                                      lambda m: states.append(m), 100)
-        out, err = _finish(first, tool)
-    finally:
-        tool.close()
-        if first.poll() is None:
-            first.kill()
+        states = tool.received(JointState, '/elevator/joint_states')
+        done = first.finish(120.0, tool)
     launchers = {n for n in seen if n.startswith(ifc.LAUNCHER_PREFIX)}
     assert len(launchers) == 1 and seen - launchers == stack, seen
     lines = second.stderr.strip().splitlines()
@@ -108,7 +49,7 @@ def test_a_second_graph_on_the_domain_is_refused_and_the_first_runs_on(tmp_path)
     assert lone.returncode == 2, lone.stderr[-3000:]
     assert 'error: ROS_DOMAIN_ID' in lone.stderr and 'another elevator graph' in lone.stderr
     # the first run never saw the others: its own scenario, one termination, all its states
-    assert first.returncode == 0, err[-3000:]
+    assert done.returncode == 0, done.stderr[-3000:]
     summary = bag_summary(tmp_path / 'a')
     assert summary['scenario'] == 'classical-ascent'
     assert summary['termination']['reason'] == 'completed'
@@ -120,19 +61,15 @@ def test_a_second_graph_on_the_domain_is_refused_and_the_first_runs_on(tmp_path)
 def test_an_intruding_clock_mid_run_ends_the_run_with_graph_conflict(tmp_path):
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import JointState
-    tool = UserTool()
-    states = []
-    tool.node.create_subscription(JointState, '/elevator/joint_states',
-                                  lambda m: states.append(m.header.stamp.sec), 100)
-    proc = _start(tmp_path / 'bag', 'classical-ascent', *SLOWER, '--wait-for-subscribers', '1')
-    try:
-        tool.wait(lambda: any(s > 0 for s in states), what='the run to get under way')
+    with UserTool() as tool, Launch(tmp_path / 'bag', 'classical-ascent', *SLOWER,
+                                    '--wait-for-subscribers', '1') as graph:
+        states = tool.received(JointState, '/elevator/joint_states')
+        graph.wait_until(lambda: any(m.header.stamp.sec > 0 for m in states), 60.0,
+                         'the run to get under way', tool)
         tool.node.create_publisher(Clock, '/clock', 10)       # a second /clock owner
-        out, err = _finish(proc, tool)
-    finally:
-        tool.close()
-    assert proc.returncode == 1, err[-3000:]
-    assert 'graph_conflict' in out
+        done = graph.finish(120.0, tool)
+    assert done.returncode == 1, done.stderr[-3000:]
+    assert 'graph_conflict' in done.stdout
     run = read_run(tmp_path / 'bag')
     assert run['termination']['reason'] == 'graph_conflict'
     assert '/clock has 2 publishers' in run['termination']['detail']
@@ -215,15 +152,12 @@ def _discovery_range(pid):
 def test_every_node_process_discovers_on_this_host_only(tmp_path):
     from sensor_msgs.msg import JointState
     env = {**os.environ, 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'SUBNET'}    # the user's shell
-    proc = _start(tmp_path / 'bag', 'classical-ascent', *SHORT_CLASSICAL, '--processes',
-                  '--wait-for-subscribers', '1', env=env)
-    tool = UserTool()
-    try:
-        tool.wait(lambda: len(_children(proc.pid)) >= 3, what='the node processes')
-        ranges = {child: _discovery_range(child) for child in _children(proc.pid)}
-        tool.node.create_subscription(JointState, '/elevator/joint_states', lambda m: None, 100)
-        out, err = _finish(proc, tool)
-    finally:
-        tool.close()
-    assert proc.returncode == 0, err[-3000:]
+    with Launch(tmp_path / 'bag', 'classical-ascent', *SHORT_CLASSICAL, '--processes',
+                '--wait-for-subscribers', '1', env=env) as graph, UserTool() as tool:
+        graph.wait_until(lambda: len(_children(graph.pid)) >= 3, 60.0, 'the node processes',
+                         tool)
+        ranges = {child: _discovery_range(child) for child in _children(graph.pid)}
+        tool.received(JointState, '/elevator/joint_states')
+        done = graph.finish(120.0, tool)
+    assert done.returncode == 0, done.stderr[-3000:]
     assert len(ranges) >= 3 and set(ranges.values()) == {'LOCALHOST'}, ranges

@@ -7,7 +7,6 @@ import os
 import re
 import signal
 import subprocess
-import time
 
 import pytest
 import yaml
@@ -15,7 +14,7 @@ from mcap.reader import make_reader
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 
-from graph_helpers import TOOL
+from graph_helpers import flushed_messages, Launch, TOOL, UserTool
 
 # classical-ascent with a control period of 10 s (default 60 s): 199,980 s of sim time in
 # 20,000 lockstep periods, ~16 s of wall time, so that a signal lands mid-run
@@ -24,22 +23,13 @@ SLOWER = ('--set', 'telemetry_rate_hz=0.1', '--set', 'control_rate_hz=0.1')
 
 
 def _start(bag, *args):
-    return subprocess.Popen([*TOOL, 'launch', 'classical-ascent', '--bag', str(bag), *SLOWER,
-                             *args],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            env={**os.environ, 'MPLBACKEND': 'Agg'})
+    return Launch(bag, 'classical-ascent', *SLOWER, *args)
 
 
-def _wait_for_recording(proc, bag, timeout=40.0, min_bytes=20_000):
-    """Until the recorder's periodic flushes have put some messages in the bag's file."""
-    deadline = time.monotonic() + timeout
+def _states_recorded(bag) -> int:
+    """How many joint states the recorder's periodic flushes have put in the bag's file."""
     path = bag / f'{bag.name}_0.mcap'
-    while time.monotonic() < deadline:
-        assert proc.poll() is None, proc.communicate()
-        if path.is_file() and path.stat().st_size > min_bytes:
-            return
-        time.sleep(0.1)
-    raise AssertionError('the run did not start recording')
+    return len(flushed_messages(path, ['/elevator/joint_states'])['/elevator/joint_states'])
 
 
 def _alive(pid) -> bool:
@@ -73,17 +63,14 @@ def _read_bag(bag):
     ids=['one-process-SIGINT', 'one-process-SIGTERM', 'processes-SIGINT', 'processes-SIGTERM'])
 def test_a_signal_mid_run_stops_every_node_and_closes_the_bag(tmp_path, processes, signum):
     bag = tmp_path / 'bag'
-    proc = _start(bag, *(['--processes'] if processes else []))
-    try:
-        _wait_for_recording(proc, bag)
-        time.sleep(1.0)
-        proc.send_signal(signum)
-        out, err = proc.communicate(timeout=40)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.communicate()
-    assert proc.returncode == 128 + signum, err[-3000:]
+    with _start(bag, *(['--processes'] if processes else [])) as graph:
+        # under way: the file holds joint states (its schemas alone are some 20 kB)
+        graph.wait_until(lambda: _states_recorded(bag) > 10, 40.0,
+                         'the run to record joint states', poll_s=0.2)
+        graph.process.send_signal(signum)
+        done = graph.finish(40.0)
+    out, err = done.stdout, done.stderr
+    assert done.returncode == 128 + signum, err[-3000:]
 
     # no process of the graph left: the children the launcher reported, and anything naming
     # the bag or the graph's parameters file
@@ -127,23 +114,39 @@ def test_a_signal_mid_run_stops_every_node_and_closes_the_bag(tmp_path, processe
     assert read['/elevator/termination'] == 1
 
 
-@pytest.mark.parametrize('delay_s', [0.2, 1.5])
-def test_a_signal_during_start_up_is_one_line_and_leaves_nothing(tmp_path, delay_s):
+def _catches(pid, signum) -> bool:
+    """Whether process pid has a handler for signal signum (SigCgt of /proc/PID/status)."""
+    with open(f'/proc/{pid}/status') as status:
+        caught = next(line for line in status if line.startswith('SigCgt:')).split()[1]
+    return bool(int(caught, 16) >> (signum - 1) & 1)
+
+
+def _loading(graph, tool):
+    """The CLI loads its commands: it catches SIGTERM (Python itself does not) until `main`
+    restores the default (cli.py), a second or more later."""
+    graph.wait_until(lambda: _catches(graph.pid, signal.SIGTERM), 60.0,
+                     'the CLI to load its commands', poll_s=0.005)
+
+
+def _waiting(graph, tool):
+    """The graph is up and waits for the reader that never comes: the dynamics node offers
+    /elevator/joint_states (this tool reads nothing)."""
+    graph.wait_until(lambda: tool.node.count_publishers('/elevator/joint_states') >= 1, 60.0,
+                     'the dynamics node to wait for its readers', tool)
+
+
+@pytest.mark.parametrize('stage', [_loading, _waiting], ids=['loading', 'waiting'])
+def test_a_signal_during_start_up_is_one_line_and_leaves_nothing(tmp_path, stage):
     """SIGINT while the commands load, or while the graph waits for a reader that never
     comes (--wait-for-subscribers 1): exit 130, one line, no bag folder left."""
     bag = tmp_path / 'bag'
-    proc = subprocess.Popen([*TOOL, 'launch', 'classical-ascent', '--wait-for-subscribers', '1',
-                             '--bag', str(bag)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True)
-    try:
-        time.sleep(delay_s)           # lands the signal in start-up; the pass waits on exit
-        proc.send_signal(signal.SIGINT)
-        out, err = proc.communicate(timeout=60)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.communicate()
-    assert proc.returncode == 130, err[-3000:]
+    with UserTool() as tool, Launch(bag, 'classical-ascent', '--wait-for-subscribers',
+                                    '1') as graph:
+        stage(graph, tool)
+        graph.process.send_signal(signal.SIGINT)
+        done = graph.finish(60.0)
+    err = done.stderr
+    assert done.returncode == 130, err[-3000:]
     lines = [line for line in err.splitlines() if not line.startswith('[')]
     assert len(lines) == 1 and lines[0].startswith('phobos-elevator: '), err[-3000:]
     assert 'Traceback' not in err
