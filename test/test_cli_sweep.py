@@ -10,13 +10,12 @@ import os
 from pathlib import Path
 import subprocess
 import sys
-import time
 
 import pytest
 
+from graph_helpers import TOOL, wait_for
 from phobos_elevator_ros.core import scenario, simulation
 
-TOOL = [sys.executable, '-m', 'phobos_elevator_ros.cli']
 FAST_REEL = ('--set', 'reel_target_m=1.5e6', '--set', 'reel_speed_mps=10.0',
              '--set', 'ramp_time_s=5000.0')
 FAST_OVERRIDES = {'reel_target_m': 1.5e6, 'reel_speed_mps': 10.0, 'ramp_time_s': 5000.0}
@@ -125,14 +124,6 @@ def test_bad_vary_specs_exit_2_with_one_line(tmp_path, spec, words):
     assert not (tmp_path / 'x').exists()
 
 
-def _wait_for(predicate, timeout, what):
-    deadline = time.monotonic() + timeout
-    while not predicate():
-        if time.monotonic() > deadline:
-            raise TimeoutError(f'{what} not ready after {timeout} s')
-        time.sleep(0.2)
-
-
 def test_dask_cluster_gives_the_local_rows(local_sweep, tmp_path):
     pytest.importorskip('distributed')
     local_done, local_out = local_sweep
@@ -146,7 +137,7 @@ def test_dask_cluster_gives_the_local_rows(local_sweep, tmp_path):
             [*dask, 'scheduler', '--host', '127.0.0.1', '--port', '0', '--no-dashboard',
              '--scheduler-file', str(info)], stdout=logs['scheduler'], stderr=subprocess.STDOUT,
             cwd=tmp_path))
-        _wait_for(lambda: info.exists() and info.stat().st_size > 0, 60, 'scheduler file')
+        wait_for(lambda: info.exists() and info.stat().st_size > 0, 60, 'the scheduler file')
         address = json.loads(info.read_text())['address']
         assert address.startswith('tcp://127.0.0.1:')
         procs.append(subprocess.Popen(

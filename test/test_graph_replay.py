@@ -1,10 +1,11 @@
 """`phobos-elevator replay` over real DDS: a subprocess replays a bag, this process listens.
 
-Each replay run waits DELAY_S for discovery first. Timing tolerances (the replay runs in
-another process, receive times are taken in this process's subscription callbacks): each
-JointState inter-arrival gap within +-5 ms of the recorded gap / rate in the median and
-+-60 ms at worst (the machine is shared: a scheduling hiccup of either process shows up as one
-late gap), the total span within 50 %; /clock at 40 Hz (median period 25 +- 5 ms), its values advancing at rate x wall time
+Each replay run waits DELAY_S for discovery first. Timing is read from the replay's own
+stamps, the source timestamps DDS puts on each message as the replay publishes it (its wall
+clock), not from when this process happens to take them. Tolerances: each JointState gap
+within +-5 ms of the recorded gap / rate in the median and +-60 ms at worst (the machine is
+shared: a scheduling hiccup of the replay shows up as one late gap), the total span within
+50 %; /clock at 40 Hz (median period 25 +- 5 ms), its values advancing at rate x wall time
 (fitted slope 2.0 +- 0.3) from the bag's start time.
 """
 
@@ -12,19 +13,16 @@ import os
 import signal
 import subprocess
 import sys
-import time
 
 import pytest
-import rclpy
-import rclpy.context
 from builtin_interfaces.msg import Time
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
+from graph_helpers import TOOL, UserTool
 from phobos_elevator_ros import interfaces
 from phobos_elevator_ros.bag.writer import Rosbag2McapWriter
 from phobos_elevator_ros.core.errors import ConfigurationError
@@ -43,7 +41,7 @@ DELAY_S = '3.5'
 GAP_TOL_S = 0.060
 MEDIAN_GAP_TOL_S = 0.005
 SPAN_TOL = 0.50     # the pace is the median gap's to check; a busy machine bunches arrivals
-TIMEOUT_S = 12.0
+TIMEOUT_S = 30.0
 
 RELIABLE_SUB = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=200,
                           reliability=ReliabilityPolicy.RELIABLE,
@@ -82,15 +80,11 @@ def bag(tmp_path_factory):
     return path, joints
 
 
-class Listener:
-    """Subscriptions of this process; each callback records (monotonic time, payload)."""
+class Listener(UserTool):
+    """Subscriptions of this process; each callback records (source timestamp s, payload)."""
 
     def __init__(self):
-        self.ctx = rclpy.context.Context()
-        rclpy.init(context=self.ctx)
-        self.node = rclpy.create_node('phobos_test_replay_listener', context=self.ctx)
-        self.executor = SingleThreadedExecutor(context=self.ctx)
-        self.executor.add_node(self.node)
+        super().__init__('phobos_test_replay_listener')
         self.received = {interfaces.JOINT_STATES: [], interfaces.CLOCK: [], LATCHED_TOPIC: []}
 
     def subscribe(self):
@@ -101,7 +95,8 @@ class Listener:
             values.clear()
 
         def recorder(topic, convert):
-            return lambda msg: self.received[topic].append((time.monotonic(), convert(msg)))
+            return lambda msg, info: self.received[topic].append(
+                (info['source_timestamp'] * 1e-9, convert(msg)))
 
         self.node.create_subscription(JointState, interfaces.JOINT_STATES,
                                       recorder(interfaces.JOINT_STATES, bytes), RELIABLE_SUB,
@@ -114,40 +109,37 @@ class Listener:
                                       recorder(LATCHED_TOPIC, lambda m: m.data),
                                       interfaces.LATCHED)
 
-    def run_replay(self, bag_path, *options, stop_when=None):
-        """Run the CLI replay in a subprocess while spinning; return (returncode, stdout)."""
+    def run_replay(self, bag_path, *options, stop_when=None, expect=None):
+        """Run the CLI replay in a subprocess while spinning, SIGINT once stop_when() holds;
+        after its exit, spin until expect() holds (the last messages in flight); return
+        (returncode, stdout)."""
         self.subscribe()
         proc = subprocess.Popen(
-            [sys.executable, '-m', 'phobos_elevator_ros.cli', 'replay', str(bag_path),
-             '--delay', DELAY_S, *options],
+            [*TOOL, 'replay', str(bag_path), '--delay', DELAY_S, *options],
             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=dict(os.environ))
-        deadline = time.monotonic() + TIMEOUT_S
+
+        stopped = []
+
+        def ended():
+            if stop_when is not None and not stopped and stop_when():
+                proc.send_signal(signal.SIGINT)
+                stopped.append(True)
+            return proc.poll() is not None
         try:
-            while proc.poll() is None and time.monotonic() < deadline:
-                self.executor.spin_once(timeout_sec=0.002)
-                if stop_when is not None and stop_when():
-                    proc.send_signal(signal.SIGINT)
-                    stop_when = None
-            end = time.monotonic() + 0.3          # the last samples in flight
-            while time.monotonic() < end:
-                self.executor.spin_once(timeout_sec=0.01)
+            self.wait(ended, TIMEOUT_S, 'the replay to end')
         finally:
             if proc.poll() is None:
                 proc.kill()
             output = proc.communicate(timeout=TIMEOUT_S)[0]
+        if expect is not None:
+            self.wait(expect, TIMEOUT_S, f'the replayed messages (replay output: {output})')
         return proc.returncode, output
-
-    def close(self):
-        self.executor.shutdown()
-        self.node.destroy_node()
-        rclpy.shutdown(context=self.ctx)
 
 
 @pytest.fixture(scope='module')
 def listener():
-    lst = Listener()
-    yield lst
-    lst.close()
+    with Listener() as lst:
+        yield lst
 
 
 def _assert_joint_states(received, joints, rate):
@@ -175,9 +167,11 @@ def _fit(xs, ys):
 
 def test_replay_with_clock_keeps_timing_payloads_and_latched(bag, listener):
     path, joints = bag
-    code, output = listener.run_replay(path, '--clock', '--rate', str(RATE))
-    assert code == 0, output
     rec = listener.received
+    code, output = listener.run_replay(
+        path, '--clock', '--rate', str(RATE),
+        expect=lambda: len(rec[interfaces.JOINT_STATES]) >= N_JOINTS and rec[LATCHED_TOPIC])
+    assert code == 0, output
     gap_err, span_err = _assert_joint_states(rec[interfaces.JOINT_STATES], joints, RATE)
     assert [d for _, d in rec[LATCHED_TOPIC]] == ['release armed'], output
 
@@ -194,9 +188,9 @@ def test_replay_with_clock_keeps_timing_payloads_and_latched(bag, listener):
     assert abs(slope - RATE) < 0.3, slope
     # the first tick is published at playback start with the bag's start time: it reads the
     # start, advanced by at most two clock periods of wall time at the rate (a busy machine
-    # may delay the first publish or its delivery)
+    # may delay the first publish)
     assert 0 <= values[0] - BAG_START_NS < 2 * RATE * 25_000_000, values[0] - BAG_START_NS
-    # the clock and the messages share the timeline: JointState i arrives when the clock
+    # the clock and the messages share the timeline: JointState 0 is published when the clock
     # reads about its log time (within one clock period of bag time + 15 ms)
     t_clock0, _ = clock[0]
     first_js_t = rec[interfaces.JOINT_STATES][0][0]
@@ -209,9 +203,12 @@ def test_replay_with_clock_keeps_timing_payloads_and_latched(bag, listener):
 
 def test_replay_without_clock_republishes_recorded_clock(bag, listener):
     path, joints = bag
-    code, output = listener.run_replay(path, '--rate', '4')
-    assert code == 0, output
     rec = listener.received
+    code, output = listener.run_replay(
+        path, '--rate', '4',
+        expect=lambda: len(rec[interfaces.JOINT_STATES]) >= N_JOINTS and rec[LATCHED_TOPIC] and
+        len(rec[interfaces.CLOCK]) >= N_CLOCK)
+    assert code == 0, output
     gap_err, span_err = _assert_joint_states(rec[interfaces.JOINT_STATES], joints, 4.0)
     expected = [BAG_START_NS + k * 100_000_000 for k in range(N_CLOCK)]
     assert [v for _, v in rec[interfaces.CLOCK]] == expected
