@@ -7,7 +7,6 @@ import os
 from pathlib import Path
 import subprocess
 import sys
-import textwrap
 
 import pytest
 
@@ -25,7 +24,10 @@ def _terminations(bag):
 
 def test_a_second_graph_on_the_domain_is_refused_and_the_first_runs_on(tmp_path):
     from sensor_msgs.msg import JointState
+    # the first graph waits for this tool's reader, given only after the others were refused:
+    # however long they take (a start-up timeout would end the first graph meanwhile)
     with UserTool() as tool, Launch(tmp_path / 'a', 'classical-ascent', *SHORT_CLASSICAL,
+                                    '--set', 'startup_timeout_s=3600.0',
                                     '--wait-for-subscribers', '1') as first:
         # the first graph is up, waiting for this tool before it starts; its nodes say whose
         # they are next to other graphs'
@@ -87,41 +89,26 @@ def test_a_start_that_never_comes_ends_with_startup_timeout(tmp_path):
     assert [t.message for t in _terminations(tmp_path / 'bag')] == ['startup_timeout']
 
 
-VOLATILE_COMPLETER = textwrap.dedent('''
-    import rclpy
-    from rclpy.node import Node
+def test_a_plain_volatile_publisher_reaches_the_dynamics_node(tmp_path):
+    from diagnostic_msgs.msg import DiagnosticStatus
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Bool
+    with UserTool('plain_user') as user:
+        # what `ros2 topic pub /elevator/maneuver_complete std_msgs/msg/Bool` creates: volatile
+        pub = user.node.create_publisher(Bool, ifc.MANEUVER_COMPLETE, 10)
+        user.received(JointState, ifc.JOINT_STATES, 10)     # the reader the run waits for
+        ended = user.received(DiagnosticStatus, ifc.TERMINATION, ifc.LATCHED)
 
-    from phobos_elevator_ros import interfaces as ifc
-
-    rclpy.init()
-    node = Node('plain_user')
-    # what `ros2 topic pub /elevator/maneuver_complete std_msgs/msg/Bool` creates: volatile
-    pub = node.create_publisher(Bool, '/elevator/maneuver_complete', 10)
-    node.create_subscription(JointState, '/elevator/joint_states', lambda m: None, 10)
-    sent = False
-    while rclpy.ok() and not sent:
-        rclpy.spin_once(node, timeout_sec=0.05)
-        readers = {i.node_name for i in node.get_subscriptions_info_by_topic(
-            '/elevator/maneuver_complete')}
-        if {ifc.DYNAMICS_NODE, ifc.RECORDER_NODE} <= readers and pub.get_subscription_count() >= 2:
-            pub.publish(Bool(data=True))
-            sent = True
-    for _ in range(40):
-        rclpy.spin_once(node, timeout_sec=0.05)
-''')
-
-
-def test_a_plain_volatile_publisher_reaches_the_dynamics_node(tmp_path):
-    script = tmp_path / 'plain_user.py'
-    script.write_text(VOLATILE_COMPLETER)
-    user = subprocess.Popen([sys.executable, str(script)], env=os.environ.copy(),
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    try:
-        done = launch(tmp_path / 'bag', 'classical-ascent', '--no-controller', timeout=120)
-    finally:
-        user.kill()
+        def complete():
+            # once the dynamics and the recorder read the topic, and again until the run ends:
+            # a match on this side does not say theirs has matched (the pass waits on the end)
+            readers = {i.node_name for i in
+                       user.node.get_subscriptions_info_by_topic(ifc.MANEUVER_COMPLETE)}
+            if not ended and {ifc.DYNAMICS_NODE, ifc.RECORDER_NODE} <= readers:
+                pub.publish(Bool(data=True))
+        user.node.create_timer(0.2, complete)
+        with user.spinning():
+            done = launch(tmp_path / 'bag', 'classical-ascent', '--no-controller', timeout=120)
     assert done.returncode == 0, done.stderr[-3000:]
     run = read_run(tmp_path / 'bag')
     assert run['termination']['reason'] == 'completed'

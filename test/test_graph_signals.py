@@ -73,11 +73,11 @@ def test_a_signal_mid_run_stops_every_node_and_closes_the_bag(tmp_path, processe
     assert done.returncode == 128 + signum, err[-3000:]
 
     # no process of the graph left: the children the launcher reported, and anything naming
-    # the bag or the graph's parameters file
+    # the bag or the graph's parameters file (by its whole path: other graphs may run here)
     pids = [int(p) for p in re.findall(r'started \w+ \(pid (\d+)\)', err)]
     assert len(pids) == (3 if processes else 0), err[-3000:]
     assert not [p for p in pids if _alive(p)]
-    assert _graph_processes(str(bag), f'.{bag.name}.params.yaml') == []
+    assert _graph_processes(str(bag), str(tmp_path / f'.{bag.name}.params.yaml')) == []
     assert not (tmp_path / f'.{bag.name}.params.yaml').exists()
 
     # the bag is finalised: metadata.yaml, MCAP summary and indexes
