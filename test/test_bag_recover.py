@@ -58,7 +58,9 @@ def test_a_killed_recorder_s_bag_is_recovered(tmp_path):
         msg.header.stamp = Time(sec=1000 + i // 100, nanosec=(i % 100) * 10_000_000)
         pub.publish(msg)
         sent.append(msg)
-        time.sleep(1.0 / RATE_HZ)     # paces the stream; the kill waits on the file, not on time
+        # paces the stream (a second of it fills the recorder's 100-message queue, should it
+        # stall); the kill waits on the file, not on time
+        time.sleep(1.0 / RATE_HZ)
 
     def on_disk():
         data = flushed_messages(mcap_file, [interfaces.JOINT_STATES])[interfaces.JOINT_STATES]
