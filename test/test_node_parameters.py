@@ -52,11 +52,12 @@ def test_live_parameters_are_validated_and_take_effect():
         command = conv.reel_command(0, 'tether1_length', [(0.0, 10.0, 0.0, 0.0),
                                                           (60.0, 100.0, 3.0, 0.0)])
         node.command_callback(command)
-        assert node.rejected == 0 and 0 in node.commands
-        node.commands.clear()
+        accepted = node.stepping.pending
+        assert node.rejected == 0 and accepted[-1] == (60.0, 100.0, 3.0, 0.0)
         assert node.set_parameters([Parameter('max_reel_speed_mps', value=2.0)])[0].successful
         node.command_callback(command)
         assert node.rejected == 1            # the period goes on with the last valid command
+        assert node.stepping.pending is accepted
     _with_node(ElevatorDynamics, check)
 
 

@@ -4,12 +4,14 @@ Lockstep (default): after publishing the state at a control instant t_k, the nod
 reel command stamped t_k (and, when a release is configured, the separation node's status
 stamped t_k), then integrates one control period, publishing /clock and the state at every
 telemetry instant. free_run: a wall timer advances one telemetry period every
-period / real_time_factor seconds with the last command received.
+period / real_time_factor seconds with the last command received. The protocol's decisions are
+`lockstep.Stepping`'s; this module turns messages into its events and carries out its actions.
 """
 
 import math
 import os
 import sys
+import time
 
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.clock import Clock, ClockType
@@ -34,6 +36,7 @@ from ..core.libration import l1_distance_from_phobos, l1_height_above_anchor
 from ..core.reel_law import SampledLengthLaw
 from ..core.simulation import probe_orbit
 from . import diagnostics as diag
+from . import lockstep
 from .parameters import declare_scenario
 from .readiness import (LONE_DISCOVERY_WINDOW_S, check_domain_free, graph_conflict,
                         launcher_name, missing_readers)
@@ -84,7 +87,8 @@ def check_command(msg: JointTrajectory, joint: str, t_ns: int | None, scenario, 
 
 class ElevatorDynamics(Node):
     """Integrates the elevator (rigid or lumped tether); publishes /clock, the joint states,
-    positions, the tether's shape (lumped), the scene's markers and diagnostics."""
+    positions, the tether's shape (lumped), the scene's markers and diagnostics. The stepping
+    protocol is `lockstep.Stepping`: messages in are its events, its actions are done here."""
 
     def __init__(self, **kwargs):
         super().__init__(ifc.DYNAMICS_NODE, **kwargs)
@@ -103,20 +107,12 @@ class ElevatorDynamics(Node):
         warm_up()
         self.model.warm_up()
         self.lumped = s.tether_model == 'lumped'
-        self.telemetry_ns = s.telemetry_period_ns
-        self.control_ns = s.control_period_ns
-        self.t_ns = 0
-        self.attached = True
-        self.release_configured = s.release_length_m > 0.0
-        self.commands = {}
-        self.separation = {}
-        self.last_points = None
-        self.last_stamp = -1
-        self.probe_stamp = -1
-        self.maneuver_complete = False
-        self.probe_done = False
-        self.started = False
-        self.finished = False
+        self.stepping = lockstep.Stepping(s.control_period_ns, s.telemetry_period_ns,
+                                          s.release_length_m > 0.0, s.stepping == 'lockstep',
+                                          time.monotonic)
+        self.actions = {lockstep.Advance: self._advance, lockstep.Reject: self._reject,
+                        lockstep.Detach: self._detach, lockstep.Finish: self._finish,
+                        lockstep.RepublishClock: self._republish_clock}
         self.published = {ifc.JOINT_STATES: 0, ifc.CLOCK: 0}
         self.rejected = 0
         self.next_diagnostics_ns = 0
@@ -153,16 +149,15 @@ class ElevatorDynamics(Node):
         wall = Clock(clock_type=ClockType.STEADY_TIME)
         self.wall = wall
         self.created = wall.now()
-        self.last_progress = self.created
         self.next_startup_log_s = STARTUP_LOG_PERIOD_S
         self.startup_timer = self.create_timer(0.02, self.startup_callback, clock=wall)
         self.create_timer(0.25, self.watchdog_callback, clock=wall)
         self.free_timer = None
         if s.stepping == 'free_run':
-            period = self.telemetry_ns / 1e9 / s.real_time_factor
+            period = s.telemetry_period_ns / 1e9 / s.real_time_factor
             self.free_timer = self.create_timer(period, self.free_run_callback, clock=wall)
 
-    # -- callbacks ----------------------------------------------------------------------
+    # -- callbacks: messages and timers in, the protocol's actions out --------------------
     def sim_time_callback(self, params) -> SetParametersResult:
         """This node owns /clock and runs on wall time: it must not follow /clock itself."""
         for p in params:
@@ -173,7 +168,7 @@ class ElevatorDynamics(Node):
         return SetParametersResult(successful=True)
 
     def startup_callback(self):
-        if self.started or self.finished:
+        if self.stepping.phase is not lockstep.Phase.STARTING:
             return
         conflict = graph_conflict(self)
         if conflict is not None:
@@ -184,7 +179,7 @@ class ElevatorDynamics(Node):
         if missing is not None:
             timeout = self.scenario.startup_timeout_s
             if waited > timeout:
-                self.finish('startup_timeout', diag.ERROR, f'the run did not start within '
+                self.finish('startup_timeout', 'ERROR', f'the run did not start within '
                             f'{timeout:g} s of wall time (startup_timeout_s): waiting for '
                             f'{missing}')
             elif waited >= self.next_startup_log_s:
@@ -192,14 +187,12 @@ class ElevatorDynamics(Node):
                 self.get_logger().info(f'waiting to start ({waited:.0f} s of at most '
                                        f'{timeout:g} s): {missing}')
             return
-        self.started = True
         self.startup_timer.cancel()
         self.scenario_pub.publish(String(data=yaml.safe_dump(
             {'/**': {'ros__parameters': self.scenario.as_parameters()}}, sort_keys=False)))
-        self.last_progress = self.wall.now()
         self._publish_sample(0, self.model.now())
-        self._publish_diagnostics()
-        self.try_step()         # what arrived before the start (a completion) counts now
+        self._publish_diagnostics(0)
+        self._do(self.stepping.start())   # what arrived before the start counts now
 
     def _missing_readers(self) -> str | None:
         """What the start waits for: the recorder reading and matched on every topic this node
@@ -222,61 +215,27 @@ class ElevatorDynamics(Node):
     def _conflict(self, what: str):
         """Another elevator graph on this domain: end the run (its bag holds this run only
         up to here)."""
-        self.finish('graph_conflict', diag.ERROR, f'another elevator graph is on ROS domain '
+        self.finish('graph_conflict', 'ERROR', f'another elevator graph is on ROS domain '
                     f'{os.environ.get("ROS_DOMAIN_ID", "0")} ({what}); run each graph in its '
                     'own ROS_DOMAIN_ID')
         if not self.get_parameter('recorder_node').value:
             self.exit_status = 1        # a lone node stops: the other graph is left alone
 
     def command_callback(self, msg: JointTrajectory):
-        if self.finished:
-            return
-        stamp = conv.to_ns(msg.header.stamp)
-        lockstep = self.scenario.stepping == 'lockstep'
-        if lockstep and stamp < self.t_ns:
-            # a missing header (stamp 0), or an answer to an instant already integrated
-            self._reject(stamp, f'stale command: stamp {stamp} ns, expected {self.t_ns} ns')
-            return
-        # a command continues the law in force; in free run, the newest accepted command,
-        # which the integration takes up at its next telemetry period
-        law = (self.model.reeled_law() if lockstep or self.last_points is None else
-               SampledLengthLaw(*zip(*self.last_points)))
-        try:
-            points = check_command(msg, self.joint, self.t_ns if lockstep else None,
-                                   self.scenario, law)
-        except ValueError as exc:
-            self._reject(stamp, str(exc))
-            if lockstep and stamp == self.t_ns and self.last_points is not None:
-                # the period goes on with the last valid command, held at its end
-                self.commands[stamp] = self.last_points
-                self.try_step()
-            return
-        if not lockstep:
-            if stamp >= self.last_stamp:       # free run: the newest command is the law
-                self.last_points, self.last_stamp = points, stamp
-            return
-        self.commands[stamp] = points
-        self.last_points = points
-        self.try_step()
-
-    def _reject(self, stamp: int, reason: str):
-        self.rejected += 1
-        self.get_logger().warning(f'reel command rejected: {reason}')
-        self.diag_pub.publish(diag.array(self.t_ns, diag.status(
-            'elevator_dynamics/reel_command', diag.WARN, f'rejected: {reason}',
-            stamp_ns=stamp, rejected=self.rejected)))
+        def check(expected_ns, held):
+            # a command continues the law in force, or in free run the newest one held
+            law = self.model.reeled_law() if held is None else SampledLengthLaw(*zip(*held))
+            return check_command(msg, self.joint, expected_ns, self.scenario, law)
+        self._do(self.stepping.command(conv.to_ns(msg.header.stamp), check))
 
     def separation_callback(self, msg: Header):
-        self.separation[conv.to_ns(msg.stamp)] = msg.frame_id
-        self.try_step()
+        self._do(self.stepping.separation(conv.to_ns(msg.stamp), msg.frame_id == ifc.RELEASE))
 
     def complete_callback(self, msg: Bool):
-        self.maneuver_complete = self.maneuver_complete or msg.data
-        self.try_step()
+        self._do(self.stepping.maneuver_complete(msg.data))
 
     def probe_callback(self, msg: Odometry):
         stamp = conv.to_ns(msg.header.stamp)
-        self.probe_stamp = max(self.probe_stamp, stamp)
         if self.release_anomaly is not None:
             # Mars-inertial to phobos_fixed, in the orbit model the probe flies in
             t0_ns, f0 = self.release_anomaly
@@ -285,126 +244,100 @@ class ElevatorDynamics(Node):
             p = msg.pose.pose.position
             c, s = math.cos(f), math.sin(f)
             self.scene.add_probe_point((c * p.x + s * p.y - r, -s * p.x + c * p.y, p.z))
-        self.try_step()
+        self._do(self.stepping.probe(stamp))
 
     def outcome_callback(self, msg: DiagnosticStatus):
-        self.probe_done = True
-        self.try_step()
+        self._do(self.stepping.probe_outcome())
 
     def watchdog_callback(self):
-        if not self.started or self.finished:
+        if not self.stepping.running:
             return
         conflict = graph_conflict(self)
         if conflict is not None:
             self._conflict(conflict)
             return
-        if self.scenario.stepping != 'lockstep':
-            return
-        idle = (self.wall.now() - self.last_progress).nanoseconds / 1e9
-        if not self.attached and not self.probe_done and self.probe_stamp < self.t_ns \
-                and idle > 0.5:
-            # a probe propagator that started late may have missed this instant's /clock
-            self.clock_pub.publish(ClockMsg(clock=conv.to_time(self.t_ns)))
-            self.published[ifc.CLOCK] += 1
-        if idle > self.scenario.command_timeout_s:
-            if self.t_ns not in self.commands:
-                missing = 'reel command'
-            elif self.attached:
-                missing = 'separation status'
-            else:
-                missing = 'probe odometry'
-            self.finish('command_timeout', diag.ERROR,
-                        f'no {missing} for t = {self.t_ns / 1e9:.3f} s within '
-                        f'{self.scenario.command_timeout_s:g} s of wall time')
+        self._do(self.stepping.tick(self.scenario.command_timeout_s))
 
     def free_run_callback(self):
-        if not self.started or self.finished:
-            return
-        if self.attached and self.t_ns % self.control_ns == 0 and self._release_requested():
-            self.detach()
-        if self.last_points is not None:
-            self.model.set_reeled_law(SampledLengthLaw(*zip(*self.last_points)))
-        self._advance(self.t_ns + self.telemetry_ns)
+        self._do(self.stepping.free_run_tick())
 
-    # -- stepping -----------------------------------------------------------------------
-    def try_step(self):
-        if not self.started or self.finished or self.scenario.stepping != 'lockstep':
-            return
-        if self._complete():
-            return
-        if self.t_ns % self.control_ns or self.t_ns not in self.commands:
-            return
-        if self.release_configured and self.attached and self.t_ns not in self.separation:
-            return
-        if not self.attached and not self.probe_done and self.probe_stamp < self.t_ns:
-            return      # lockstep with the probe propagator too: its flight keeps pace
-        if self.attached and self._release_requested():
-            self.detach()
-        self.model.set_reeled_law(SampledLengthLaw(*zip(*self.commands.pop(self.t_ns))))
-        self.last_progress = self.wall.now()
-        self._advance(self.t_ns + self.control_ns)
+    def interrupt(self):
+        """Stopped from outside (a signal): end the run here, with its counts and extremes."""
+        self.finish('interrupted', 'WARN',
+                    f'stopped by a signal at t = {self.stepping.t_ns / 1e9:.3f} s')
 
-    def _release_requested(self) -> bool:
-        """The separation node's verdict for this instant; without a configured release
-        length it answers only a manual /separation/release, at whatever instant it saw."""
-        if self.release_configured:
-            return self.separation.pop(self.t_ns, None) == ifc.RELEASE
-        seen = [k for k in self.separation if k <= self.t_ns]
-        return any(self.separation.pop(k) == ifc.RELEASE for k in seen)
+    def finish(self, reason: str, level: str, message: str, t_ns: int | None = None):
+        """End the run (at t_ns when given), unless it has ended already."""
+        self._do(self.stepping.stop(reason, level, message, t_ns))
 
-    def _advance(self, t_stop_ns: int):
-        stamps = range(self.t_ns + self.telemetry_ns, t_stop_ns + 1, self.telemetry_ns)
+    # -- actions ------------------------------------------------------------------------
+    def _do(self, actions: list):
+        for action in actions:
+            self.actions[type(action)](action)
+
+    def _reject(self, action: lockstep.Reject):
+        self.rejected += 1
+        self.get_logger().warning(f'reel command rejected: {action.reason}')
+        self.diag_pub.publish(diag.array(self.stepping.t_ns, diag.status(
+            'elevator_dynamics/reel_command', diag.WARN, f'rejected: {action.reason}',
+            stamp_ns=action.stamp_ns, rejected=self.rejected)))
+
+    def _republish_clock(self, action: lockstep.RepublishClock):
+        self.clock_pub.publish(ClockMsg(clock=conv.to_time(action.t_ns)))
+        self.published[ifc.CLOCK] += 1
+
+    def _advance(self, action: lockstep.Advance):
+        """Integrate to the action's stop time, publishing every telemetry sample."""
+        if action.points is not None:
+            self.model.set_reeled_law(SampledLengthLaw(*zip(*action.points)))
+        period = self.stepping.telemetry_ns
+        t_stop_ns = action.t_stop_ns
+        stamps = range(self.stepping.t_ns + period, t_stop_ns + 1, period)
         try:
             samples, events, end = self.model.advance(t_stop_ns / 1e9,
                                                       [ns / 1e9 for ns in stamps])
         except ElevatorError as exc:
-            self.finish('integration_error', diag.ERROR, str(exc))
+            self.finish('integration_error', 'ERROR', str(exc))
             return
         for sample in samples:
-            self.t_ns = round(sample.t * 1e9)
-            self._publish_sample(self.t_ns, sample)
+            self._publish_sample(round(sample.t * 1e9), sample)
         for event in events:
             self.diag_pub.publish(diag.array(round(event.t * 1e9), diag.status(
                 'elevator_dynamics', getattr(diag, event.level), event.message,
                 **event.values)))
         if end is not None:
-            self.t_ns = round(self.model.t * 1e9)
-            self._publish_sample(self.t_ns, self.model.now())
-            self.finish(end[0], diag.ERROR, end[1])
+            t_end_ns = round(self.model.t * 1e9)
+            self._publish_sample(t_end_ns, self.model.now())
+            self.finish(end[0], 'ERROR', end[1], t_end_ns)
             return
-        self.t_ns = t_stop_ns
-        if self.t_ns % self.control_ns == 0:
-            if self.t_ns >= self.next_diagnostics_ns:
-                self._publish_diagnostics()
-            if self.scenario.stepping == 'lockstep':
-                self.last_progress = self.wall.now()    # the wait for the next answers starts
-                self.try_step()
-            else:
-                self._complete()
+        if t_stop_ns % self.stepping.control_ns == 0 and t_stop_ns >= self.next_diagnostics_ns:
+            self._publish_diagnostics(t_stop_ns)
+        self._do(self.stepping.reached(t_stop_ns))
 
-    def _complete(self) -> bool:
-        """End the run once the controller reported the manoeuvre complete (it then sends no
-        command for the instant that ends it) and any probe's outcome is known."""
-        probe_expected = self.release_configured or not self.attached
-        if self.maneuver_complete and (not probe_expected or self.probe_done):
-            self.finish('completed', diag.OK, 'manoeuvre complete')
-            return True
-        return False
-
-    def detach(self):
-        """Release the end-mass at the current instant: publish its state, drop its mass."""
-        t = self.t_ns / 1e9
+    def _detach(self, action: lockstep.Detach):
+        """Release the end-mass at the action's instant: publish its state, drop its mass."""
         z = self.model.release()
         orbit = self.scenario.orbit
         r, rdot = orbit.kinematics(z[0])[:2]
         nu = orbit.nu
-        msg = conv.odometry(self.t_ns, ifc.PHOBOS_FIXED, ifc.MASS_FRAMES[1], z[1] - nu * r,
+        msg = conv.odometry(action.t_ns, ifc.PHOBOS_FIXED, ifc.MASS_FRAMES[1], z[1] - nu * r,
                             z[2], z[3] - nu * rdot, z[4])
         msg.pose.pose.position.z = 0.0
         self.release_pub.publish(msg)
-        self.attached = False
-        self.release_anomaly = (self.t_ns, float(z[0]))
-        self.get_logger().info(f'end-mass released at t = {t:.1f} s')
+        self.release_anomaly = (action.t_ns, float(z[0]))
+        self.get_logger().info(f'end-mass released at t = {action.t_ns / 1e9:.1f} s')
+
+    def _finish(self, action: lockstep.Finish):
+        level, t_s = getattr(diag, action.level), action.t_ns / 1e9
+        self.diag_pub.publish(diag.array(action.t_ns, diag.status(
+            'elevator_dynamics', level, action.message, t_s=t_s)))
+        self.term_pub.publish(diag.status(
+            'elevator_dynamics', level, action.reason, t_s=t_s, detail=action.message,
+            joint_states=self.published[ifc.JOINT_STATES], clock=self.published[ifc.CLOCK],
+            rejected_commands=self.rejected, **self.model.extremes()))
+        if self.free_timer is not None:
+            self.free_timer.cancel()
+        self.get_logger().info(f'run ended: {action.reason} ({action.message})')
 
     # -- output -------------------------------------------------------------------------
     def _publish_sample(self, t_ns: int, sample):
@@ -412,7 +345,7 @@ class ElevatorDynamics(Node):
         self.clock_pub.publish(ClockMsg(clock=conv.to_time(t_ns)))
         self.state_pub.publish(conv.joint_state(t_ns, (0.0, *sample.theta, *sample.theta_rate),
                                                 sample.lengths, sample.tensions,
-                                                self.attached))
+                                                self.model.attached))
         self.pos_pub.publish(conv.positions(t_ns, sample.points[list(sample.masses)]))
         if self.shape_pubs:
             self.shape_pubs[0].publish(conv.positions(t_ns, sample.points[1:]))
@@ -423,9 +356,9 @@ class ElevatorDynamics(Node):
         self.published[ifc.JOINT_STATES] += 1
         self.last_sample = sample
 
-    def _publish_diagnostics(self):
+    def _publish_diagnostics(self, t_ns: int):
         period = round(1e9 / self.scenario.diagnostics_rate_hz)
-        self.next_diagnostics_ns = (self.t_ns // period + 1) * period
+        self.next_diagnostics_ns = (t_ns // period + 1) * period
         s = self.scenario
         t1, t2 = self.last_sample.tensions
         extremes = self.model.extremes()
@@ -438,28 +371,9 @@ class ElevatorDynamics(Node):
             level, message = (diag.WARN if self.lumped else diag.ERROR), f'slack segment {slack}'
         elif extremes['slack_events'] > self._logged:
             level, message = diag.WARN, f'{extremes["slack_events"]} slack events so far'
-        self.diag_pub.publish(diag.array(self.t_ns, diag.status(
-            'elevator_dynamics', level, message, t_s=self.t_ns / 1e9, tension1_N=t1,
-            tension2_N=t2, attached=self.attached, **extremes)))
-
-    def interrupt(self):
-        """Stopped from outside (a signal): end the run here, with its counts and extremes."""
-        self.finish('interrupted', diag.WARN,
-                    f'stopped by a signal at t = {self.t_ns / 1e9:.3f} s')
-
-    def finish(self, reason: str, level: int, message: str):
-        if self.finished:
-            return
-        self.finished = True
-        self.diag_pub.publish(diag.array(self.t_ns, diag.status(
-            'elevator_dynamics', level, message, t_s=self.t_ns / 1e9)))
-        self.term_pub.publish(diag.status(
-            'elevator_dynamics', level, reason, t_s=self.t_ns / 1e9, detail=message,
-            joint_states=self.published[ifc.JOINT_STATES], clock=self.published[ifc.CLOCK],
-            rejected_commands=self.rejected, **self.model.extremes()))
-        if self.free_timer is not None:
-            self.free_timer.cancel()
-        self.get_logger().info(f'run ended: {reason} ({message})')
+        self.diag_pub.publish(diag.array(t_ns, diag.status(
+            'elevator_dynamics', level, message, t_s=t_ns / 1e9, tension1_N=t1,
+            tension2_N=t2, attached=self.model.attached, **extremes)))
 
 
 def _domain_free():
