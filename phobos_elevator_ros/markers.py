@@ -11,18 +11,17 @@ instant shows the whole scene:
 - `l1` 0, 1: a sphere and a label at the Mars-Phobos L1 point;
 - `probe` 0: after a release, the probe's path (its odometry carried into `phobos_fixed`).
 Sizes of the spheres and lines are display choices: a fraction of the scene's extent.
-`Scene` builds the markers once and updates them in place at each sample (constructing
-visualization_msgs objects anew costs more than publishing them).
+`Scene.update` returns the array serialized (`cdr`), written from the scene's few changing
+values and the fields serialized once: rclpy's conversion of ten nested Marker messages cost
+more than everything else the dynamics node publishes at a sample.
 """
 
-import math
+import struct
 
-from geometry_msgs.msg import Point
 import numpy as np
-from std_msgs.msg import ColorRGBA
-from visualization_msgs.msg import Marker, MarkerArray
+from visualization_msgs.msg import Marker
 
-from . import conversions as conv
+from . import cdr
 from . import interfaces as ifc
 from .core import constants
 
@@ -34,124 +33,188 @@ OVERLOAD_COLOR = (1.0, 0.0, 1.0)       # beyond the breaking load
 PROBE_PATH_POINTS = 2000       # the probe's path keeps at most this many points, the latest
 PHOBOS_SEMI_AXES = (constants.PHOBOS_LONG_SEMI_AXIS, constants.PHOBOS_INTERMEDIATE_SEMI_AXIS,
                     constants.PHOBOS_SHORT_SEMI_AXIS)
+_RAMP = np.array(RAMP)
+_STEPS = len(RAMP) - 1
+WHITE = (1.0, 1.0, 1.0)
+
+
+def tension_colors(tensions, breaking_load: float) -> np.ndarray:
+    """(n, 3) rgb of tensions: grey when slack, else the ramp over x = sqrt(T / breaking load),
+    linear between its stops, magenta beyond x = 1."""
+    t = np.asarray(tensions, dtype=float)
+    x = np.sqrt(np.maximum(t, 0.0) / breaking_load)
+    k = np.minimum((x * _STEPS).astype(int), _STEPS - 1)
+    w = (x * _STEPS - k)[:, None]
+    rgb = (1.0 - w) * _RAMP[k] + w * _RAMP[k + 1]
+    rgb[x > 1.0] = OVERLOAD_COLOR
+    rgb[t <= 0.0] = SLACK_COLOR
+    return rgb
 
 
 def tension_color(tension: float, breaking_load: float) -> tuple:
-    """(r, g, b) of a tension: grey when slack, the ramp over sqrt(T / breaking load)."""
-    if tension <= 0.0:
-        return SLACK_COLOR
-    x = math.sqrt(tension / breaking_load)
-    if x > 1.0:
-        return OVERLOAD_COLOR
-    k = min(int(x * (len(RAMP) - 1)), len(RAMP) - 2)
-    w = x * (len(RAMP) - 1) - k
-    return tuple((1.0 - w) * a + w * b for a, b in zip(RAMP[k], RAMP[k + 1]))
+    """(r, g, b) of one tension (`tension_colors`)."""
+    return tuple(float(c) for c in tension_colors([tension], breaking_load)[0])
 
 
-def _rgba(rgb, alpha: float = 1.0) -> ColorRGBA:
-    return ColorRGBA(r=float(rgb[0]), g=float(rgb[1]), b=float(rgb[2]), a=alpha)
+def _head_piece(ns: str, marker_id: int, kind: int) -> bytes:
+    """header.frame_id, ns, id and type, serialized for a start at a multiple of 4."""
+    w = cdr.Writer()
+    w.put(cdr.string(ifc.PHOBOS_FIXED))
+    w.align(4)
+    w.put(cdr.string(ns))
+    w.align(4)
+    w.put(struct.pack('<ii', marker_id, kind))
+    return w.value()[len(cdr.HEADER):]
 
 
-def _marker(ns: str, marker_id: int, kind: int, rgb=(1.0, 1.0, 1.0), scale=(1.0, 1.0, 1.0),
-            at=(0.0, 0.0, 0.0)) -> Marker:
-    m = Marker(ns=ns, id=marker_id, type=kind, action=Marker.ADD)
-    m.header.frame_id = ifc.PHOBOS_FIXED
-    _place(m, at)
-    m.pose.orientation.w = 1.0
-    m.scale.x, m.scale.y, m.scale.z = (float(v) for v in scale)
-    m.color = _rgba(rgb)
-    return m
+def _empty_piece(fields: str) -> bytes:
+    """Empty strings ('s'), zero stamps ('t'), empty sequences ('q') and False ('b') in
+    order, serialized for a start at a multiple of 4 (none needs more)."""
+    w = cdr.Writer()
+    for f in fields:
+        if f == 's':
+            w.align(4)
+            w.put(cdr.string(''))
+        elif f == 't':
+            w.align(4)
+            w.put(bytes(8))
+        elif f == 'q':
+            w.u32(0)
+        else:
+            w.put(b'\x00')
+    return w.value()[len(cdr.HEADER):]
 
 
-def _place(m: Marker, at) -> None:
-    m.pose.position.x, m.pose.position.y, m.pose.position.z = (float(v) for v in at)
+# texture_resource; texture (header: stamp, frame_id; format; data); uv_coordinates
+_TEXTURE = _empty_piece('stssqq')
+# mesh_resource; mesh_file (filename, data); mesh_use_embedded_materials
+_MESH = _empty_piece('ssqb')
+_STAMP = struct.Struct('<iI').pack
+_ACTION = struct.Struct('<i').pack
+# pose (position, orientation), scale, color, lifetime, frame_locked; after a 4-byte pad or not
+_BODY = (struct.Struct('<7d3d4fiI?').pack, struct.Struct('<4x7d3d4fiI?').pack)
+_POINT = struct.Struct('<3d').pack
+_U32 = struct.Struct('<I').pack
+ADD, DELETE = Marker.ADD, Marker.DELETE
 
 
-def _size(m: Marker, size: float) -> None:
-    m.scale.x = m.scale.y = m.scale.z = size
+class _Marker:
+    """One marker's changing fields; the fixed ones (frame, ns, id, type) are in `head`,
+    serialized. `points` and `colors` are serialized too (float64 xyz, float32 rgba)."""
 
+    __slots__ = ('head', 'action', 'position', 'scale', 'color', 'points', 'n_points',
+                 'colors', 'n_colors', 'text')
 
-def _set_points(m: Marker, points) -> None:
-    """The marker's points set to `points`, reusing the Point objects it has."""
-    have = m.points
-    if len(have) != len(points):
-        m.points = [Point(x=float(p[0]), y=float(p[1]), z=float(p[2])) for p in points]
-        return
-    for q, p in zip(have, points):
-        q.x, q.y, q.z = float(p[0]), float(p[1]), float(p[2])
+    def __init__(self, ns: str, marker_id: int, kind: int, rgb=WHITE, scale=(1.0, 1.0, 1.0),
+                 at=(0.0, 0.0, 0.0)):
+        self.head = _head_piece(ns, marker_id, kind)
+        self.action = ADD
+        self.position = tuple(float(v) for v in at)
+        self.scale = tuple(float(v) for v in scale)
+        self.color = (*rgb, 1.0)
+        self.points, self.n_points = b'', 0
+        self.colors, self.n_colors = b'', 0
+        self.text = cdr.string('')
+
+    def set_points(self, points: np.ndarray) -> None:
+        self.points = np.ascontiguousarray(points, dtype='<f8').tobytes()
+        self.n_points = len(points)
+
+    def set_colors(self, rgba: np.ndarray) -> None:
+        """Vertex colours from an (n, 4) float32 array."""
+        self.colors, self.n_colors = rgba.tobytes(), len(rgba)
+
+    def write(self, w: cdr.Writer, stamp: bytes) -> None:
+        """Serialize the marker in the field order of visualization_msgs/Marker. From a start
+        at a multiple of 4 only the pose (8-byte values) and the end of the text need a
+        computed pad: the 105 bytes from the pose to frame_locked end 3 bytes short of a
+        multiple of 4, after which the points start at a multiple of 8."""
+        w.align(4)
+        head = stamp + self.head + _ACTION(self.action)
+        text = self.text
+        w.put(b''.join((
+            head,
+            _BODY[(w.offset + len(head)) % 8 != 0](*self.position, 0.0, 0.0, 0.0, 1.0,
+                                                   *self.scale, *self.color, 0, 0, False),
+            b'\x00\x00\x00', _U32(self.n_points), self.points,
+            _U32(self.n_colors), self.colors, _TEXTURE, text, bytes(-len(text) % 4), _MESH)))
 
 
 class Scene:
-    """The markers of a run, updated in place at each sample."""
+    """The markers of a run, updated at each sample."""
 
     def __init__(self, breaking_load: float, mars_radius: float, l1_distance: float):
         self.breaking_load = breaking_load
         self.l1_distance = l1_distance
-        self.tether = [_marker('tether', k, Marker.LINE_STRIP) for k in (1, 2)]
-        self.masses = [_marker('masses', k, Marker.SPHERE) for k in (1, 2)]
-        self.phobos = _marker('phobos', 0, Marker.SPHERE, (0.55, 0.45, 0.4),
+        self.tether = [_Marker('tether', k, Marker.LINE_STRIP) for k in (1, 2)]
+        self.masses = [_Marker('masses', k, Marker.SPHERE) for k in (1, 2)]
+        self.phobos = _Marker('phobos', 0, Marker.SPHERE, (0.55, 0.45, 0.4),
                               [2.0 * a for a in PHOBOS_SEMI_AXES])
-        self.mars = _marker('mars', 0, Marker.SPHERE, (0.8, 0.35, 0.2), (2.0 * mars_radius,) * 3)
+        self.mars = _Marker('mars', 0, Marker.SPHERE, (0.8, 0.35, 0.2), (2.0 * mars_radius,) * 3)
         self.mars_radius = mars_radius
-        self.mars_label = _marker('mars', 1, Marker.TEXT_VIEW_FACING)
-        self.l1 = _marker('l1', 0, Marker.SPHERE, at=(-l1_distance, 0.0, 0.0))
-        self.l1_label = _marker('l1', 1, Marker.TEXT_VIEW_FACING)
-        self.l1_label.text = f'L1: {l1_distance / 1e3:,.1f} km'
-        self.probe = _marker('probe', 0, Marker.LINE_STRIP)
-        self._colour_cache = {}
-
-    def _colour(self, tension: float) -> ColorRGBA:
-        c = self._colour_cache.get(tension)
-        if c is None:
-            if len(self._colour_cache) > 4096:
-                self._colour_cache.clear()
-            c = self._colour_cache[tension] = _rgba(tension_color(tension, self.breaking_load))
-        return c
+        self.mars_label = _Marker('mars', 1, Marker.TEXT_VIEW_FACING)
+        self.l1 = _Marker('l1', 0, Marker.SPHERE, at=(-l1_distance, 0.0, 0.0))
+        self.l1_label = _Marker('l1', 1, Marker.TEXT_VIEW_FACING)
+        self.l1_label.text = cdr.string(f'L1: {l1_distance / 1e3:,.1f} km')
+        self.probe = _Marker('probe', 0, Marker.LINE_STRIP)
+        self.probe_path = bytearray()
 
     def add_probe_point(self, p) -> None:
         """A point (x, y, z) of the probe's path, in phobos_fixed."""
-        points = self.probe.points
-        points.append(Point(x=float(p[0]), y=float(p[1]), z=float(p[2])))
-        if len(points) > PROBE_PATH_POINTS:
-            del points[0]
+        self.probe_path += _POINT(*p)
+        if len(self.probe_path) > 24 * PROBE_PATH_POINTS:
+            del self.probe_path[:24]
 
-    def update(self, stamp_ns: int, sample, mars_distance: float) -> MarkerArray:
+    def update(self, stamp_ns: int, sample, mars_distance: float) -> bytes:
         """The scene at one sample (`core.elevator_model.Sample`), Mars at mars_distance (m)
-        from Phobos's centre along -x."""
+        from Phobos's centre along -x, as a serialized MarkerArray."""
         pts = sample.points
         span = max(float(np.abs(pts[:, :2]).max()), 1e4)
         size = max(0.01 * span, 2e3)               # sphere diameter, m
         width = max(0.002 * span, 2e2)             # line width, m
         split = sample.first_of_segment2           # element e ends at point e + 1
-        for k, (first, last) in enumerate(((0, split), (split, pts.shape[0] - 1))):
-            m = self.tether[k]
-            m.action = Marker.ADD if last > first else Marker.DELETE
-            if last > first:
-                m.scale.x = width
-                _set_points(m, pts[first:last + 1])
-                # a strip's first vertex takes its first element's colour
-                tensions = sample.element_tensions
-                m.colors = [self._colour(float(tensions[e]))
-                            for e in [first, *range(first, last)]]
+        segments = ((0, split), (split, pts.shape[0] - 1))
+        live = [(m, first, last) for m, (first, last) in zip(self.tether, segments)
+                if last > first]
+        if live:
+            # a strip's first vertex takes its first element's colour
+            vertex_elements = np.concatenate([[first, *range(first, last)]
+                                              for _, first, last in live])
+            rgba = np.ones((len(vertex_elements), 4), dtype='<f4')
+            rgba[:, :3] = tension_colors(np.asarray(sample.element_tensions)[vertex_elements],
+                                         self.breaking_load)
+        row = 0
+        for m in self.tether:
+            m.action = DELETE
+        for m, first, last in live:
+            m.action = ADD
+            m.scale = (width, 1.0, 1.0)
+            m.set_points(pts[first:last + 1])
+            m.set_colors(rgba[row:row + last - first + 1])
+            row += last - first + 1
         for k, m in enumerate(self.masses):
-            m.action = Marker.ADD if k < len(sample.masses) else Marker.DELETE
+            m.action = ADD if k < len(sample.masses) else DELETE
             if k < len(sample.masses):
-                _size(m, size)
-                _place(m, pts[sample.masses[k]])
-        _place(self.mars, (-mars_distance, 0.0, 0.0))
+                m.scale = (size, size, size)
+                m.position = tuple(float(v) for v in pts[sample.masses[k]])
+        self.mars.position = (-mars_distance, 0.0, 0.0)
         label = self.mars_label
-        label.scale.z = 20 * size
-        _place(label, (-mars_distance + self.mars_radius, 0.0, 2.0 * size))
-        label.text = f'Mars: {mars_distance / 1e3:,.1f} km'
-        _size(self.l1, size)
-        self.l1_label.scale.z = 10 * size
-        _place(self.l1_label, (-self.l1_distance, 0.0, 2.0 * size))
+        label.scale = (1.0, 1.0, 20 * size)
+        label.position = (-mars_distance + self.mars_radius, 0.0, 2.0 * size)
+        label.text = cdr.string(f'Mars: {mars_distance / 1e3:,.1f} km')
+        self.l1.scale = (size, size, size)
+        self.l1_label.scale = (1.0, 1.0, 10 * size)
+        self.l1_label.position = (-self.l1_distance, 0.0, 2.0 * size)
         markers = [*self.tether, *self.masses, self.phobos, self.mars, label, self.l1,
                    self.l1_label]
-        if self.probe.points:
-            self.probe.scale.x = width
+        if self.probe_path:
+            self.probe.scale = (width, 1.0, 1.0)
+            self.probe.points = bytes(self.probe_path)
+            self.probe.n_points = len(self.probe_path) // 24
             markers.append(self.probe)
-        stamp = conv.to_time(stamp_ns)
+        w = cdr.Writer()
+        w.u32(len(markers))
+        stamp = _STAMP(stamp_ns // 1_000_000_000, stamp_ns % 1_000_000_000)
         for m in markers:
-            m.header.stamp = stamp
-        return MarkerArray(markers=markers)
+            m.write(w, stamp)
+        return w.value()

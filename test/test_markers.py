@@ -5,15 +5,17 @@ import math
 
 import numpy as np
 import pytest
-from visualization_msgs.msg import Marker
+from rclpy.serialization import deserialize_message
+from visualization_msgs.msg import Marker, MarkerArray
 
 from phobos_elevator_ros import markers
 from phobos_elevator_ros.core import scenario, simulation
 from phobos_elevator_ros.core.elevator_model import elevator_model
 
 
-def _by_key(array):
-    return {(m.ns, m.id): m for m in array.markers}
+def _by_key(serialized: bytes):
+    """The markers of a serialized MarkerArray, decoded by rclpy, by (namespace, id)."""
+    return {(m.ns, m.id): m for m in deserialize_message(serialized, MarkerArray).markers}
 
 
 @pytest.mark.parametrize('fraction, rgb', [(0.0, markers.SLACK_COLOR), (1.0, (1.0, 0.0, 0.0)),
@@ -86,3 +88,44 @@ def test_after_a_release_the_end_mass_goes_and_the_probe_path_appears():
     assert probe.type == Marker.LINE_STRIP
     assert [(p.x, p.y, p.z) for p in probe.points] == path
     assert math.isfinite(found[('tether', 1)].points[-1].x)
+
+
+@pytest.mark.parametrize('texts', [('', 'a'), ('ab', 'abc'), ('abcd', 'Mars: 9,376.2 km')])
+def test_a_marker_written_by_hand_decodes_to_its_fields(texts):
+    """The hand-written CDR (markers._Marker.write) against rclpy's decoder: every field, with
+    points or none, and texts of every length modulo 4 shifting the next marker's alignment."""
+    from phobos_elevator_ros import cdr
+    expected, w = [], cdr.Writer()
+    w.u32(2 * len(texts))
+    stamp_ns = 1_234 * 10**9 + 5678
+    for k, text in enumerate(texts):
+        for n in (0, 3):
+            m = markers._Marker(f'ns{k}{text}', 7 * k + n, Marker.LINE_STRIP, (0.1, 0.2, 0.3),
+                                (1.5, 2.5, 3.5), (-1e6, 2.0, 3.0))
+            m.text = cdr.string(text)
+            m.action = Marker.DELETE if n else Marker.ADD
+            pts = np.arange(3.0 * n).reshape(n, 3) * 1e5
+            rgba = np.linspace(0.0, 1.0, 4 * n, dtype='<f4').reshape(n, 4)
+            m.set_points(pts)
+            m.set_colors(rgba)
+            m.write(w, markers._STAMP(1_234, 5678))
+            expected.append((f'ns{k}{text}', 7 * k + n, m.action, text, pts, rgba))
+    decoded = deserialize_message(w.value(), MarkerArray).markers
+    assert len(decoded) == len(expected)
+    for got, (ns, marker_id, action, text, pts, rgba) in zip(decoded, expected):
+        assert (got.ns, got.id, got.type, got.action, got.text) == (
+            ns, marker_id, Marker.LINE_STRIP, action, text)
+        assert got.header.frame_id == 'phobos_fixed'
+        assert got.header.stamp.sec * 10**9 + got.header.stamp.nanosec == stamp_ns
+        p, q = got.pose.position, got.pose.orientation
+        assert (p.x, p.y, p.z, q.x, q.y, q.z, q.w) == (-1e6, 2.0, 3.0, 0.0, 0.0, 0.0, 1.0)
+        assert (got.scale.x, got.scale.y, got.scale.z) == (1.5, 2.5, 3.5)
+        assert (got.color.r, got.color.g, got.color.b, got.color.a) == pytest.approx(
+            (0.1, 0.2, 0.3, 1.0), abs=1e-7)
+        assert [(v.x, v.y, v.z) for v in got.points] == [tuple(r) for r in pts]
+        assert np.array([(c.r, c.g, c.b, c.a) for c in got.colors]).reshape(-1, 4).tolist() \
+            == rgba.tolist()
+        assert (got.lifetime.sec, got.lifetime.nanosec, got.frame_locked) == (0, 0, False)
+        assert got.texture == type(got.texture)() and got.mesh_file == type(got.mesh_file)()
+        assert (got.texture_resource, got.mesh_resource, list(got.uv_coordinates),
+                got.mesh_use_embedded_materials) == ('', '', [], False)
