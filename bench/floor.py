@@ -1,11 +1,16 @@
 """The least one lockstep control period can cost in rclpy, with no physics and no checks.
 
 Three nodes on one EventsExecutor, as `launch` runs them: a "dynamics" publishing /clock, a
-JointState and a PoseArray per period, a "controller" answering each JointState with a
-JointTrajectory of three points, and a "recorder" taking all four topics raw; the next period
-starts when the command arrives. Prints {"periods": N, "wall_s": ..., "us_per_period": ...}.
+JointState, a PoseArray and a MarkerArray per period, a "controller" answering each JointState
+with a JointTrajectory of three points, and a "recorder" taking all five topics raw; the next
+period starts when the command arrives. The MarkerArray is classical-ascent's scene (nine
+markers, `markers.Scene` at the scenario's start): `object` (default) builds it once as rclpy
+message objects, restamped each period, the plain rclpy way to send it (rclpy converts the
+nested messages at every publish); `bytes` sends the same array serialized once, as the
+dynamics node sends its own (`markers.Scene` serializes by hand). Prints
+{"periods": N, "markers": ..., "wall_s": ..., "us_per_period": ...}.
 
-    python -m bench.floor [PERIODS]
+    python -m bench.floor [PERIODS] [object|bytes]
 """
 
 import json
@@ -15,14 +20,33 @@ import time
 from geometry_msgs.msg import Pose, PoseArray
 import rclpy
 from rclpy.experimental import EventsExecutor
+from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+from visualization_msgs.msg import MarkerArray
 
 from phobos_elevator_ros import interfaces as ifc
+from phobos_elevator_ros import markers
+from phobos_elevator_ros.core import scenario
+from phobos_elevator_ros.core.elevator_model import elevator_model
+from phobos_elevator_ros.core.libration import l1_distance_from_phobos
+from phobos_elevator_ros.core.simulation import build_elevator
 
 
-def main(periods: int) -> dict:
+MARKERS = ('object', 'bytes')
+
+
+def scene() -> bytes:
+    """classical-ascent's markers at its start, serialized."""
+    s = scenario.load('classical-ascent')
+    sample = elevator_model(s, build_elevator(s)[1]).now()
+    drawn = markers.Scene(s.tether_breaking_load_N, s.mars_radius_m,
+                          l1_distance_from_phobos(s.orbit))
+    return drawn.update(0, sample, s.orbit.kinematics(sample.f)[0])
+
+
+def main(periods: int, marker_form: str = 'object') -> dict:
     rclpy.init()
     dynamics = rclpy.create_node('floor_dynamics')
     controller = rclpy.create_node('floor_controller')
@@ -30,6 +54,9 @@ def main(periods: int) -> dict:
     clock_pub = dynamics.create_publisher(Clock, ifc.CLOCK, ifc.CLOCK_QOS)
     state_pub = dynamics.create_publisher(JointState, ifc.JOINT_STATES, ifc.RELIABLE)
     pos_pub = dynamics.create_publisher(PoseArray, ifc.POSITIONS, ifc.RELIABLE)
+    marker_pub = dynamics.create_publisher(MarkerArray, ifc.MARKERS, ifc.RELIABLE)
+    serialized = scene()
+    scene_msg = deserialize_message(serialized, MarkerArray)
     command_pub = controller.create_publisher(JointTrajectory, ifc.REEL_COMMAND, ifc.RELIABLE)
     done = [0]
 
@@ -44,6 +71,12 @@ def main(periods: int) -> dict:
         poses = PoseArray(poses=[Pose(), Pose()])
         poses.header.stamp.sec = k
         pos_pub.publish(poses)
+        if marker_form == 'bytes':
+            marker_pub.publish(serialized)
+        else:
+            for m in scene_msg.markers:
+                m.header.stamp.sec = k
+            marker_pub.publish(scene_msg)
 
     def on_state(msg):
         command = JointTrajectory(joint_names=[ifc.TETHER1_LENGTH])
@@ -62,6 +95,7 @@ def main(periods: int) -> dict:
     for topic, msg_type, qos in ((ifc.CLOCK, Clock, ifc.CLOCK_QOS),
                                  (ifc.JOINT_STATES, JointState, ifc.RELIABLE),
                                  (ifc.POSITIONS, PoseArray, ifc.RELIABLE),
+                                 (ifc.MARKERS, MarkerArray, ifc.RELIABLE),
                                  (ifc.REEL_COMMAND, JointTrajectory, ifc.RELIABLE)):
         recorder.create_subscription(msg_type, topic, lambda raw: None, qos, raw=True)
     executor = EventsExecutor()
@@ -79,8 +113,12 @@ def main(periods: int) -> dict:
     for node in (dynamics, controller, recorder):
         node.destroy_node()
     rclpy.shutdown()
-    return {'periods': periods, 'wall_s': wall, 'us_per_period': wall / periods * 1e6}
+    return {'periods': periods, 'markers': marker_form, 'wall_s': wall,
+            'us_per_period': wall / periods * 1e6}
 
 
 if __name__ == '__main__':
-    print(json.dumps(main(int(sys.argv[1]) if len(sys.argv) > 1 else 3333)))
+    form = sys.argv[2] if len(sys.argv) > 2 else 'object'
+    if form not in MARKERS:
+        raise SystemExit(f'bench.floor: markers {form!r}: one of {", ".join(MARKERS)}')
+    print(json.dumps(main(int(sys.argv[1]) if len(sys.argv) > 1 else 3333, form)))

@@ -36,7 +36,9 @@ STATE_NAMES = ('f_rad', 'theta1_rad', 'theta2_rad', 'theta1_rate_radps', 'theta2
 # Row 1: the core and the baseline must agree within these on the final state and max tensions.
 AGREEMENT = {'f_rad': 1e-9, 'angle_rad': 1e-6, 'rate_radps': 1e-6, 'tension_max_rel': 1e-8}
 TARGETS = {'core_vs_scipy': 10.0, 'graph_vs_core': 3.0, 'recorder_msgps': 5000.0,
-           'sweep_ratio': 0.6}
+           'sweep_ratio': 0.6, 'graph_vs_floor': 2.0}
+FLOOR_MARKERS = ('object', 'bytes')
+SHORT_RUN = ('--set', 'reel_target_m=100.0')   # classical-ascent ended after 4 control periods
 SWEEP_FIXED = {'reel_target_m': 2.0e6, 'reel_speed_mps': 10.0, 'ramp_time_s': 5000.0}
 SWEEP_RANGE = (1.0e5, 2.0e6)
 RECORDER_TOPIC = '/bench/joint_states'
@@ -390,28 +392,58 @@ class Suite:
 
     def floor(self, raw):
         """bench/floor.py: rclpy's own cost of one lockstep period, set beside the graph's and
-        the core's per period of classical-ascent (one control period per sample there)."""
+        the core's per period of classical-ascent (one control period per sample there). The
+        graph's per period is past its start-up: (graph wall of classical-ascent - median graph
+        wall of the same scenario ended after 4 periods) / the periods between them, so that the
+        start (the domain watch, the nodes, the readiness wait) and the close of the bag,
+        seconds whatever the length of the run, are not spread over the periods."""
         periods = 3333
-        walls = []
+        walls = {form: [] for form in FLOOR_MARKERS}
+        short = []
         for _ in range(self.args.reps):
-            out = subprocess.run([sys.executable, '-m', 'bench.floor', str(periods)],
-                                 env=python_env(), cwd=str(HERE.parent), capture_output=True,
-                                 text=True, timeout=120)
-            if out.returncode != 0:
-                raw['floor'] = {'error': out.stderr[-2000:]}
+            for form in FLOOR_MARKERS:
+                out = subprocess.run([sys.executable, '-m', 'bench.floor', str(periods), form],
+                                     env=python_env(), cwd=str(HERE.parent), capture_output=True,
+                                     text=True, timeout=120)
+                if out.returncode != 0:
+                    raw['floor'] = {'error': out.stderr[-2000:]}
+                    return
+                walls[form].append(json.loads(out.stdout.splitlines()[-1])['wall_s'])
+            bag = self.tmp / 'graph-classical-ascent-short'
+            code, _, logfile = self.launch('classical-ascent', bag, SHORT_RUN)
+            try:
+                summary = json.loads((bag / 'summary.json').read_text())
+                control_s = scenario_mod.load('classical-ascent').control_period_ns / 1e9
+                short.append((float(summary['solver']['wall_s']),
+                              round(float(summary['t_end_s']) / control_s)))
+            except (OSError, ValueError) as error:
+                raw['floor'] = {'error': f'{error}; log: ' + logfile.read_text()[-2000:]}
                 return
-            walls.append(json.loads(out.stdout.splitlines()[-1])['wall_s'])
-        floor_us = median(walls) / periods * 1e6
+            shutil.rmtree(bag, ignore_errors=True)
+        floor_us = {form: median(w) / periods * 1e6 for form, w in walls.items()}
         entry = raw.get('classical-ascent', {})
         core_us = median(self.core_walls['classical-ascent']) / periods * 1e6
-        graph_us = entry.get('graph_wall_s', math.nan) / periods * 1e6
+        graph_wall = entry.get('graph_wall_s', math.nan)
+        graph_us = graph_wall / periods * 1e6
+        short_wall = median(w for w, _ in short)
+        past_start_us = (graph_wall - short_wall) / (periods - short[0][1]) * 1e6
+        ratio = past_start_us / floor_us['object']
         raw['floor'] = {'periods': periods, 'wall_s': walls, 'us_per_period': floor_us,
-                        'core_us_per_period': core_us, 'graph_us_per_period': graph_us}
-        self.add(3, 'rclpy floor, 1 period', 'bench/floor.py: 3 nodes, 4 messages per period, '
-                 'no physics (median of reps)',
-                 {'floor us/period': floor_us, 'graph us/period (classical-ascent)': graph_us,
-                  'core us/period': core_us, 'graph/floor': graph_us / floor_us},
-                 floor_us / core_us, 'floor/core')
+                        'core_us_per_period': core_us, 'graph_us_per_period': graph_us,
+                        'short_graph_wall_s': [w for w, _ in short],
+                        'short_graph_periods': short[0][1],
+                        'graph_us_per_period_past_start': past_start_us}
+        self.add(3, 'rclpy floor, 1 period', 'bench/floor.py: 3 nodes, 5 messages per period, '
+                 'no physics (median of reps); the MarkerArray as rclpy objects, or as bytes',
+                 {'floor us/period': floor_us['object'],
+                  'floor us/period, markers as bytes': floor_us['bytes'],
+                  'graph us/period past start-up (classical-ascent)': past_start_us,
+                  'graph us/period incl. start-up': graph_us, 'core us/period': core_us,
+                  'graph/floor with markers as bytes': past_start_us / floor_us['bytes']},
+                 ratio, 'graph/floor')
+        self.target('graph_vs_floor', 'graph per period past start-up <= 2x the rclpy floor '
+                    '(classical-ascent, bench/floor.py)', round(ratio, 2),
+                    TARGETS['graph_vs_floor'], ratio <= TARGETS['graph_vs_floor'], 'x')
 
     # --- row 4: recorder throughput ---------------------------------------------------------
 

@@ -6,7 +6,8 @@ import math
 import numpy as np
 import pytest
 from rclpy.serialization import deserialize_message
-from visualization_msgs.msg import Marker, MarkerArray
+from sensor_msgs.msg import CompressedImage
+from visualization_msgs.msg import Marker, MarkerArray, MeshFile
 
 from phobos_elevator_ros import markers
 from phobos_elevator_ros.core import scenario, simulation
@@ -126,6 +127,6 @@ def test_a_marker_written_by_hand_decodes_to_its_fields(texts):
         assert np.array([(c.r, c.g, c.b, c.a) for c in got.colors]).reshape(-1, 4).tolist() \
             == rgba.tolist()
         assert (got.lifetime.sec, got.lifetime.nanosec, got.frame_locked) == (0, 0, False)
-        assert got.texture == type(got.texture)() and got.mesh_file == type(got.mesh_file)()
+        assert got.texture == CompressedImage() and got.mesh_file == MeshFile()
         assert (got.texture_resource, got.mesh_resource, list(got.uv_coordinates),
                 got.mesh_use_embedded_materials) == ('', '', [], False)

@@ -215,6 +215,10 @@ class Rosbag2McapWriter:
     def topics(self):
         return {name: info['type'] for name, info in self._topics.items()}
 
+    def has_topic(self, name: str) -> bool:
+        """Whether the topic's channel exists (`topics` without building it, per message)."""
+        return name in self._topics
+
     def message_count(self, topic=None) -> int:
         return self._count if topic is None else self._topics[topic]['count']
 

@@ -209,6 +209,10 @@ class ThreePhaseReel(_CompiledLaw):
         return _spec(THREE_PHASE, self.start, self.target, self.velocity, self.ramp_time,
                      self.t0, self.t_end)
 
+    @cached_property
+    def _ramp_times(self) -> dict:
+        """per_ramp -> the instants sampled on the two ramps, found at their first use."""
+        return {}
 
     def command_points(self, t_a: float, t_b: float, per_ramp: int = 8) -> list:
         """Samples (t, l, l', l'') of the law over [t_a, t_b] for a reel command.
@@ -219,8 +223,12 @@ class ThreePhaseReel(_CompiledLaw):
         """
         t0, t1, t2, tf = self.phase_boundaries
         times = {t_a, t_b} | {b for b in (t0, t1, t2, tf) if t_a < b < t_b}
-        for lo, hi in ((t0, t1), (t2, tf)):
-            times |= {t for t in np.linspace(lo, hi, per_ramp + 1) if t_a < t < t_b}
+        ramps = self._ramp_times.get(per_ramp)
+        if ramps is None:
+            ramps = self._ramp_times[per_ramp] = [
+                t for lo, hi in ((t0, t1), (t2, tf))
+                for t in np.linspace(lo, hi, per_ramp + 1).tolist()]
+        times |= {t for t in ramps if t_a < t < t_b}
         jump = math.pi * self.velocity / (2.0 * self.ramp_time)
         points = []
         for t in sorted(times):

@@ -124,7 +124,7 @@ class BagRecorder(Node):
 
     def _ensure_channel(self, topic, type_name):
         """Create the bag channel with the offered QoS and type hash of the publishers."""
-        if topic in self.bag.topics:
+        if self.bag.has_topic(topic):
             return
         infos = self.get_publishers_info_by_topic(topic)
         hashes = [str(i.topic_type_hash) for i in infos if i.topic_type_hash.version > 0]
