@@ -9,6 +9,8 @@ For a message published at every sample whose nested fields make rclpy's convers
 
 import struct
 
+import numpy as np
+
 HEADER = b'\x00\x01\x00\x00'
 _ZEROS = bytes(8)
 _U32 = struct.Struct('<I').pack
@@ -46,3 +48,71 @@ class Writer:
 
     def value(self) -> bytes:
         return b''.join(self.parts)
+
+
+_STAMP = struct.Struct('<iI').pack
+
+
+def stamp(ns: int) -> bytes:
+    """builtin_interfaces/Time of a stamp in nanoseconds (sec, nanosec)."""
+    return _STAMP(ns // 1_000_000_000, ns % 1_000_000_000)
+
+
+def strings(items) -> bytes:
+    """A string[] for a start at a multiple of 4 (its elements need no more)."""
+    w = Writer()
+    w.u32(len(items))
+    for item in items:
+        w.align(4)
+        w.put(string(item))
+    return w.value()[len(HEADER):]
+
+
+def header(w: Writer, stamp_ns: int, frame: bytes) -> None:
+    """std_msgs/Header at the start of a message; `frame` a serialized `string`."""
+    w.put(stamp(stamp_ns))
+    w.put(frame)
+
+
+def doubles(w: Writer, values) -> None:
+    """A float64[] from a float array, or a tuple of floats (packed without NumPy's cost of a
+    call, which a handful of values does not repay)."""
+    if isinstance(values, tuple):
+        data = struct.pack(f'<{len(values)}d', *values)
+    else:
+        data = np.ascontiguousarray(values, dtype='<f8').tobytes()
+    w.u32(len(data) // 8)
+    if data:
+        w.align(8)
+        w.put(data)
+
+
+def clock(stamp_ns: int) -> bytes:
+    """rosgraph_msgs/Clock."""
+    return HEADER + stamp(stamp_ns)
+
+
+def joint_state(stamp_ns: int, frame: bytes, names: bytes, position, velocity,
+                effort) -> bytes:
+    """sensor_msgs/JointState; `names` from `strings`."""
+    w = Writer()
+    header(w, stamp_ns, frame)
+    w.align(4)
+    w.put(names)
+    for values in (position, velocity, effort):
+        doubles(w, values)
+    return w.value()
+
+
+def pose_array(stamp_ns: int, frame: bytes, points) -> bytes:
+    """geometry_msgs/PoseArray of positions (n, 3), orientation the identity."""
+    poses = np.zeros((len(points), 7), dtype='<f8')
+    poses[:, :3] = points
+    poses[:, 6] = 1.0
+    w = Writer()
+    header(w, stamp_ns, frame)
+    w.u32(len(poses))
+    if len(poses):
+        w.align(8)
+        w.put(poses.tobytes())
+    return w.value()

@@ -1,11 +1,18 @@
-"""Core values to and from ROS messages (no spinning here): stamps in whole nanoseconds."""
+"""Core values to and from ROS messages (no spinning here): stamps in whole nanoseconds.
+
+What the dynamics node publishes at every sample (`joint_state`, `positions`,
+`tether_elements`) comes serialized (`cdr`), published as it is: building the rclpy messages
+cost more than sending them.
+"""
+
+import functools
 
 from builtin_interfaces.msg import Duration, Time
-from geometry_msgs.msg import Pose, PoseArray, PoseStamped
+from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry, Path
-from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
+from . import cdr
 from . import interfaces as ifc
 
 
@@ -21,54 +28,45 @@ def to_duration(ns: int) -> Duration:
     return Duration(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
 
 
-def joint_state(stamp_ns: int, y, lengths, tensions, attached: bool = True) -> JointState:
-    """Angles, rates, lengths, length rates and tensions as /elevator/joint_states.
+_FRAME = cdr.string(ifc.PHOBOS_FIXED)
+_JOINTS = cdr.strings(ifc.JOINTS)
+_JOINTS_DETACHED = cdr.strings((ifc.TETHER1_ANGLE, ifc.TETHER1_LENGTH))
+
+
+def joint_state(stamp_ns: int, y, lengths, tensions, attached: bool = True) -> bytes:
+    """Angles, rates, lengths, length rates and tensions as /elevator/joint_states (serialized
+    JointState, frame phobos_fixed).
 
     `lengths` = ((l1, l1'), (l2, l2')); after a release only segment 1's joints remain.
     """
-    msg = JointState()
-    msg.header.stamp = to_time(stamp_ns)
-    msg.header.frame_id = ifc.PHOBOS_FIXED
     (l1, l1d), (l2, l2d) = lengths
     t1, t2 = tensions
     if attached:
-        msg.name = list(ifc.JOINTS)
-        msg.position = [float(y[1]), float(y[2]), float(l1), float(l2)]
-        msg.velocity = [float(y[3]), float(y[4]), float(l1d), float(l2d)]
-        msg.effort = [0.0, 0.0, float(t1), float(t2)]
-    else:
-        msg.name = [ifc.TETHER1_ANGLE, ifc.TETHER1_LENGTH]
-        msg.position = [float(y[1]), float(l1)]
-        msg.velocity = [float(y[3]), float(l1d)]
-        msg.effort = [0.0, float(t1)]
-    return msg
+        return cdr.joint_state(stamp_ns, _FRAME, _JOINTS, (y[1], y[2], l1, l2),
+                               (y[3], y[4], l1d, l2d), (0.0, 0.0, t1, t2))
+    return cdr.joint_state(stamp_ns, _FRAME, _JOINTS_DETACHED, (y[1], l1), (y[3], l1d),
+                           (0.0, t1))
 
 
-def positions(stamp_ns: int, points) -> PoseArray:
-    """Points (x, y, z) in the Phobos-fixed frame as a PoseArray (orientation: identity)."""
-    msg = PoseArray()
-    msg.header.stamp = to_time(stamp_ns)
-    msg.header.frame_id = ifc.PHOBOS_FIXED
-    for x, y, z in points:
-        pose = Pose()
-        pose.position.x, pose.position.y, pose.position.z = float(x), float(y), float(z)
-        pose.orientation.w = 1.0
-        msg.poses.append(pose)
-    return msg
+def positions(stamp_ns: int, points) -> bytes:
+    """Points (x, y, z) in the Phobos-fixed frame as a serialized PoseArray (orientation:
+    identity)."""
+    return cdr.pose_array(stamp_ns, _FRAME, points)
 
 
-def tether_elements(stamp_ns: int, sample) -> JointState:
-    """The tether's elements from the anchor down as JointState: `tether<segment>_element<k>`
-    (k from 0 at the segment's top), position = stretched length (m), effort = tension (N)."""
-    msg = JointState()
-    msg.header.stamp = to_time(stamp_ns)
-    msg.header.frame_id = ifc.PHOBOS_FIXED
-    split = sample.first_of_segment2
-    msg.name = [f'tether1_element{k}' if k < split else f'tether2_element{k - split}'
-                for k in range(len(sample.element_tensions))]
-    msg.position = [float(v) for v in sample.element_lengths]
-    msg.effort = [float(v) for v in sample.element_tensions]
-    return msg
+@functools.lru_cache(maxsize=64)
+def _element_names(n: int, split: int) -> bytes:
+    return cdr.strings([f'tether1_element{k}' if k < split else f'tether2_element{k - split}'
+                        for k in range(n)])
+
+
+def tether_elements(stamp_ns: int, sample) -> bytes:
+    """The tether's elements from the anchor down as a serialized JointState:
+    `tether<segment>_element<k>` (k from 0 at the segment's top), position = stretched length
+    (m), effort = tension (N)."""
+    names = _element_names(len(sample.element_tensions), sample.first_of_segment2)
+    return cdr.joint_state(stamp_ns, _FRAME, names, sample.element_lengths, (),
+                           sample.element_tensions)
 
 
 def reel_command(stamp_ns: int, joint: str, points) -> JointTrajectory:

@@ -89,7 +89,6 @@ def _empty_piece(fields: str) -> bytes:
 _TEXTURE = _empty_piece('stssqq')
 # mesh_resource; mesh_file (filename, data); mesh_use_embedded_materials
 _MESH = _empty_piece('ssqb')
-_STAMP = struct.Struct('<iI').pack
 _ACTION = struct.Struct('<i').pack
 # pose (position, orientation), scale, color, lifetime, frame_locked; after a 4-byte pad or not
 _BODY = (struct.Struct('<7d3d4fiI?').pack, struct.Struct('<4x7d3d4fiI?').pack)
@@ -214,7 +213,7 @@ class Scene:
             markers.append(self.probe)
         w = cdr.Writer()
         w.u32(len(markers))
-        stamp = _STAMP(stamp_ns // 1_000_000_000, stamp_ns % 1_000_000_000)
+        stamp = cdr.stamp(stamp_ns)
         for m in markers:
             m.write(w, stamp)
         return w.value()

@@ -109,7 +109,7 @@ def test_a_marker_written_by_hand_decodes_to_its_fields(texts):
             rgba = np.linspace(0.0, 1.0, 4 * n, dtype='<f4').reshape(n, 4)
             m.set_points(pts)
             m.set_colors(rgba)
-            m.write(w, markers._STAMP(1_234, 5678))
+            m.write(w, cdr.stamp(stamp_ns))
             expected.append((f'ns{k}{text}', 7 * k + n, m.action, text, pts, rgba))
     decoded = deserialize_message(w.value(), MarkerArray).markers
     assert len(decoded) == len(expected)

@@ -1,12 +1,17 @@
 """Message <-> core conversions and the reel-command checks, without spinning."""
 
 import math
+from types import SimpleNamespace
 
+from geometry_msgs.msg import PoseArray
 import numpy as np
 import pytest
 from rclpy.serialization import deserialize_message, serialize_message
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
+from phobos_elevator_ros import cdr
 from phobos_elevator_ros import conversions as conv
 from phobos_elevator_ros.core.reel_law import SampledLengthLaw, ThreePhaseReel
 from phobos_elevator_ros.core.scenario import from_parameters
@@ -20,16 +25,47 @@ def test_stamps_are_whole_nanoseconds():
 
 def test_joint_state_carries_angles_lengths_and_tensions():
     y = (0.3, 0.1, -0.2, 1e-4, -2e-4)
-    msg = deserialize_message(serialize_message(conv.joint_state(
-        60 * 10**9, y, ((10.0, 0.5), (99990.0, -0.5)), (2.1, 1.9))), type(conv.joint_state(
-            0, y, ((1.0, 0.0), (1.0, 0.0)), (0.0, 0.0))))
+    msg = deserialize_message(conv.joint_state(60 * 10**9 + 7, y, ((10.0, 0.5), (99990.0, -0.5)),
+                                               (2.1, 1.9)), JointState)
+    assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == (60, 7)
+    assert msg.header.frame_id == 'phobos_fixed'
     assert list(msg.name) == ['tether1_angle', 'tether2_angle', 'tether1_length',
                               'tether2_length']
     assert list(msg.position) == [0.1, -0.2, 10.0, 99990.0]
     assert list(msg.velocity) == [1e-4, -2e-4, 0.5, -0.5]
     assert list(msg.effort) == [0.0, 0.0, 2.1, 1.9]
-    detached = conv.joint_state(0, y, ((10.0, 0.0), (5.0, 0.0)), (2.0, 0.0), attached=False)
+    detached = deserialize_message(conv.joint_state(0, y, ((10.0, 0.0), (5.0, 0.0)), (2.0, 0.0),
+                                                    attached=False), JointState)
     assert list(detached.name) == ['tether1_angle', 'tether1_length']
+    assert list(detached.position) == [0.1, 10.0] and list(detached.effort) == [0.0, 2.0]
+
+
+@pytest.mark.parametrize('n', [0, 1, 3])
+def test_positions_are_poses_with_identity_orientation(n):
+    points = np.arange(3.0 * n).reshape(n, 3) * 1e5 - 7.5
+    msg = deserialize_message(conv.positions(5 * 10**9, points), PoseArray)
+    assert msg.header.frame_id == 'phobos_fixed' and msg.header.stamp.sec == 5
+    assert [(p.position.x, p.position.y, p.position.z) for p in msg.poses] == \
+        [tuple(r) for r in points]
+    assert all((p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w) ==
+               (0.0, 0.0, 0.0, 1.0) for p in msg.poses)
+
+
+def test_tether_elements_name_each_element_by_its_segment():
+    # names of every length modulo 4 (element 0 ... 11) shift the arrays' alignment
+    tensions, lengths = np.linspace(0.5, 2.0, 12), np.linspace(100.0, 1200.0, 12)
+    sample = SimpleNamespace(element_tensions=tensions, element_lengths=lengths,
+                             first_of_segment2=9)
+    msg = deserialize_message(conv.tether_elements(10**9, sample), JointState)
+    assert list(msg.name) == [f'tether1_element{k}' for k in range(9)] + \
+        [f'tether2_element{k}' for k in range(3)]
+    assert list(msg.position) == lengths.tolist() and list(msg.effort) == tensions.tolist()
+    assert list(msg.velocity) == []
+
+
+def test_the_clock_is_the_stamp():
+    msg = deserialize_message(cdr.clock(3_000_600 * 10**9 + 1), Clock)
+    assert (msg.clock.sec, msg.clock.nanosec) == (3_000_600, 1)
 
 
 def test_reel_command_round_trip_reproduces_the_law():

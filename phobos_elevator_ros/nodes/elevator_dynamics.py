@@ -26,6 +26,7 @@ from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 import yaml
 
+from .. import cdr
 from .. import conversions as conv
 from .. import interfaces as ifc
 from .. import markers
@@ -283,7 +284,7 @@ class ElevatorDynamics(Node):
             stamp_ns=action.stamp_ns, rejected=self.rejected)))
 
     def _republish_clock(self, action: lockstep.RepublishClock):
-        self.clock_pub.publish(ClockMsg(clock=conv.to_time(action.t_ns)))
+        self.clock_pub.publish(cdr.clock(action.t_ns))
         self.published[ifc.CLOCK] += 1
 
     def _advance(self, action: lockstep.Advance):
@@ -342,7 +343,7 @@ class ElevatorDynamics(Node):
     # -- output -------------------------------------------------------------------------
     def _publish_sample(self, t_ns: int, sample):
         s = self.scenario
-        self.clock_pub.publish(ClockMsg(clock=conv.to_time(t_ns)))
+        self.clock_pub.publish(cdr.clock(t_ns))
         self.state_pub.publish(conv.joint_state(t_ns, (0.0, *sample.theta, *sample.theta_rate),
                                                 sample.lengths, sample.tensions,
                                                 self.model.attached))
