@@ -116,3 +116,32 @@ def pose_array(stamp_ns: int, frame: bytes, points) -> bytes:
         w.align(8)
         w.put(poses.tobytes())
     return w.value()
+
+
+def joint_trajectory(stamp_ns: int, frame: bytes, names: bytes, points) -> bytes:
+    """trajectory_msgs/JointTrajectory; `names` from `strings`, `points` tuples (positions,
+    velocities, accelerations, effort, time_from_start in ns)."""
+    w = Writer()
+    header(w, stamp_ns, frame)
+    w.align(4)
+    w.put(names)
+    w.u32(len(points))
+    for *arrays, from_start_ns in points:
+        for values in arrays:
+            doubles(w, values)
+        w.align(4)
+        w.put(stamp(from_start_ns))          # a Duration: int32 sec, uint32 nanosec
+    return w.value()
+
+
+_BYTE_ORDERS = {b'\x00\x01': '<iI', b'\x00\x00': '>iI'}
+
+
+def header_stamp_ns(data: bytes) -> int | None:
+    """The header stamp (ns) of a serialized message that starts with a std_msgs/Header, read
+    where plain CDR puts it in either byte order; None for another encoding."""
+    layout = _BYTE_ORDERS.get(bytes(data[:2]))
+    if layout is None:
+        return None
+    sec, nanosec = struct.unpack_from(layout, data, len(HEADER))
+    return sec * 1_000_000_000 + nanosec

@@ -1,7 +1,7 @@
 """Core values to and from ROS messages (no spinning here): stamps in whole nanoseconds.
 
-What the dynamics node publishes at every sample (`joint_state`, `positions`,
-`tether_elements`) comes serialized (`cdr`), published as it is: building the rclpy messages
+What the graph publishes at every sample (`joint_state`, `positions`, `tether_elements`,
+`reel_command_cdr`) comes serialized (`cdr`), published as it is: building the rclpy messages
 cost more than sending them.
 """
 
@@ -10,7 +10,8 @@ import functools
 from builtin_interfaces.msg import Duration, Time
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry, Path
-from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+from rclpy.serialization import deserialize_message
+from trajectory_msgs.msg import JointTrajectory
 
 from . import cdr
 from . import interfaces as ifc
@@ -29,6 +30,7 @@ def to_duration(ns: int) -> Duration:
 
 
 _FRAME = cdr.string(ifc.PHOBOS_FIXED)
+_EMPTY = cdr.string('')
 _JOINTS = cdr.strings(ifc.JOINTS)
 _JOINTS_DETACHED = cdr.strings((ifc.TETHER1_ANGLE, ifc.TETHER1_LENGTH))
 
@@ -69,17 +71,22 @@ def tether_elements(stamp_ns: int, sample) -> bytes:
                            sample.element_tensions)
 
 
+@functools.lru_cache(maxsize=8)
+def _joint_names(joint: str) -> bytes:
+    return cdr.strings([joint])
+
+
+def reel_command_cdr(stamp_ns: int, joint: str, points) -> bytes:
+    """Points (t, l, l', l'') with absolute sim times (s) as a serialized JointTrajectory from
+    stamp (time_from_start = t - stamp, at least 0)."""
+    return cdr.joint_trajectory(stamp_ns, _EMPTY, _joint_names(joint), [
+        ((float(l),), (float(v),), (float(a),), (), max(0, round(t * 1e9) - stamp_ns))
+        for t, l, v, a in points])
+
+
 def reel_command(stamp_ns: int, joint: str, points) -> JointTrajectory:
-    """Points (t, l, l', l'') with absolute sim times (s) as a JointTrajectory from stamp."""
-    msg = JointTrajectory()
-    msg.header.stamp = to_time(stamp_ns)
-    msg.joint_names = [joint]
-    for t, l, v, a in points:
-        p = JointTrajectoryPoint(positions=[float(l)], velocities=[float(v)],
-                                 accelerations=[float(a)])
-        p.time_from_start = to_duration(max(0, round(t * 1e9) - stamp_ns))
-        msg.points.append(p)
-    return msg
+    """`reel_command_cdr` as a message object."""
+    return deserialize_message(reel_command_cdr(stamp_ns, joint, points), JointTrajectory)
 
 
 def command_points(msg: JointTrajectory) -> list:

@@ -101,3 +101,11 @@ def test_bad_reel_commands_are_refused_with_a_reason(mutate, reason):
     mutate(msg)
     with pytest.raises(ValueError, match=reason):
         check_command(msg, 'tether1_length', 60 * 10**9, from_parameters({}), law)
+
+
+def test_the_header_stamp_is_read_from_the_serialized_message():
+    raw = conv.joint_state(123 * 10**9 + 456, (0.0,) * 5, ((1.0, 0.0), (2.0, 0.0)), (0.0, 0.0))
+    assert cdr.header_stamp_ns(raw) == 123 * 10**9 + 456
+    assert cdr.header_stamp_ns(b'\x00\x00\x00\x00' + bytes.fromhex('0000007b000001c8')) == \
+        123 * 10**9 + 456                                   # big-endian plain CDR
+    assert cdr.header_stamp_ns(b'\x00\x07\x00\x00' + bytes(8)) is None    # another encoding

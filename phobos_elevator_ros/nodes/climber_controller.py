@@ -14,11 +14,13 @@ time_from_start runs from 0 to T_c; an instant listed twice carries an accelerat
 import sys
 
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
 from trajectory_msgs.msg import JointTrajectory
 
+from .. import cdr
 from .. import conversions as conv
 from .. import interfaces as ifc
 from ..core.libration_damping import LibrationDamping, Measurement
@@ -48,20 +50,25 @@ class ClimberController(Node):
                                          graph_readers(self), s.startup_timeout_s)
         self.complete_pub = self.create_publisher(Bool, ifc.MANEUVER_COMPLETE, ifc.LATCHED)
         self.complete_pub.publish(Bool(data=False))
+        # serialized: only the stamp is read, unless a feedback law needs the values
         self.create_subscription(JointState, ifc.JOINT_STATES, self.state_callback,
-                                 ifc.RELIABLE)
+                                 ifc.RELIABLE, raw=True)
 
     def release_callback(self, msg: Odometry):
         self.keep_holding = True          # a manual release: the probe's flight goes on
 
-    def state_callback(self, msg: JointState):
-        t_ns = conv.to_ns(msg.header.stamp)
+    def state_callback(self, raw: bytes):
+        t_ns = cdr.header_stamp_ns(raw)
+        msg = None
+        if t_ns is None:                # not plain CDR: decoded in full
+            msg = deserialize_message(raw, JointState)
+            t_ns = conv.to_ns(msg.header.stamp)
         if t_ns % self.control_ns or t_ns <= self.last_stamp:
             return
         self.last_stamp = t_ns
         t_a, t_b = t_ns / 1e9, (t_ns + self.control_ns) / 1e9
         if self.feedback is not None:
-            self.answer_feedback(t_ns, msg)
+            self.answer_feedback(t_ns, msg or deserialize_message(raw, JointState))
             return
         if t_a >= self.end_s:
             if not self.complete:
@@ -71,8 +78,8 @@ class ClimberController(Node):
                                        f'{self.law.t_end:.1f} s, state at {t_a:.1f} s)')
             if not self.keep_holding:
                 return
-        self.command_pub.publish(conv.reel_command(t_ns, self.joint,
-                                                   self.law.command_points(t_a, t_b)))
+        self.command_pub.publish(conv.reel_command_cdr(t_ns, self.joint,
+                                                       self.law.command_points(t_a, t_b)))
 
     def answer_feedback(self, t_ns: int, msg: JointState):
         """The feedback law's command from this joint state, or the manoeuvre's end."""
@@ -87,7 +94,7 @@ class ClimberController(Node):
                 why = 'time limit' if self.feedback.timed_out else 'target reached'
                 self.get_logger().info(f'manoeuvre complete at {t_ns / 1e9:.1f} s ({why})')
             return
-        self.command_pub.publish(conv.reel_command(t_ns, self.joint, points))
+        self.command_pub.publish(conv.reel_command_cdr(t_ns, self.joint, points))
 
 
 def main(args=None):
