@@ -145,3 +145,42 @@ def header_stamp_ns(data: bytes) -> int | None:
         return None
     sec, nanosec = struct.unpack_from(layout, data, len(HEADER))
     return sec * 1_000_000_000 + nanosec
+
+
+class Reader:
+    """Values read in order from a serialized message in plain CDR (either byte order)."""
+
+    __slots__ = ('data', 'pos', 'order')
+
+    def __init__(self, data: bytes):
+        order = _BYTE_ORDERS.get(bytes(data[:2]))
+        if order is None:
+            raise ValueError(f'encapsulation {bytes(data[:2]).hex()}: not plain CDR')
+        self.data, self.pos, self.order = data, len(HEADER), order[0]
+
+    def _take(self, layout: str, size: int, align: int) -> tuple:
+        self.pos += -(self.pos - len(HEADER)) % align
+        values = struct.unpack_from(self.order + layout, self.data, self.pos)
+        self.pos += size
+        return values
+
+    def u32(self) -> int:
+        return self._take('I', 4, 4)[0]
+
+    def stamp_ns(self) -> int:
+        """A builtin_interfaces Time or Duration, in ns."""
+        sec, nanosec = self._take('iI', 8, 4)
+        return sec * 1_000_000_000 + nanosec
+
+    def string(self) -> str:
+        n = self.u32()
+        text = bytes(self.data[self.pos:self.pos + n - 1]).decode()
+        self.pos += n
+        return text
+
+    def strings(self) -> tuple:
+        return tuple(self.string() for _ in range(self.u32()))
+
+    def doubles(self) -> tuple:
+        n = self.u32()
+        return self._take(f'{n}d', 8 * n, 8) if n else ()

@@ -6,6 +6,7 @@ cost more than sending them.
 """
 
 import functools
+from typing import NamedTuple
 
 from builtin_interfaces.msg import Duration, Time
 from geometry_msgs.msg import PoseStamped
@@ -89,11 +90,41 @@ def reel_command(stamp_ns: int, joint: str, points) -> JointTrajectory:
     return deserialize_message(reel_command_cdr(stamp_ns, joint, points), JointTrajectory)
 
 
-def command_points(msg: JointTrajectory) -> list:
+class Trajectory(NamedTuple):
+    """A received JointTrajectory: header stamp (ns), joint names, and per point its
+    (positions, velocities, accelerations, time_from_start in ns)."""
+
+    stamp_ns: int
+    joint_names: tuple
+    points: tuple
+
+
+def trajectory(data: bytes) -> Trajectory:
+    """A serialized JointTrajectory, read by hand from plain CDR (a third of rclpy's cost),
+    decoded by rclpy in any other encoding."""
+    try:
+        r = cdr.Reader(data)
+    except ValueError:
+        msg = deserialize_message(data, JointTrajectory)
+        return Trajectory(to_ns(msg.header.stamp), tuple(msg.joint_names), tuple(
+            (tuple(p.positions), tuple(p.velocities), tuple(p.accelerations),
+             to_ns(p.time_from_start)) for p in msg.points))
+    stamp_ns = r.stamp_ns()
+    r.string()                                       # frame_id
+    names = r.strings()
+    points = []
+    for _ in range(r.u32()):
+        positions, velocities, accelerations = r.doubles(), r.doubles(), r.doubles()
+        r.doubles()                                  # effort
+        points.append((positions, velocities, accelerations, r.stamp_ns()))
+    return Trajectory(stamp_ns, names, tuple(points))
+
+
+def command_points(command: Trajectory) -> list:
     """(t, l, l', l'') with absolute sim times (s) from a one-joint reel command."""
-    base = to_ns(msg.header.stamp)
-    return [((base + p.time_from_start.sec * 1_000_000_000 + p.time_from_start.nanosec) / 1e9,
-             p.positions[0], p.velocities[0], p.accelerations[0]) for p in msg.points]
+    base = command.stamp_ns
+    return [((base + from_start) / 1e9, positions[0], velocities[0], accelerations[0])
+            for positions, velocities, accelerations, from_start in command.points]
 
 
 def odometry(stamp_ns: int, frame: str, child: str, x, y, vx, vy) -> Odometry:

@@ -150,10 +150,11 @@ def test_the_real_command_check_refuses_an_early_stamp():
     from phobos_elevator_ros.core.scenario import from_parameters
     from phobos_elevator_ros.nodes.elevator_dynamics import check_command
     law = ThreePhaseReel(10.0, 5000.0, 0.5, 25.0)
-    msg = conv.reel_command(CONTROL, 'tether1_length', law.command_points(60.0, 120.0))
+    command = conv.trajectory(conv.reel_command_cdr(CONTROL, 'tether1_length',
+                                                    law.command_points(60.0, 120.0)))
 
     def real(expected_ns, held):
-        return check_command(msg, 'tether1_length', expected_ns, from_parameters({}), law)
+        return check_command(command, 'tether1_length', expected_ns, from_parameters({}), law)
     m, _ = machine()
     assert m.command(CONTROL, real) == [Reject(CONTROL, f'stamp {CONTROL} ns: expected 0 ns')]
 

@@ -49,8 +49,8 @@ def test_live_parameters_are_validated_and_take_effect():
         assert node.get_parameter('command_timeout_s').type_ == Parameter.Type.DOUBLE
         assert node.scenario.command_timeout_s == 12.0
         # a command at 3 m/s passes a 10 m/s limit, not the 2 m/s one set live
-        command = conv.reel_command(0, 'tether1_length', [(0.0, 10.0, 0.0, 0.0),
-                                                          (60.0, 100.0, 3.0, 0.0)])
+        command = conv.reel_command_cdr(0, 'tether1_length', [(0.0, 10.0, 0.0, 0.0),
+                                                              (60.0, 100.0, 3.0, 0.0)])
         node.command_callback(command)
         accepted = node.stepping.pending
         assert node.rejected == 0 and accepted[-1] == (60.0, 100.0, 3.0, 0.0)

@@ -9,7 +9,7 @@ import pytest
 from rclpy.serialization import deserialize_message, serialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
-from trajectory_msgs.msg import JointTrajectory
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from phobos_elevator_ros import cdr
 from phobos_elevator_ros import conversions as conv
@@ -72,9 +72,8 @@ def test_reel_command_round_trip_reproduces_the_law():
     law = ThreePhaseReel(10.0, 5000.0, 0.5, 25.0, t0=30.0)
     stamp = 0
     points = law.command_points(0.0, 60.0)
-    msg = deserialize_message(serialize_message(conv.reel_command(stamp, 'tether1_length',
-                                                                  points)), JointTrajectory)
-    back = conv.command_points(msg)
+    back = conv.command_points(conv.trajectory(conv.reel_command_cdr(stamp, 'tether1_length',
+                                                                     points)))
     assert [p[0] for p in back] == pytest.approx([p[0] for p in points], abs=1e-9)
     sampled = SampledLengthLaw(*zip(*back))
     for t in np.linspace(0.5, 59.5, 40):
@@ -96,11 +95,12 @@ def test_reel_command_round_trip_reproduces_the_law():
 def test_bad_reel_commands_are_refused_with_a_reason(mutate, reason):
     law = ThreePhaseReel(10.0, 5000.0, 0.5, 25.0)
     msg = conv.reel_command(60 * 10**9, 'tether1_length', law.command_points(60.0, 120.0))
-    assert check_command(msg, 'tether1_length', 60 * 10**9, from_parameters({}), law) \
-        is not None
+    assert check_command(conv.trajectory(serialize_message(msg)), 'tether1_length', 60 * 10**9,
+                         from_parameters({}), law) is not None
     mutate(msg)
     with pytest.raises(ValueError, match=reason):
-        check_command(msg, 'tether1_length', 60 * 10**9, from_parameters({}), law)
+        check_command(conv.trajectory(serialize_message(msg)), 'tether1_length', 60 * 10**9,
+                      from_parameters({}), law)
 
 
 def test_the_header_stamp_is_read_from_the_serialized_message():
@@ -109,3 +109,35 @@ def test_the_header_stamp_is_read_from_the_serialized_message():
     assert cdr.header_stamp_ns(b'\x00\x00\x00\x00' + bytes.fromhex('0000007b000001c8')) == \
         123 * 10**9 + 456                                   # big-endian plain CDR
     assert cdr.header_stamp_ns(b'\x00\x07\x00\x00' + bytes(8)) is None    # another encoding
+
+
+def _trajectory_message() -> JointTrajectory:
+    """A JointTrajectory using every field: a frame, two joints, efforts, three points."""
+    msg = JointTrajectory(joint_names=['tether1_length', 'tether2_length_x'])
+    msg.header.stamp, msg.header.frame_id = conv.to_time(61 * 10**9 + 5), 'phobos_fixed'
+    for k in range(3):
+        msg.points.append(JointTrajectoryPoint(
+            positions=[10.0 + k, -1.0], velocities=[0.5 * k], accelerations=[],
+            effort=[1.0, 2.0, 3.0], time_from_start=conv.to_duration(k * 20 * 10**9 + 7)))
+    return msg
+
+
+def _as_read(msg: JointTrajectory) -> conv.Trajectory:
+    return conv.Trajectory(conv.to_ns(msg.header.stamp), tuple(msg.joint_names), tuple(
+        (tuple(p.positions), tuple(p.velocities), tuple(p.accelerations),
+         conv.to_ns(p.time_from_start)) for p in msg.points))
+
+
+def test_a_trajectory_read_by_hand_equals_rclpys_decoding():
+    msg = _trajectory_message()
+    assert conv.trajectory(serialize_message(msg)) == _as_read(msg)
+    empty = JointTrajectory()
+    assert conv.trajectory(serialize_message(empty)) == (0, (), ())
+
+
+def test_a_trajectory_in_another_encoding_is_decoded_by_rclpy(monkeypatch):
+    def refuse(data):
+        raise ValueError('not plain CDR')
+    monkeypatch.setattr(cdr, 'Reader', refuse)
+    msg = _trajectory_message()
+    assert conv.trajectory(serialize_message(msg)) == _as_read(msg)

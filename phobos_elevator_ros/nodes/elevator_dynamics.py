@@ -48,22 +48,23 @@ LIVE_PARAMETERS = ('command_timeout_s', 'startup_timeout_s', 'max_reel_speed_mps
 STARTUP_LOG_PERIOD_S = 5.0
 
 
-def check_command(msg: JointTrajectory, joint: str, t_ns: int | None, scenario, law) -> list:
+def check_command(command: conv.Trajectory, joint: str, t_ns: int | None, scenario,
+                  law) -> list:
     """The points (t, l, l', l'') of a valid reel command for the period starting at t_ns (any
     stamp when t_ns is None, as in free run), where `law` is the reeled segment's law in force
     (its length and rate at the first point must continue); else CommandError (a ValueError)."""
-    if list(msg.joint_names) != [joint]:
-        raise CommandError(f'joint_names {list(msg.joint_names)}: expected [{joint!r}]')
-    if not msg.points:
+    if list(command.joint_names) != [joint]:
+        raise CommandError(f'joint_names {list(command.joint_names)}: expected [{joint!r}]')
+    if not command.points:
         raise CommandError('no points')
-    stamp = conv.to_ns(msg.header.stamp)
+    stamp = command.stamp_ns
     if t_ns is not None and stamp != t_ns:
         raise CommandError(f'stamp {stamp} ns: expected {t_ns} ns')
     previous = -1
-    for i, p in enumerate(msg.points):
-        if len(p.positions) != 1 or len(p.velocities) != 1 or len(p.accelerations) != 1:
+    for i, (positions, velocities, accelerations, from_start) in enumerate(command.points):
+        if len(positions) != 1 or len(velocities) != 1 or len(accelerations) != 1:
             raise CommandError(f'point {i}: needs one position, velocity and acceleration')
-        values = (p.positions[0], p.velocities[0], p.accelerations[0])
+        values = (positions[0], velocities[0], accelerations[0])
         if not all(math.isfinite(v) for v in values):
             raise CommandError(f'point {i}: non-finite value {values}')
         if values[0] <= 0.0:
@@ -74,14 +75,13 @@ def check_command(msg: JointTrajectory, joint: str, t_ns: int | None, scenario, 
         if abs(values[2]) > scenario.max_reel_accel_mps2:
             raise CommandError(f'point {i}: acceleration {values[2]} m/s^2 beyond '
                                f'max_reel_accel_mps2 = {scenario.max_reel_accel_mps2:g}')
-        tfs = conv.to_ns(p.time_from_start)
-        if tfs < previous:
+        if from_start < previous:
             raise CommandError(f'point {i}: time_from_start goes backwards')
-        previous = tfs
-    if conv.to_ns(msg.points[0].time_from_start) != 0:
+        previous = from_start
+    if command.points[0][3] != 0:
         raise CommandError('point 0: time_from_start must be 0 (the command starts at its '
                            'stamp)')
-    points = conv.command_points(msg)
+    points = conv.command_points(command)
     check_points(points, law(points[0][0])[:2], scenario)
     return points
 
@@ -136,8 +136,9 @@ class ElevatorDynamics(Node):
         self.term_pub = self.create_publisher(DiagnosticStatus, ifc.TERMINATION, ifc.LATCHED)
         self.release_pub = self.create_publisher(Odometry, ifc.RELEASE_STATE, ifc.LATCHED)
         self.scenario_pub = self.create_publisher(String, ifc.SCENARIO, ifc.LATCHED)
+        # serialized: read by hand (conversions.trajectory)
         self.create_subscription(JointTrajectory, ifc.REEL_COMMAND, self.command_callback,
-                                 ifc.RELIABLE)
+                                 ifc.RELIABLE, raw=True)
         self.create_subscription(Header, ifc.SEPARATION_STATUS, self.separation_callback,
                                  ifc.RELIABLE)
         # volatile: matches a user's plain publisher as well as the controller's latched one
@@ -222,12 +223,14 @@ class ElevatorDynamics(Node):
         if not self.get_parameter('recorder_node').value:
             self.exit_status = 1        # a lone node stops: the other graph is left alone
 
-    def command_callback(self, msg: JointTrajectory):
+    def command_callback(self, raw: bytes):
+        command = conv.trajectory(raw)
+
         def check(expected_ns, held):
             # a command continues the law in force, or in free run the newest one held
             law = self.model.reeled_law() if held is None else SampledLengthLaw(*zip(*held))
-            return check_command(msg, self.joint, expected_ns, self.scenario, law)
-        self._do(self.stepping.command(conv.to_ns(msg.header.stamp), check))
+            return check_command(command, self.joint, expected_ns, self.scenario, law)
+        self._do(self.stepping.command(command.stamp_ns, check))
 
     def separation_callback(self, msg: Header):
         self._do(self.stepping.separation(conv.to_ns(msg.stamp), msg.frame_id == ifc.RELEASE))
