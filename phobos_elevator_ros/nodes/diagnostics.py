@@ -1,23 +1,39 @@
-"""DiagnosticStatus helpers shared by the nodes."""
+"""DiagnosticStatus and DiagnosticArray as the nodes publish them: serialized by hand (`cdr`),
+one status with its key values (each value as str()), hardware_id empty."""
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticStatus
 
-from ..conversions import to_time
+from .. import cdr
 
 OK, WARN, ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
+_EMPTY = cdr.string('')
 
 
-def status(name: str, level: int, message: str, **values) -> DiagnosticStatus:
-    return DiagnosticStatus(level=level, name=name, message=message, hardware_id='',
-                            values=[KeyValue(key=k, value=str(v)) for k, v in values.items()])
+def _write_status(w: cdr.Writer, name: str, level: bytes, message: str, values: dict) -> None:
+    w.put(level)                       # a `byte`: no alignment
+    for text in (name, message):
+        w.align(4)
+        w.put(cdr.string(text))
+    w.align(4)
+    w.put(_EMPTY)                      # hardware_id
+    w.u32(len(values))
+    for key, value in values.items():
+        for text in (key, str(value)):
+            w.align(4)
+            w.put(cdr.string(text))
 
 
-def array(stamp_ns: int, *statuses) -> DiagnosticArray:
-    msg = DiagnosticArray()
-    msg.header.stamp = to_time(stamp_ns)
-    msg.status = list(statuses)
-    return msg
+def status(name: str, level: bytes, message: str, **values) -> bytes:
+    """A serialized diagnostic_msgs/DiagnosticStatus."""
+    w = cdr.Writer()
+    _write_status(w, name, level, message, values)
+    return w.value()
 
 
-def values(msg: DiagnosticStatus) -> dict:
-    return {kv.key: kv.value for kv in msg.values}
+def array(stamp_ns: int, name: str, level: bytes, message: str, **values) -> bytes:
+    """A serialized diagnostic_msgs/DiagnosticArray stamped stamp_ns holding one status."""
+    w = cdr.Writer()
+    cdr.header(w, stamp_ns, _EMPTY)
+    w.u32(1)
+    _write_status(w, name, level, message, values)
+    return w.value()

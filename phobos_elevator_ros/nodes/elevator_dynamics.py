@@ -282,9 +282,9 @@ class ElevatorDynamics(Node):
     def _reject(self, action: lockstep.Reject):
         self.rejected += 1
         self.get_logger().warning(f'reel command rejected: {action.reason}')
-        self.diag_pub.publish(diag.array(self.stepping.t_ns, diag.status(
-            'elevator_dynamics/reel_command', diag.WARN, f'rejected: {action.reason}',
-            stamp_ns=action.stamp_ns, rejected=self.rejected)))
+        self.diag_pub.publish(diag.array(
+            self.stepping.t_ns, 'elevator_dynamics/reel_command', diag.WARN,
+            f'rejected: {action.reason}', stamp_ns=action.stamp_ns, rejected=self.rejected))
 
     def _republish_clock(self, action: lockstep.RepublishClock):
         self.clock_pub.publish(cdr.clock(action.t_ns))
@@ -306,9 +306,9 @@ class ElevatorDynamics(Node):
         for sample in samples:
             self._publish_sample(round(sample.t * 1e9), sample)
         for event in events:
-            self.diag_pub.publish(diag.array(round(event.t * 1e9), diag.status(
-                'elevator_dynamics', getattr(diag, event.level), event.message,
-                **event.values)))
+            self.diag_pub.publish(diag.array(
+                round(event.t * 1e9), 'elevator_dynamics', getattr(diag, event.level),
+                event.message, **event.values))
         if end is not None:
             t_end_ns = round(self.model.t * 1e9)
             self._publish_sample(t_end_ns, self.model.now())
@@ -333,8 +333,8 @@ class ElevatorDynamics(Node):
 
     def _finish(self, action: lockstep.Finish):
         level, t_s = getattr(diag, action.level), action.t_ns / 1e9
-        self.diag_pub.publish(diag.array(action.t_ns, diag.status(
-            'elevator_dynamics', level, action.message, t_s=t_s)))
+        self.diag_pub.publish(diag.array(action.t_ns, 'elevator_dynamics', level,
+                                         action.message, t_s=t_s))
         self.term_pub.publish(diag.status(
             'elevator_dynamics', level, action.reason, t_s=t_s, detail=action.message,
             joint_states=self.published[ifc.JOINT_STATES], clock=self.published[ifc.CLOCK],
@@ -375,9 +375,9 @@ class ElevatorDynamics(Node):
             level, message = (diag.WARN if self.lumped else diag.ERROR), f'slack segment {slack}'
         elif extremes['slack_events'] > self._logged:
             level, message = diag.WARN, f'{extremes["slack_events"]} slack events so far'
-        self.diag_pub.publish(diag.array(t_ns, diag.status(
-            'elevator_dynamics', level, message, t_s=t_ns / 1e9, tension1_N=t1,
-            tension2_N=t2, attached=self.model.attached, **extremes)))
+        self.diag_pub.publish(diag.array(
+            t_ns, 'elevator_dynamics', level, message, t_s=t_ns / 1e9, tension1_N=t1,
+            tension2_N=t2, attached=self.model.attached, **extremes))
 
 
 def _domain_free():
