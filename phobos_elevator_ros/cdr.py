@@ -22,32 +22,32 @@ def string(text: str) -> bytes:
     return _U32(len(data) + 1) + data + b'\x00'
 
 
-class Writer:
-    """Pieces of one serialized message, with the offset that alignment counts from."""
-
-    __slots__ = ('parts', 'offset')
+class Writer(bytearray):
+    """One message being serialized: the encapsulation header, then what is put (`put` is
+    bytearray's own extend, called at C speed)."""
 
     def __init__(self):
-        self.parts = [HEADER]
-        self.offset = 0
+        super().__init__(HEADER)
 
-    def put(self, data: bytes) -> None:
-        self.parts.append(data)
-        self.offset += len(data)
+    put = bytearray.extend
+
+    @property
+    def offset(self) -> int:
+        """Where alignment counts from: the end of the header."""
+        return len(self) - len(HEADER)
 
     def align(self, size: int) -> None:
         """Pad with zeros to a multiple of size (4 or 8)."""
-        pad = -self.offset % size
+        pad = -(len(self) - len(HEADER)) % size
         if pad:
-            self.parts.append(_ZEROS[:pad])
-            self.offset += pad
+            self.extend(_ZEROS[:pad])
 
     def u32(self, value: int) -> None:
         self.align(4)
-        self.put(_U32(value))
+        self.extend(_U32(value))
 
     def value(self) -> bytes:
-        return b''.join(self.parts)
+        return bytes(self)
 
 
 _STAMP = struct.Struct('<iI').pack
