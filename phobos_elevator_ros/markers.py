@@ -177,8 +177,8 @@ class Scene:
                 if last > first]
         if live:
             # a strip's first vertex takes its first element's colour
-            vertex_elements = np.concatenate([[first, *range(first, last)]
-                                              for _, first, last in live])
+            vertex_elements = [e for _, first, last in live
+                               for e in (first, *range(first, last))]
             rgba = np.ones((len(vertex_elements), 4), dtype='<f4')
             rgba[:, :3] = tension_colors(np.asarray(sample.element_tensions)[vertex_elements],
                                          self.breaking_load)
@@ -189,13 +189,14 @@ class Scene:
             m.action = ADD
             m.scale = (width, 1.0, 1.0)
             m.set_points(pts[first:last + 1])
-            m.set_colors(rgba[row:row + last - first + 1])
-            row += last - first + 1
+            m.set_colors(rgba[row:row + last + 1 - first])
+            row += last + 1 - first
+        at = pts[list(sample.masses)].tolist()
         for k, m in enumerate(self.masses):
-            m.action = ADD if k < len(sample.masses) else DELETE
-            if k < len(sample.masses):
+            m.action = ADD if k < len(at) else DELETE
+            if k < len(at):
                 m.scale = (size, size, size)
-                m.position = tuple(float(v) for v in pts[sample.masses[k]])
+                m.position = tuple(at[k])
         self.mars.position = (-mars_distance, 0.0, 0.0)
         label = self.mars_label
         label.scale = (1.0, 1.0, 20 * size)
