@@ -16,6 +16,7 @@ values and the fields serialized once: rclpy's conversion of ten nested Marker m
 more than everything else the dynamics node publishes at a sample.
 """
 
+import math
 import struct
 
 import numpy as np
@@ -33,27 +34,19 @@ OVERLOAD_COLOR = (1.0, 0.0, 1.0)       # beyond the breaking load
 PROBE_PATH_POINTS = 2000       # the probe's path keeps at most this many points, the latest
 PHOBOS_SEMI_AXES = (constants.PHOBOS_LONG_SEMI_AXIS, constants.PHOBOS_INTERMEDIATE_SEMI_AXIS,
                     constants.PHOBOS_SHORT_SEMI_AXIS)
-_RAMP = np.array(RAMP)
-_STEPS = len(RAMP) - 1
 WHITE = (1.0, 1.0, 1.0)
 
 
-def tension_colors(tensions, breaking_load: float) -> np.ndarray:
-    """(n, 3) rgb of tensions: grey when slack, else the ramp over x = sqrt(T / breaking load),
-    linear between its stops, magenta beyond x = 1."""
-    t = np.asarray(tensions, dtype=float)
-    x = np.sqrt(np.maximum(t, 0.0) / breaking_load)
-    k = np.minimum((x * _STEPS).astype(int), _STEPS - 1)
-    w = (x * _STEPS - k)[:, None]
-    rgb = (1.0 - w) * _RAMP[k] + w * _RAMP[k + 1]
-    rgb[x > 1.0] = OVERLOAD_COLOR
-    rgb[t <= 0.0] = SLACK_COLOR
-    return rgb
-
-
 def tension_color(tension: float, breaking_load: float) -> tuple:
-    """(r, g, b) of one tension (`tension_colors`)."""
-    return tuple(float(c) for c in tension_colors([tension], breaking_load)[0])
+    """(r, g, b) of a tension: grey when slack, the ramp over sqrt(T / breaking load)."""
+    if tension <= 0.0:
+        return SLACK_COLOR
+    x = math.sqrt(tension / breaking_load)
+    if x > 1.0:
+        return OVERLOAD_COLOR
+    k = min(int(x * (len(RAMP) - 1)), len(RAMP) - 2)
+    w = x * (len(RAMP) - 1) - k
+    return tuple((1.0 - w) * a + w * b for a, b in zip(RAMP[k], RAMP[k + 1]))
 
 
 def _head_piece(ns: str, marker_id: int, kind: int) -> bytes:
@@ -94,6 +87,7 @@ _ACTION = struct.Struct('<i').pack
 _BODY = (struct.Struct('<7d3d4fiI?').pack, struct.Struct('<4x7d3d4fiI?').pack)
 _POINT = struct.Struct('<3d').pack
 _U32 = struct.Struct('<I').pack
+_RGBA = struct.Struct('<4f').pack
 ADD, DELETE = Marker.ADD, Marker.DELETE
 
 
@@ -119,9 +113,10 @@ class _Marker:
         self.points = np.ascontiguousarray(points, dtype='<f8').tobytes()
         self.n_points = len(points)
 
-    def set_colors(self, rgba: np.ndarray) -> None:
-        """Vertex colours from an (n, 4) float32 array."""
-        self.colors, self.n_colors = rgba.tobytes(), len(rgba)
+    def set_colors(self, colors) -> None:
+        """Vertex colours (r, g, b), opaque."""
+        self.colors = b''.join(_RGBA(r, g, b, 1.0) for r, g, b in colors)
+        self.n_colors = len(self.colors) // 16
 
     def write(self, w: cdr.Writer, stamp: bytes) -> None:
         """Serialize the marker in the field order of visualization_msgs/Marker. From a start
@@ -175,22 +170,16 @@ class Scene:
         segments = ((0, split), (split, pts.shape[0] - 1))
         live = [(m, first, last) for m, (first, last) in zip(self.tether, segments)
                 if last > first]
-        if live:
-            # a strip's first vertex takes its first element's colour
-            vertex_elements = [e for _, first, last in live
-                               for e in (first, *range(first, last))]
-            rgba = np.ones((len(vertex_elements), 4), dtype='<f4')
-            rgba[:, :3] = tension_colors(np.asarray(sample.element_tensions)[vertex_elements],
-                                         self.breaking_load)
-        row = 0
+        tensions = np.asarray(sample.element_tensions).tolist()
         for m in self.tether:
             m.action = DELETE
         for m, first, last in live:
             m.action = ADD
             m.scale = (width, 1.0, 1.0)
             m.set_points(pts[first:last + 1])
-            m.set_colors(rgba[row:row + last + 1 - first])
-            row += last + 1 - first
+            # a strip's first vertex takes its first element's colour
+            m.set_colors([tension_color(tensions[e], self.breaking_load)
+                          for e in (first, *range(first, last))])
         at = pts[list(sample.masses)].tolist()
         for k, m in enumerate(self.masses):
             m.action = ADD if k < len(at) else DELETE

@@ -106,9 +106,10 @@ def test_a_marker_written_by_hand_decodes_to_its_fields(texts):
             m.text = cdr.string(text)
             m.action = Marker.DELETE if n else Marker.ADD
             pts = np.arange(3.0 * n).reshape(n, 3) * 1e5
-            rgba = np.linspace(0.0, 1.0, 4 * n, dtype='<f4').reshape(n, 4)
+            rgb = np.linspace(0.0, 1.0, 3 * n).reshape(n, 3)
             m.set_points(pts)
-            m.set_colors(rgba)
+            m.set_colors(rgb.tolist())
+            rgba = np.hstack((rgb, np.ones((n, 1)))).astype(np.float32)
             m.write(w, cdr.stamp(stamp_ns))
             expected.append((f'ns{k}{text}', 7 * k + n, m.action, text, pts, rgba))
     decoded = deserialize_message(w.value(), MarkerArray).markers
