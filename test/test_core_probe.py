@@ -1,4 +1,5 @@
-"""Validation 7 and the probe's outcomes: free flight after release (paper section 6)."""
+"""The probe's outcomes: free flight after release (paper section 6). Its periapsis against
+two-body vis-viva is a figure of docs/validation.md, asserted by test_validation."""
 
 import math
 
@@ -13,29 +14,6 @@ from phobos_elevator_ros.core.probe_propagator import (ProbeOptions, osculating_
 
 CIRCULAR = MarsPhobosOrbit(eccentricity=0.0)
 R_A, L1 = 13e3, 10e3
-
-
-def vis_viva_periapsis(release_radius: float) -> float:
-    """Two-body periapsis about Mars from release at radius d with the frame's speed n d:
-    the release point is the apoapsis, so r_p = h^2 / (GM (1 + e)), e = 1 - d v^2 / GM."""
-    gm = constants.GM_MARS
-    v = CIRCULAR.mean_motion * release_radius
-    h = release_radius * v
-    ecc = abs(1.0 - release_radius * v * v / gm)
-    return h * h / (gm * (1.0 + ecc))
-
-
-@pytest.mark.parametrize('l2', [600e3, 1000e3, 1300e3])
-def test_long_tether_periapsis_agrees_with_vis_viva(l2):
-    z0 = rest_release_state(CIRCULAR, 0.0, R_A, L1 + l2)
-    flight = propagate(CIRCULAR, z0, ProbeOptions(max_time=3 * 3600.0 * 4))
-    assert flight.periapsis_source == 'trajectory'
-    numeric = flight.periapsis_altitude + constants.MARS_EQUATORIAL_RADIUS
-    release_radius = z0[1] + CIRCULAR.mu * CIRCULAR.semi_major_axis
-    estimate = vis_viva_periapsis(release_radius)
-    # Phobos's pull at release (GM2 / d^2, d = R_A + l1 + l2 >= 600 km) is below 1e-5 of
-    # Mars's there and fades as the probe falls: measured differences are 0.2-1.4 m
-    assert numeric == pytest.approx(estimate, abs=20.0)
 
 
 def test_outcomes_follow_the_release_length():
