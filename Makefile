@@ -7,7 +7,7 @@ PYTEST_ARGS ?=
 # The project's main job: the default scenario end to end.
 RUN_CMD ?= rm -rf runs/make-run && $(VENV)/bin/phobos-elevator launch classical-ascent --bag runs/make-run/bag && $(VENV)/bin/phobos-elevator plot runs/make-run/bag --out runs/make-run/figures
 
-.PHONY: venv install run test bench clean
+.PHONY: venv install run test bench validation clean
 
 venv: $(VPY)
 
@@ -27,6 +27,9 @@ run: install
 
 test: install
 	$(VPY) -m pytest -q test $(PYTEST_ARGS)
+
+validation: install
+	$(VPY) -m phobos_elevator_ros.validation
 
 bench: install
 	@if [ -d bench ]; then $(VPY) -m bench; else echo "No benchmarks yet (bench/ does not exist)."; fi
