@@ -132,8 +132,12 @@ for _i in (1, 2):
         lambda i=_i: runs.fine_tension_maxima('classical-descent', 0.1, 200.0)['sampled']
         [f'tension{i}_N'][0], fixed(3), 'N', reference=2.5, source='paper §4.2',
         relation='max', diff_fmt=fixed(3))
-add('cd.kink', 'initial kink th1 - th2 at the station',
-    lambda: (lambda s: s.theta1_rad - s.theta2_rad)(scenario.load('classical-descent')),
+def _kink(name: str) -> float:
+    s = scenario.load(name)
+    return s.theta1_rad - s.theta2_rad
+
+
+add('cd.kink', 'initial kink th1 - th2 at the station', lambda: _kink('classical-descent'),
     fixed(1), 'rad')
 add('cd.half_swing', 'first swing extremum of th2 (half a swing period)',
     lambda: run('classical-descent').log.extrema[1][0][0], fixed(1), 's')
@@ -153,22 +157,25 @@ def _length_at_tension(name: str, key: str, level: float) -> float:
                            s['l2_m'])) / 1e3
 
 
-def _circular(s) -> MarsPhobosOrbit:
-    return MarsPhobosOrbit(s.gm_mars_m3ps2, s.gm_phobos_m3ps2, s.semi_major_axis_m, 0.0)
+def _pull_at(name: str, l2: float) -> float:
+    """Net pull on a mass at rest l2 below the station of scenario `name` (circular problem:
+    net_pull reads no eccentricity), m/s^2."""
+    s = scenario.load(name)
+    return net_pull(s.orbit, station_position(s), l2)
 
 
-def _static_pull(l2: float) -> float:
+def _mars_distance(l2: float) -> float:
     s = scenario.load('hovering-ascent')
-    return net_pull(_circular(s), station_position(s), l2)
+    return station_position(s) - l2 + s.orbit.mu * s.semi_major_axis_m
 
 
 add('ha.pull_1500', 'net pull on the end-mass at rest at l2 = 1500 km (circular)',
-    lambda: _static_pull(1.5e6), fixed(4), 'm/s^2')
-add('ha.mars_distance', 'its distance from Mars',
-    lambda: (lambda s: (station_position(s) - 1.5e6 + _circular(s).mu * s.semi_major_axis_m)
-             / 1e3)(scenario.load('hovering-ascent')), fixed(0), 'km')
+    lambda: _pull_at('hovering-ascent', 1.5e6), fixed(4), 'm/s^2')
+add('ha.mars_distance', 'its distance from Mars', lambda: _mars_distance(1.5e6) / 1e3, fixed(0),
+    'km')
 add('ha.static_t2', 'static T2 = m2 x net pull at l2 = 1500 km',
-    lambda: scenario.load('hovering-ascent').m2_kg * _static_pull(1.5e6), fixed(2), 'N',
+    lambda: scenario.load('hovering-ascent').m2_kg * _pull_at('hovering-ascent', 1.5e6),
+    fixed(2), 'N',
     reference=2.0, source='paper §5.3: at most', relation='min', diff_fmt=fixed(2))
 TWO_DAYS = 2.0 * DAY
 
@@ -195,8 +202,8 @@ add('ha.a71_end', 'A(1500 km) of eq. (71), C from th2 = -0.1 at l0 = 10 m',
 add('ha.env_end', 'measured th2 envelope at the end',
     lambda: summary('hovering-ascent')['adiabatic']['final_numeric_amplitude_rad'], sig(3), 'rad')
 add('ha.env_ratio', 'median of envelope / A(l) over the run',
-    lambda: float(np.median((lambda e: e['numeric_rad'] / e['adiabatic_rad'])(
-        run('hovering-ascent').envelope))),
+    lambda: float(np.median(run('hovering-ascent').envelope['numeric_rad']
+                            / run('hovering-ascent').envelope['adiabatic_rad'])),
     fixed(0), reference=100.0, source='orders of magnitude', relation='min', diff_fmt=fixed(0))
 
 add('hd.env_slack', 'measured th2 envelope when segment 2 goes slack',
@@ -254,17 +261,20 @@ def _ascent() -> scenario.Scenario:
     return scenario.load('hovering-ascent')
 
 
+def _last_push() -> float:
+    series = runs.fine_series('hovering-ascent', 0.1, 600.0)
+    return float(series['t_s'][series['tension2_N'] < 0.0][-1])
+
+
 add('slack.asked', 'the paper\'s ramp at t = 0: pi V / (2 t_v)',
-    lambda: (lambda s: math.pi * s.reel_speed_mps / (2.0 * s.ramp_time_s) * 1e3)(_ascent()),
-    fixed(2), 'mm/s^2', reference=lambda: 1e3 * net_pull(_ascent().orbit,
-                                                          station_position(_ascent()), 10.0),
+    lambda: math.pi * _ascent().reel_speed_mps / (2.0 * _ascent().ramp_time_s) * 1e3,
+    fixed(2), 'mm/s^2', reference=lambda: 1e3 * _pull_at('hovering-ascent', 10.0),
     source='net pull at 10 m', relation='min', diff_fmt=fixed(2))
 add('slack.pull', 'net pull on the end-mass 10 m below the station',
-    lambda: 1e3 * net_pull(_ascent().orbit, station_position(_ascent()), 10.0), fixed(2),
+    lambda: 1e3 * _pull_at('hovering-ascent', 10.0), fixed(2),
     'mm/s^2')
 add('slack.last_push', 'last 0.1 s sample with T2 < 0',
-    lambda: (lambda s: float(s['t_s'][s['tension2_N'] < 0.0][-1]))(
-        runs.fine_series('hovering-ascent', 0.1, 600.0)), fixed(0), 's')
+    _last_push, fixed(0), 's')
 add('slack.t2_min', 'smallest T2 (every step)', lambda: run('hovering-ascent').log
     .tension_min[1], fixed(4), 'N', reference=0.0, source='pushing', relation='max',
     diff_fmt=fixed(4))
@@ -370,8 +380,6 @@ for _name in TIMED:
         summary(n)['slack_events'], fixed(0))
     add(f'wall.{_name}.nfev', f'{_name}: right-hand-side evaluations', lambda n=_name:
         summary(n)['solver']['rhs_evals'], fixed(0))
-add('wall.probe-release.flight', 'probe-release: time of flight',
-    lambda: _probe(1500)['time_of_flight_s'], fixed(0), 's')
 
 
 def _sampling_gaps() -> list:
@@ -439,8 +447,7 @@ add('fb.final', 'final swing (the hour at 10 m)', lambda: control(RETRIEVAL)
 add('fb.t2_min', 'smallest T2 (every step)', lambda: t2_min(RETRIEVAL), fixed(4), 'N',
     reference=0.0, source='taut', relation='min', diff_fmt=fixed(4))
 add('fb.t2_static', 'm2 x net pull at 10 m',
-    lambda: (lambda s: s.m2_kg * net_pull(s.orbit, station_position(s), 10.0))(
-        scenario.load(RETRIEVAL)), fixed(4), 'N')
+    lambda: scenario.load(RETRIEVAL).m2_kg * _pull_at(RETRIEVAL, 10.0), fixed(4), 'N')
 add('fb.slack', 'slack events', lambda: summary(RETRIEVAL)['slack_events'], fixed(0),
     reference=0, source='target', relation='equal')
 add('fb.rate', 'largest |l2\'|', lambda: _reel_rates(RETRIEVAL)[0], fixed(2), 'm/s',
@@ -453,10 +460,15 @@ add('fb.th1_min', 'th1 during the retrieval, smallest', lambda: summary(RETRIEVA
     ['min'], fixed(2), 'rad')
 add('fb.th1_max', 'th1 during the retrieval, largest', lambda: summary(RETRIEVAL)['theta1_rad']
     ['max'], fixed(2), 'rad')
+def _length_at_swing(name: str, level: float) -> float:
+    """l2 where |th2| first reaches `level` (from the samples), m."""
+    s = run(name).series
+    t = runs.first_crossing(s['t_s'], np.abs(s['theta2_rad']), level)
+    return float(np.interp(t, s['t_s'], s['l2_m']))
+
+
 add('fb.descent_one_rad', 'constant speed: l2 where |th2| first reaches 1 rad',
-    lambda: (lambda s: np.interp(runs.first_crossing(s['t_s'], np.abs(s['theta2_rad']), 1.0),
-                                 s['t_s'], s['l2_m']) / 1e3)(run('hovering-descent').series),
-    fixed(1), 'km')
+    lambda: _length_at_swing('hovering-descent', 1.0) / 1e3, fixed(1), 'km')
 add('fb.descent_on', 'constant speed, going on through the slack: end',
     lambda: summary('hovering-descent', on_slack='continue')['termination']['reason'], text,
     reference='swing_limit', source='pi/2', relation='equal')
@@ -523,10 +535,15 @@ def _end_segment_omega() -> float:
 
 add('taut.omega', 'end segment at 1500 km: omega / n',
     lambda: _end_segment_omega() / scenario.load(TAUT).orbit.mean_motion, fixed(2), 'n')
-add('taut.forced', 'forced swing 2 e n^2 / (omega^2 - n^2)',
-    lambda: (lambda s, w: 2 * s.eccentricity * s.orbit.mean_motion ** 2
-             / (w * w - s.orbit.mean_motion ** 2))(scenario.load(TAUT), _end_segment_omega()),
-    sig(1), 'rad')
+def _forced_swing() -> float:
+    """2 e n^2 / (omega^2 - n^2): the response of the end segment to the eccentricity's
+    forcing at the orbital frequency, rad."""
+    s = scenario.load(TAUT)
+    n2, w = s.orbit.mean_motion ** 2, _end_segment_omega()
+    return 2.0 * s.eccentricity * n2 / (w * w - n2)
+
+
+add('taut.forced', 'forced swing 2 e n^2 / (omega^2 - n^2)', _forced_swing, sig(1), 'rad')
 
 SHAPED = 'classical-ascent-shaped'
 
@@ -702,10 +719,11 @@ def _slack(name, **overrides) -> list:
     return lumped_block(name, **overrides)['slack_intervals']
 
 
+for _i in (1, 2):
+    add(f'lumped.hovering-descent.rigid_t{_i}', f'hovering-descent, rigid: largest T{_i}',
+        lambda i=_i: summary('hovering-descent')[f'tension{i}_N']['max'], fixed(3), 'N')
 for _name in LUMPED_ROWS:
     for _i in (1, 2):
-        add(f'lumped.{_name}.rigid_t{_i}', f'{_name}, rigid: largest T{_i}',
-            lambda n=_name, i=_i: summary(n)[f'tension{i}_N']['max'], fixed(3), 'N')
         add(f'lumped.{_name}.out_of_plane{_i}', f'{_name}: largest out-of-plane angle of '
             f'segment {_i} (start {OUT_OF_PLANE} rad)', lambda n=_name, i=_i: lumped_block(
                 n, theta1_out_of_plane_rad=OUT_OF_PLANE, theta2_out_of_plane_rad=OUT_OF_PLANE)
@@ -732,11 +750,14 @@ for _name, _i in (('classical-ascent', 1), ('classical-descent', 2)):
         fixed(2), 'km')
     add(f'lumped.{_name}.rigid_end', f'{_name}, rigid: end at', lambda n=_name: summary(n)
         ['termination']['t_s'], fixed(0), 's')
+def _axial_period(s) -> float:
+    return 2.0 * math.pi * math.sqrt(s.total_length_m * (s.m1_kg + s.m2_kg)
+                                     / s.tether_axial_stiffness_N)
+
+
 add('lumped.axial_period', 'classical: axial period of the 100 km segment with climber and '
     'station, 2 pi sqrt(l (m1 + m2) / EA)',
-    lambda: (lambda s: 2 * math.pi * math.sqrt(s.total_length_m * (s.m1_kg + s.m2_kg)
-                                               / s.tether_axial_stiffness_N) / 60.0)(
-        scenario.load('classical-ascent')), fixed(0), 'min')
+    lambda: _axial_period(scenario.load('classical-ascent')) / 60.0, fixed(0), 'min')
 add('lumped.braking', 'classical: duration of the final braking', lambda: scenario.load(
     'classical-ascent').ramp_time_s, fixed(0), 's')
 
@@ -761,11 +782,13 @@ add('lumped.ha.first_snap_t', 'hovering-ascent: first snap, instant',
     lambda: _slack(HA)[0]['snap_t_s'], fixed(1), 's')
 add('lumped.ha.snaps', 'hovering-ascent: the snaps, in order',
     lambda: [i['snap_tension_N'] for i in _slack(HA)], listing(sig(3)), 'N')
-add('lumped.ha.rigid_push_end', 'hovering-ascent, rigid: T2 < 0 until',
-    lambda: FIGURES['slack.last_push'].measure(), fixed(0), 's')
+def _rigid_t2_at(t: float) -> float:
+    series = runs.fine_series('hovering-ascent', 0.1, 600.0)
+    return float(np.interp(t, series['t_s'], series['tension2_N']))
+
+
 add('lumped.ha.rigid_at_snap', 'hovering-ascent, rigid: T2 at the first snap',
-    lambda: float(np.interp(_slack(HA)[0]['snap_t_s'], *(lambda s: (s['t_s'], s['tension2_N']))(
-        runs.fine_series('hovering-ascent', 0.1, 600.0)))), fixed(3), 'N')
+    lambda: _rigid_t2_at(_slack(HA)[0]['snap_t_s']), fixed(3), 'N')
 add('lumped.ha.snap_ratio', 'hovering-ascent: first snap over the rigid T2 then',
     lambda: _slack(HA)[0]['snap_tension_N'] / FIGURES['lumped.ha.rigid_at_snap'].measure(),
     fixed(0))
@@ -787,8 +810,6 @@ add('lumped.ha.factor', 'safety factor on the largest element tension',
 
 HD = 'hovering-descent'
 _HD_OOP = {'theta1_out_of_plane_rad': OUT_OF_PLANE, 'theta2_out_of_plane_rad': OUT_OF_PLANE}
-add('lumped.hd.rigid_end_t', 'hovering-descent, rigid: stops at',
-    lambda: summary(HD)['termination']['t_s'], fixed(0), 's')
 add('lumped.hd.slack_total', 'hovering-descent: slack in all',
     lambda: sum(i['end_s'] - i['start_s'] for i in _slack(HD)), fixed(0), 's')
 add('lumped.hd.first_start', 'hovering-descent: first slack, start',

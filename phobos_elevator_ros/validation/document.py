@@ -237,9 +237,11 @@ station at rest, th2 = 0.05, V = 0.5 m/s), over the constant-speed phase:
 The product departs most at the window's short end (l2 = {v('own.adiabatic_short')}), where the
 reeling is least slow: V / (l omega) = {v('own.adiabatic_epsilon')} there. With a station of
 1e8 kg the deployment's spread falls to {v('own.adiabatic_deploy_heavy')}, the retrieval's is
-{v('own.adiabatic_retrieve_heavy')}: what remains in the deployment at m2/m1 = 1e-4 is the
-station's own swing ({v('own.station_mode')} on its 10 km segment, which the end segment's
-frequency equals at l2 = {v('own.resonance')}).
+{v('own.adiabatic_retrieve_heavy')}. What the heavier station removes from the deployment is its
+coupling with the station's own swing ({v('own.station_mode')} on the 10 km segment, eq. (64)
+about the anchor), whose frequency the end segment's crosses at l2 = {v('own.resonance')}, just
+before the window; what remains in the retrieval is the short end's departure from slow
+reeling.
 
 Statics on the primary line (3 configurations: tensions against the net pull beyond each
 segment computed by hand), L1, the probe's periapsis against two-body vis-viva from the
@@ -258,7 +260,7 @@ def wall_times(v: Values) -> str:
     for name in TIMED:
         end = v(f'wall.{name}.end')
         if name == 'probe-release':
-            end += f', Mars impact after {v("wall.probe-release.flight")}'
+            end += f', Mars impact after {v("probe.1500.time")}'
         rows.append((name, v(f'wall.{name}.simulated'), end, v(f'wall.{name}.slack'),
                      v(f'wall.{name}.nfev'), v(f'wall.{name}.core'), v(f'wall.{name}.inprocess'),
                      v(f'wall.{name}.process')))
@@ -419,7 +421,7 @@ def _lumped_rows(v: Values) -> list:
                  f'{v(f"lumped.{name}.out_of_plane2")} (seg. 2)' for name in LUMPED_ROWS}
     return [
         ('classical-ascent',
-         f'T1 {v(f"{ca}.rigid_t1")} (final braking), T2 {v(f"{ca}.rigid_t2")} '
+         f'T1 {v("ca.t1_max")} (final braking), T2 {v("ca.t2_max")} '
          f'(t = {v("ca.t2_max_time")})',
          f'{v(f"{ca}.largest")} at t = {v(f"{ca}.largest_t")}, segment '
          f'{v(f"{ca}.largest_segment")} (its one element, {v("lumped.classical-ascent.element")} '
@@ -430,7 +432,7 @@ def _lumped_rows(v: Values) -> list:
          f'100 km segment\'s stretch (axial period about {v("lumped.axial_period")} with climber '
          f'and station on it), so the rigid model\'s braking peak does not occur.'),
         ('classical-descent',
-         f'T1 {v(f"{cd}.rigid_t1")}, T2 {v(f"{cd}.rigid_t2")} (t = {v("cd.t1_max_time")}, '
+         f'T1 {v("cd.t1_max")}, T2 {v("cd.t2_max")} (t = {v("cd.t1_max_time")}, '
          f'{v("cd.t2_max_time")})',
          f'{v(f"{cd}.largest")} at t = {v(f"{cd}.largest_t")}, segment '
          f'{v(f"{cd}.largest_segment")} ({v("lumped.classical-descent.element")}); top T2 '
@@ -440,7 +442,7 @@ def _lumped_rows(v: Values) -> list:
          f'The first seconds\' {v("cd.kink")} kink on the 10 m segment does not whip: the '
          'elastic segment lets the climber\'s start be softer.'),
         ('hovering-ascent',
-         f'T1 {v(f"{ha}.rigid_t1")}, T2 {v(f"{ha}.rigid_t2")} (the 60 s samples put T1\'s at '
+         f'T1 {v("ha.t1_max")}, T2 {v("ha.t2_max")} (the 60 s samples put T1\'s at '
          f'l2 = {v("lumped.ha.rigid_max_l2")})',
          f'{v(f"{ha}.largest")} at t = {v(f"{ha}.largest_t")} (l2 = {v("lumped.ha.largest_l2")}), '
          f'segment {v(f"{ha}.largest_segment")}, in the element next to the anchor (its middle '
@@ -448,7 +450,7 @@ def _lumped_rows(v: Values) -> list:
          f'{v(f"{ha}.intervals")} intervals of segment 2, the last snap at '
          f'{v("lumped.ha.slack_over")}, {v("lumped.ha.slack_total")} slack in all; the first from '
          f't = {v("lumped.ha.first_start")} to {v("lumped.ha.first_end")} (rigid: T2 < 0 from 0 '
-         f'to {v("lumped.ha.rigid_push_end")}), snap {v("lumped.ha.first_snap")} at '
+         f'to {v("slack.last_push")}), snap {v("lumped.ha.first_snap")} at '
          f'{v("lumped.ha.first_snap_t")}; the snaps in order: {v("lumped.ha.snaps")}',
          oop['hovering-ascent'],
          f'{v(f"{ha}.end")} at t = {v(f"{ha}.end_t")} (rigid: completed)',
@@ -460,7 +462,7 @@ def _lumped_rows(v: Values) -> list:
          '"negative tension".'),
         ('hovering-descent',
          f'T1 {v(f"{hd}.rigid_t1")}, T2 {v(f"{hd}.rigid_t2")}; stops at t = '
-         f'{v("lumped.hd.rigid_end_t")}, l2 = {v("hd.slack_l2")} (segment 2 slack)',
+         f'{v("hd.slack_t")}, l2 = {v("hd.slack_l2")} (segment 2 slack)',
          f'{v(f"{hd}.largest")} at t = {v(f"{hd}.largest_t")}, segment '
          f'{v(f"{hd}.largest_segment")} at the reel',
          f'{v(f"{hd}.intervals")} intervals, {v("lumped.hd.slack_total")} slack in all; the '
