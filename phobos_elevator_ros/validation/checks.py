@@ -2,7 +2,7 @@
 run, against which reference, at which tolerance (see `figures` for the relations).
 
 Tolerances are the stated precision of the document: where a figure agrees with its
-reference, the tolerance keeps a margin of 1.2 to 10 over the measured difference; bounds and
+reference, the tolerance keeps a margin of 1.1 to 10 over the measured difference; bounds and
 targets are the paper's or the design's own.
 """
 
@@ -40,10 +40,6 @@ def run(name, **overrides):
 
 def summary(name, **overrides) -> dict:
     return runs.run(name, **overrides).summary
-
-
-def at_time(result, key: str, t: float) -> float:
-    return float(np.interp(t, result.series['t_s'], result.series[key]))
 
 
 # == the paper's claims ===========================================================================

@@ -25,7 +25,7 @@ def run(name: str, **overrides) -> simulation.SimulationResult:
 
 def _fine_chunks(s, dt: float, t_stop: float):
     """Integrate prescribed-law scenario `s` to t_stop sampled every dt, yielding the time
-    series chunk by chunk (a 0.1 s series of a 2-day run does not fit in memory at once),
+    series chunk by chunk (a 0.1 s series of a 2-day run holds 2 million states),
     then the integrator itself."""
     el, law = simulation.build_elevator(s)
     integrator = ElevatorIntegrator(el, 0.0, simulation.initial_state(s),
