@@ -5,7 +5,7 @@ law's phase boundaries, samples the time series, detects the events, flies the p
 returns a `SimulationResult` whose `summary` is what `summary.json` holds.
 """
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 import time
 
 import numpy as np
@@ -36,6 +36,13 @@ def build_elevator(s: Scenario) -> tuple[Elevator, ThreePhaseReel]:
     else:
         law1, law2 = ConstantLength(s.l1_m), law
     return Elevator(s.orbit, s.anchor_radius_m, s.m1_kg, s.m2_kg, law1, law2), law
+
+
+def with_reel(el: Elevator, s: Scenario, law) -> Elevator:
+    """The elevator with the reeled segment following `law` (classical: l2 = L - l1)."""
+    if s.configuration == 'classical':
+        return replace(el, law1=law, law2=ComplementLength(s.total_length_m, law))
+    return replace(el, law2=law)
 
 
 def initial_state(s: Scenario) -> np.ndarray:
@@ -162,17 +169,18 @@ def fly_probe(s: Scenario, source: MarsPhobosOrbit, z) -> tuple[ProbeFlight, dic
 
 def run(s: Scenario, progress=None, sample_times=None) -> SimulationResult:
     """Integrate the scenario; `progress(t, t_end)` is called after each phase segment.
-    A feedback reel law (`reel_law` other than three_phase) runs in `controlled_run`.
+    A feedback reel law (`reel_law` other than three_phase) runs in `controlled_run`, a
+    lumped tether under the prescribed law in `lumped_simulation`.
 
     The time series is sampled at the telemetry instants, the phase boundaries and the end, or
     at `sample_times` when given (to compare with a recorded run).
     """
-    if s.tether_model == 'lumped':
-        from . import lumped_simulation
-        return lumped_simulation.run(s, progress, sample_times)
     if s.reel_law != 'three_phase':
         from .controlled_run import run_controlled
         return run_controlled(s, progress, sample_times)
+    if s.tether_model == 'lumped':
+        from . import lumped_simulation
+        return lumped_simulation.run(s, progress, sample_times)
     wall0 = time.perf_counter()
     el, law = build_elevator(s)
     t_end, release_t, marks, samples = schedule(s, law, sample_times)
