@@ -6,7 +6,7 @@ from pathlib import Path
 import sys
 import time
 
-from . import checks, document
+from . import checks, document, walls
 
 
 def main(argv=None) -> int:
@@ -16,6 +16,7 @@ def main(argv=None) -> int:
                         help='where to write the document (default docs/validation.md)')
     args = parser.parse_args(argv)
     start = time.perf_counter()
+    walls.warm_up()
     values = document.Values()
     text = document.render(values)
     failed = [key for key in sorted(values.used)
