@@ -45,6 +45,8 @@ SLOW = {
     'recoverable_bag',
     'test_package_ament_index.py::test_each_node_executable_starts_and_refuses_bad_input_in_one_'
     'line',
+    'test_validation.py::test_figure_holds_at_its_stated_tolerance',
+    'test_validation.py::test_committed_document_is_the_generators_output',
 }
 
 
