@@ -52,13 +52,15 @@ MASS_FRAMES = ('tether1_mass', 'tether2_mass')
 ATTACHED = 'attached'
 RELEASE = 'release'
 
-RELIABLE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+# keep last 1000: a reader (the recorder) may fall that far behind a lockstep run before a
+# message is lost (100 was seen to lose one under load)
+RELIABLE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                       reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.VOLATILE)
 LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                      reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 # /clock: reliable publisher (as ros_gz_bridge), matched by rclpy's best-effort sim-time reader
-CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                        reliability=ReliabilityPolicy.RELIABLE,
                        durability=DurabilityPolicy.VOLATILE)

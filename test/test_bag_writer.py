@@ -84,7 +84,7 @@ def test_files_and_metadata_yaml(bag):
     assert len(meta['type_description_hash']) == len('RIHS01_') + 64
     qos = meta['offered_qos_profiles']
     assert isinstance(qos, list) and isinstance(qos[0], dict)
-    assert qos[0]['history'] == 'keep_last' and qos[0]['depth'] == 100
+    assert qos[0]['history'] == 'keep_last' and qos[0]['depth'] == 1000
     assert qos[0]['reliability'] == 'reliable' and qos[0]['durability'] == 'volatile'
     assert qos[0]['liveliness'] == interfaces.RELIABLE.liveliness.short_key  # system_default
     assert set(qos[0]['deadline']) == {'sec', 'nsec'}
@@ -147,7 +147,7 @@ def test_rosbags_anyreader(bag):
         assert {c.topic: c.msgcount for c in reader.connections} == {
             interfaces.JOINT_STATES: N, interfaces.CLOCK: N}
         qos = {c.topic: c.ext.offered_qos_profiles for c in reader.connections}
-        assert qos[interfaces.JOINT_STATES][0].depth == 100
+        assert qos[interfaces.JOINT_STATES][0].depth == 1000
         for connection, timestamp, raw in reader.messages():
             msg = reader.deserialize(raw, connection.msgtype)
             _check(connection.topic, msg, timestamp // 1_000_000_000)

@@ -53,7 +53,7 @@ def test_recorder_records_known_and_late_topics(tmp_path):
             {interfaces.CLOCK: lambda t, data: True,
              interfaces.JOINT_STATES: lambda t, data: t >= SIM_START_S * 1_000_000_000},
             recorder, TIMEOUT_S)
-        # ten /clock messages at most: the recorder's reader keeps the last ten (CLOCK_QOS),
+        # ten /clock messages, well within what the recorder's reader keeps (CLOCK_QOS),
         # so none is lost however late it takes them
         for i in range(N_JOINT_STATES):
             msg = joint_state([0.01 * i, 0.0, 5.0, 6.0])

@@ -129,6 +129,19 @@ def _children(pid):
     return found
 
 
+def _node_children(pid):
+    """The children of `pid` that run a node of the package (exec'd: their own command line)."""
+    found = []
+    for child in _children(pid):
+        try:
+            cmdline = Path(f'/proc/{child}/cmdline').read_bytes()
+        except OSError:
+            continue
+        if b'phobos_elevator_ros.nodes.' in cmdline or b'lib/phobos_elevator_ros/' in cmdline:
+            found.append(child)
+    return found
+
+
 def _discovery_range(pid):
     environ = Path(f'/proc/{pid}/environ').read_bytes().split(b'\0')
     values = [e.split(b'=', 1)[1].decode() for e in environ
@@ -141,9 +154,11 @@ def test_every_node_process_discovers_on_this_host_only(tmp_path):
     env = {**os.environ, 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'SUBNET'}    # the user's shell
     with Launch(tmp_path / 'bag', 'classical-ascent', *SHORT_CLASSICAL, '--processes',
                 '--wait-for-subscribers', '1', env=env) as graph, UserTool() as tool:
-        graph.wait_until(lambda: len(_children(graph.pid)) >= 3, 60.0, 'the node processes',
-                         tool)
-        ranges = {child: _discovery_range(child) for child in _children(graph.pid)}
+        # a child's environment is its own once it has exec'd its node (before, between fork
+        # and exec, /proc shows the launcher's): wait for the node command lines
+        graph.wait_until(lambda: len(_node_children(graph.pid)) >= 3, 60.0,
+                         'the node processes', tool)
+        ranges = {child: _discovery_range(child) for child in _node_children(graph.pid)}
         tool.received(JointState, '/elevator/joint_states')
         done = graph.finish(120.0, tool)
     assert done.returncode == 0, done.stderr[-3000:]
