@@ -533,6 +533,15 @@ EA = 1e5 N and a 400 s ramp (segment 2 taut throughout):
 
 {check_table(v, climb + hover)}
 
+The issue's own rigid limit, on the paper's scenarios as they are, is asserted by
+`test/test_core_lumped_rigid_limit.py` to 1e-3 rad on the chord angles and 1 % on the top
+tensions at every telemetry instant: the whole classical ascent (EA = 3e7 N, 1e-12 kg/m,
+damping ratio 0.3: a climber tens of metres from either end whips its short segment, and the
+long segment's stretch against that length, T l_long / (EA l_short), sets the difference, which
+falls as 1/EA), and the hovering ascent's first 5 days with its own 200 s ramp, the rigid
+model started from the chain's chord angles and rates at 400 s, once the chain is taut again
+(before, the rigid model goes on pushing with T2 < 0 while the chain hangs slack).
+
 The classical differences are largest where a segment of tens of metres whips, in the first
 minutes: there segment 1's stretch of {v('stiff.stretch')} (T l / EA at 2.5 N) shortens the
 10 m segment 2 by as much, and the elastic tether answers the law's jumps in l'' within its
