@@ -146,7 +146,8 @@ def test_a_trajectory_in_another_encoding_is_decoded_by_rclpy(monkeypatch):
 def test_diagnostics_decode_with_their_levels_and_key_values():
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
     from phobos_elevator_ros.nodes import diagnostics as diag
-    values = {'t_s': 1.5, 'a': 'xyz', 'segment_long_key': 2, 'attached': True}
+    values = {'t_s': 1.5, 'a': 'xyz', 'segment_long_key': 2, 'attached': True, 'stamp_ns': 0,
+              'name': 'n'}
     array = deserialize_message(diag.array(7 * 10**9 + 3, 'elevator_dynamics/x', diag.WARN,
                                            'slack segment 2', **values), DiagnosticArray)
     assert (array.header.stamp.sec, array.header.stamp.nanosec, array.header.frame_id) == \
@@ -158,4 +159,5 @@ def test_diagnostics_decode_with_their_levels_and_key_values():
         assert (got.level, got.name, got.message, got.hardware_id) == (
             diag.WARN, 'elevator_dynamics/x', 'slack segment 2', '')
         assert [(kv.key, kv.value) for kv in got.values] == [
-            ('t_s', '1.5'), ('a', 'xyz'), ('segment_long_key', '2'), ('attached', 'True')]
+            ('t_s', '1.5'), ('a', 'xyz'), ('segment_long_key', '2'), ('attached', 'True'),
+            ('stamp_ns', '0'), ('name', 'n')]

@@ -23,14 +23,14 @@ def _write_status(w: cdr.Writer, name: str, level: bytes, message: str, values: 
             w.put(cdr.string(text))
 
 
-def status(name: str, level: bytes, message: str, **values) -> bytes:
-    """A serialized diagnostic_msgs/DiagnosticStatus."""
+def status(name: str, level: bytes, message: str, /, **values) -> bytes:
+    """A serialized diagnostic_msgs/DiagnosticStatus (any key, `name` too, may be a value's)."""
     w = cdr.Writer()
     _write_status(w, name, level, message, values)
     return w.value()
 
 
-def array(stamp_ns: int, name: str, level: bytes, message: str, **values) -> bytes:
+def array(stamp_ns: int, name: str, level: bytes, message: str, /, **values) -> bytes:
     """A serialized diagnostic_msgs/DiagnosticArray stamped stamp_ns holding one status."""
     w = cdr.Writer()
     cdr.header(w, stamp_ns, _EMPTY)
