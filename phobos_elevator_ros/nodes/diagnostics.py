@@ -24,7 +24,7 @@ def _write_status(w: cdr.Writer, name: str, level: bytes, message: str, values: 
 
 
 def status(name: str, level: bytes, message: str, /, **values) -> bytes:
-    """A serialized diagnostic_msgs/DiagnosticStatus."""
+    """A serialized diagnostic_msgs/DiagnosticStatus (any key, `name` too, may be a value's)."""
     w = cdr.Writer()
     _write_status(w, name, level, message, values)
     return w.value()
