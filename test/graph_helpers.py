@@ -106,16 +106,12 @@ class Launch:
 
 
 @contextlib.contextmanager
-def recorder_process(bag, *parameters, log=None):
-    """The recorder node in its own process recording into BAG, with `-p NAME:=VALUE` for each
-    of parameters; yields its Popen (`.log`: the file of its output, default BAG.log), killed
-    at the end if still running."""
-    log = Path(f'{bag}.log' if log is None else log)
+def _process(log, argv, **popen):
+    """ARGV in its own process, its output in the file LOG; yields its Popen (`.log`: LOG),
+    killed at the end if still running."""
     with open(log, 'w') as out:
-        proc = subprocess.Popen(
-            [sys.executable, '-m', 'phobos_elevator_ros.nodes.recorder', '--ros-args',
-             '-p', f'bag_path:={bag}', *(arg for p in parameters for arg in ('-p', p))],
-            stdout=out, stderr=subprocess.STDOUT, env=dict(os.environ))
+        proc = subprocess.Popen(argv, stdout=out, stderr=subprocess.STDOUT,
+                                env=dict(os.environ), **popen)
         proc.log = log
         try:
             yield proc
@@ -125,19 +121,19 @@ def recorder_process(bag, *parameters, log=None):
                 proc.wait()
 
 
-@contextlib.contextmanager
+def recorder_process(bag, *parameters, log=None):
+    """The recorder node in its own process recording into BAG, with `-p NAME:=VALUE` for each
+    of parameters; yields its Popen (`.log`: the file of its output, default BAG.log), killed
+    at the end if still running."""
+    return _process(Path(f'{bag}.log' if log is None else log),
+                    [sys.executable, '-m', 'phobos_elevator_ros.nodes.recorder', '--ros-args',
+                     '-p', f'bag_path:={bag}', *(arg for p in parameters for arg in ('-p', p))])
+
+
 def example_process(log, script, *args):
     """examples/SCRIPT ARGS in its own process from the repository's root, its output in log;
     yields its Popen, killed at the end if still running."""
-    with open(log, 'w') as out:
-        proc = subprocess.Popen([sys.executable, str(EXAMPLES / script), *args], cwd=ROOT,
-                                env=dict(os.environ), stdout=out, stderr=subprocess.STDOUT)
-        try:
-            yield proc
-        finally:
-            if proc.poll() is None:
-                proc.kill()
-                proc.wait()
+    return _process(log, [sys.executable, str(EXAMPLES / script), *args], cwd=ROOT)
 
 
 def raw_messages(bag, topic):
