@@ -41,6 +41,7 @@ import yaml
 
 from . import interfaces as ifc
 from .core.scenario import Scenario
+from .nodes import domain_lock
 from .nodes.readiness import DISCOVERY_WINDOW_S, check_domain_free, launcher_name
 from .nodes.runner import make_executor
 
@@ -181,9 +182,10 @@ def run_graph(s: Scenario, bag: Path, controller: bool = True, processes: bool =
             rclpy.init(args=[], signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
         monitor = _Monitor()
         try:
-            check_domain_free(monitor, DISCOVERY_WINDOW_S, stop)
-            run = _run_processes if processes else _run_in_process
-            termination, failure = run(names, doc, params_file, monitor, max_wall_s, stop)
+            with domain_lock.held():
+                check_domain_free(monitor, DISCOVERY_WINDOW_S, stop)
+                run = _run_processes if processes else _run_in_process
+                termination, failure = run(names, doc, params_file, monitor, max_wall_s, stop)
         finally:
             monitor.destroy_node()
             if rclpy.ok():

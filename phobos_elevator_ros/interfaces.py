@@ -15,13 +15,18 @@ MARKERS = '/elevator/markers'
 REEL_COMMAND = '/elevator/reel_command'
 DIAGNOSTICS = '/diagnostics'
 MANEUVER_COMPLETE = '/elevator/maneuver_complete'
-TERMINATION = '/elevator/termination'
+TERMINATION = '/elevator/termination'   # its message: the reason the run ended
 RELEASE_STATE = '/elevator/release_state'
 SEPARATION_STATUS = '/separation/status'
 SCENARIO = '/elevator/scenario'          # latched YAML of the run's parameters
 PROBE_ODOMETRY = '/probe/odometry'
 PROBE_PATH = '/probe/path'
 PROBE_OUTCOME = '/probe/outcome'
+
+# termination reasons that are a failure of the run, not an end the physics or the scenario
+# gives (completed, slack, phobos_impact, ...): `launch` and a lone elevator_dynamics exit 1
+FAILED_TERMINATIONS = ('command_timeout', 'integration_error', 'recording_failed',
+                       'node_failed', 'timeout', 'graph_conflict', 'startup_timeout')
 
 # services
 RELEASE_SERVICE = '/separation/release'

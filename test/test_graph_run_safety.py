@@ -60,6 +60,39 @@ def test_a_second_graph_on_the_domain_is_refused_and_the_first_runs_on(tmp_path)
     assert len(states) == 101
 
 
+def test_a_graph_of_this_host_is_refused_at_once_without_discovery(tmp_path):
+    # the domain's lock held here (as a running launch or lone node holds it): both are
+    # refused before they open the domain at all, however slow discovery is
+    from phobos_elevator_ros.nodes import domain_lock
+    with domain_lock.held():
+        second = subprocess.run([*TOOL, 'launch', 'classical-descent', '--bag',
+                                 str(tmp_path / 'b')], capture_output=True, text=True,
+                                timeout=120)
+        lone = subprocess.run([sys.executable, '-m', 'phobos_elevator_ros.nodes.'
+                               'elevator_dynamics'], capture_output=True, text=True, timeout=120)
+    holder = f'(process {os.getpid()} on this host holds '
+    lines = second.stderr.strip().splitlines()
+    assert second.returncode == 2 and len(lines) == 1, second.stderr[-3000:]
+    assert lines[0].startswith('phobos-elevator: error: ROS_DOMAIN_ID = ') and holder in lines[0]
+    assert not (tmp_path / 'b').exists()
+    assert lone.returncode == 2 and holder in lone.stderr, lone.stderr[-3000:]
+
+
+def test_a_lone_dynamics_node_exits_when_its_run_ends(tmp_path):
+    from diagnostic_msgs.msg import DiagnosticStatus
+    # no controller: the run ends by command_timeout, a failure (exit 1), and the node exits
+    # once its termination is acknowledged by this tool's reader
+    with UserTool() as tool:
+        ends = tool.received(DiagnosticStatus, ifc.TERMINATION, ifc.LATCHED)
+        lone = subprocess.run([sys.executable, '-m', 'phobos_elevator_ros.nodes.'
+                               'elevator_dynamics', '--ros-args', '-p', 'command_timeout_s:=2.0'],
+                              capture_output=True, text=True, timeout=120)
+        tool.wait(lambda: ends, what='the termination')
+    assert lone.returncode == 1, lone.stderr[-3000:]
+    assert 'run ended: command_timeout' in lone.stderr
+    assert [m.message for m in ends] == ['command_timeout']
+
+
 def test_an_intruding_clock_mid_run_ends_the_run_with_graph_conflict(tmp_path):
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import JointState

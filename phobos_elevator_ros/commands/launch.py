@@ -29,8 +29,6 @@ from . import add_scenario_arguments
 from .simulate import format_summary
 
 # ends of a run that are failures of the run, not events of the physics (slack, swing)
-FAILURES = ('command_timeout', 'integration_error', 'recording_failed', 'node_failed',
-            'timeout', 'graph_conflict', 'startup_timeout')
 DISCOVERY_RANGES = ('localhost', 'subnet', 'off', 'system_default')
 MIN_FREE_BYTES = 768 * 1024 + 256 * 1024     # writer.CHUNK_SIZE + 256 KiB, as the recorder
 
@@ -166,7 +164,8 @@ def _launch(args, stop) -> int:
         print(f'phobos-elevator: error: run failed: {run.failure}', file=sys.stderr)
     if status is not None:
         return status
-    return 1 if summary['termination']['reason'] in FAILURES else 0
+    from ..interfaces import FAILED_TERMINATIONS
+    return 1 if summary['termination']['reason'] in FAILED_TERMINATIONS else 0
 
 
 def register(subparsers) -> None:

@@ -15,6 +15,7 @@ import time
 
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.clock import Clock, ClockType
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
@@ -37,7 +38,7 @@ from ..core.libration import l1_distance_from_phobos, l1_height_above_anchor
 from ..core.reel_law import SampledLengthLaw
 from ..core.simulation import probe_orbit
 from . import diagnostics as diag
-from . import lockstep
+from . import domain_lock, lockstep
 from .parameters import declare_scenario
 from .readiness import (LONE_DISCOVERY_WINDOW_S, check_domain_free, graph_conflict,
                         launcher_name, missing_readers)
@@ -220,8 +221,6 @@ class ElevatorDynamics(Node):
         self.finish('graph_conflict', 'ERROR', f'another elevator graph is on ROS domain '
                     f'{os.environ.get("ROS_DOMAIN_ID", "0")} ({what}); run each graph in its '
                     'own ROS_DOMAIN_ID')
-        if not self.get_parameter('recorder_node').value:
-            self.exit_status = 1        # a lone node stops: the other graph is left alone
 
     def command_callback(self, raw: bytes):
         command = conv.trajectory(raw)
@@ -342,6 +341,14 @@ class ElevatorDynamics(Node):
         if self.free_timer is not None:
             self.free_timer.cancel()
         self.get_logger().info(f'run ended: {action.reason} ({action.message})')
+        if not self.get_parameter('recorder_node').value:    # a lone node: its run is over
+            self.exit_status = int(action.reason in ifc.FAILED_TERMINATIONS)
+
+    def wind_down(self, timeout_s: float = 5.0):
+        """Before a lone node exits: wait (at most `timeout_s` each) until every matched
+        reliable reader has acknowledged what this node published, the termination last."""
+        for pub in (self.state_pub, self.clock_pub, self.diag_pub, self.term_pub):
+            pub.wait_for_all_acked(Duration(seconds=timeout_s))
 
     # -- output -------------------------------------------------------------------------
     def _publish_sample(self, t_ns: int, sample):
@@ -381,12 +388,14 @@ class ElevatorDynamics(Node):
 
 
 def _domain_free():
-    """Before a lone node starts: watch the domain for LONE_DISCOVERY_WINDOW_S (as `launch`
-    does) and refuse with GraphConflictError if another elevator graph runs there. A node of a
-    launched graph (its parameters name the graph's recorder) leaves that to the launcher."""
+    """Before a lone node starts: take the domain's lock (domain_lock) and watch the domain for
+    LONE_DISCOVERY_WINDOW_S (as `launch` does); refuse with GraphConflictError if another
+    elevator graph runs there. A node of a launched graph (its parameters name the graph's
+    recorder) leaves that to the launcher."""
     node = Node(launcher_name())
     try:
         if not node.declare_parameter('recorder_node', '').value:
+            domain_lock.hold_for_process()
             check_domain_free(node, LONE_DISCOVERY_WINDOW_S)
     finally:
         node.destroy_node()

@@ -76,6 +76,8 @@ def run(node_class, args=None, until=None, before=None) -> int:
         if until is not None and not stop:
             for _ in range(10):           # let latched data reach late readers
                 executor.spin_once(timeout_sec=0.05)
+            if hasattr(node, 'wind_down'):
+                node.wind_down()
         if stop and hasattr(node, 'interrupt') and rclpy.ok():
             node.interrupt()
             for _ in range(round(INTERRUPT_DRAIN_S / 0.05)):
