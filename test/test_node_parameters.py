@@ -77,7 +77,9 @@ def test_parameter_service_of_a_running_node_refuses_fixed_values():
     import sys
     from rclpy.parameter_client import AsyncParameterClient
     from graph_helpers import UserTool
-    proc = subprocess.Popen([sys.executable, '-m', 'phobos_elevator_ros.nodes.elevator_dynamics'],
+    # a lone node ends its run (and exits) when no command comes: not within this test
+    proc = subprocess.Popen([sys.executable, '-m', 'phobos_elevator_ros.nodes.elevator_dynamics',
+                             '--ros-args', '-p', 'command_timeout_s:=3600.0'],
                             env=os.environ.copy(), stdout=subprocess.DEVNULL,
                             stderr=subprocess.PIPE, text=True)
     try:
