@@ -9,7 +9,7 @@ from phobos_elevator_ros.core.integrator import ElevatorIntegrator
 from phobos_elevator_ros.core.lumped_integrator import ChainIntegrator, ChainOptions
 from phobos_elevator_ros.core.lumped_simulation import (chain_options, chord_state,
                                                         initial_chain, tether_properties)
-from phobos_elevator_ros.core.lumped_tether import (TetherProperties, straight_start,
+from phobos_elevator_ros.core.lumped_tether import (TetherProperties, m1_node, straight_start,
                                                     tensions as chain_tensions)
 from phobos_elevator_ros.core.reel_law import ConstantLength
 from phobos_elevator_ros.core.simulation import (build_elevator, initial_state, sample_instants,
@@ -40,7 +40,7 @@ def rigid_and_lumped(s, span: float, rigid_from: float = 0.0):
         t1, t2 = tensions(t, yr, el)
         tc = chain_tensions(t, y, model)
         th1, th2 = chord_state(y, model)[:2]
-        rows.append((t, yr[1], yr[2], t1, t2, th1, th2, tc[0], tc[int(model[0][11]) + 1],
+        rows.append((t, yr[1], yr[2], t1, t2, th1, th2, tc[0], tc[m1_node(model) + 1],
                      el.law1(t)[0], el.law2(t)[0]))
     return np.array(rows), chain
 

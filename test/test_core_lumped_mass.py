@@ -9,7 +9,8 @@ from phobos_elevator_ros.core import scenario
 from phobos_elevator_ros.core.lumped_integrator import ChainIntegrator
 from phobos_elevator_ros.core.lumped_simulation import (chain_options, initial_chain,
                                                         tether_properties)
-from phobos_elevator_ros.core.lumped_tether import node_masses, unstretched_lengths, velocities
+from phobos_elevator_ros.core.lumped_tether import (CM_POINT_MASS, m1_node, node_masses,
+                                                    unstretched_lengths, velocities)
 from phobos_elevator_ros.core.simulation import build_elevator
 
 CASES = {   # climbing up and down, reeling out and in: (scenario, values, splits, merges)
@@ -35,7 +36,7 @@ def _tether_between(t, model, rho):
     """Tether mass from the anchor to each node, from the node masses: the anchor holds half
     of the first element, each node the halves of its two elements."""
     L = unstretched_lengths(t, model)
-    own = node_masses(t, model) - model[1]          # the tether part of each node's mass
+    own = node_masses(t, model) - model[CM_POINT_MASS]   # the tether part of each node's mass
     return 0.5 * rho * L[0] + np.cumsum(own) - 0.5 * rho * np.append(L[1:], 0.0)
 
 
@@ -48,7 +49,7 @@ def test_tether_mass_to_each_node_is_density_times_unstretched_length(case):
         chain.advance(mark, ts)
     assert (chain.log.splits > 0, chain.log.merges > 0) == CASES[case][2:]
     for t, model in zip(chain.log.t, chain.log.models):
-        i1 = int(model[0][11])
+        i1 = m1_node(model)
         arc = np.cumsum(unstretched_lengths(t, model))
         l1, l2 = el.law1(t)[0], el.law2(t)[0]
         assert arc[i1] == pytest.approx(l1, rel=1e-12)

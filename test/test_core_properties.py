@@ -22,6 +22,7 @@ from phobos_elevator_ros.core import scenario
 from phobos_elevator_ros.core.errors import ConfigurationError, IntegrationError
 from phobos_elevator_ros.core.libration import l1_height_above_anchor
 from phobos_elevator_ros.core.simulation import COLUMNS, build_elevator, run
+from phobos_elevator_ros.core.status import EventKind
 
 RATE_HZ = 1.0 / 600.0          # one sample (and one control period) every 10 min of sim time
 # The cost of a run is its number of swing periods: duration / period, and the period of the
@@ -36,7 +37,7 @@ MAX_REEL_ACCEL = scenario.SPECS['max_reel_accel_mps2'].default   # ramps: pi V /
 SHORTEST_TRAVEL_FACTOR = 2.0 / MAX_REEL_ACCEL * 1.01
 ENDINGS = ('completed', 'released')
 STOPS = ('slack_segment', 'swing_limit')
-EVENT_KIND = {'slack_segment': 'slack', 'swing_limit': 'swing_limit'}
+EVENT_KIND = {'slack_segment': EventKind.SLACK, 'swing_limit': EventKind.SWING_LIMIT}
 TOOL = [sys.executable, '-m', 'phobos_elevator_ros.cli']
 
 DEFAULTS = scenario.from_parameters({})

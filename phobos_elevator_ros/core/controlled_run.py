@@ -16,11 +16,11 @@ import numpy as np
 
 from . import adiabatic, lumped_simulation
 from .elevator_dynamics import evaluate, sampled_columns
-from .integrator import ElevatorIntegrator
+from .integrator import ElevatorIntegrator, stop_reason
 from .libration import l1_height_above_anchor
 from .libration_damping import LibrationDamping, Measurement, station_position
 from .lumped_simulation import chord_state
-from .lumped_tether import tensions as chain_tensions
+from .lumped_tether import CM_LAW1, CM_LAW2, m1_node, tensions as chain_tensions
 from .reel_law import SampledLengthLaw, law_eval
 from .simulation import (COLUMNS, SimulationResult, build_elevator, hovering_envelope,
                          initial_state, solver_options, with_reel)
@@ -81,8 +81,7 @@ class RigidPlant:
         return running
 
     def stop_reason(self) -> str:
-        ev = self.integrator.stopped
-        return 'slack_segment' if ev.kind == 'slack' else ev.kind
+        return stop_reason(self.integrator.stopped)
 
     def result(self, reason: str, wall0: float) -> SimulationResult:
         s, log = self.s, self.integrator.log
@@ -115,7 +114,7 @@ class LumpedPlant:
         return self.integrator.advance(t_stop, stamps)
 
     def stop_reason(self) -> str:
-        return self.integrator.ended[0]
+        return self.integrator.ended.kind.label
 
     def result(self, reason: str, wall0: float) -> SimulationResult:
         return lumped_simulation.result(self.s, self.integrator, reason, wall0)
@@ -125,10 +124,10 @@ def measure_chain(t: float, y, model) -> Measurement:
     """The chain's joint state: chord angles and rates, the laws' lengths and rates (the
     unstretched tether deployed), the top element's tension of each segment."""
     th1, th2, w1, w2 = chord_state(y, model)[:4]
-    (l1, v1, _), (l2, v2, _) = law_eval(model[4], t), law_eval(model[5], t)
+    (l1, v1, _), (l2, v2, _) = law_eval(model[CM_LAW1], t), law_eval(model[CM_LAW2], t)
     top = chain_tensions(t, y, model)
     return Measurement(th1, th2, w1, w2, l1, v1, l2, v2, float(top[0]),
-                       float(top[int(model[0][11]) + 1]))
+                       float(top[m1_node(model) + 1]))
 
 
 def run_controlled(s, progress=None, sample_times=None):

@@ -18,6 +18,8 @@ import numpy as np
 # the Butcher tableau of DOP853 (Hairer's dop853.f), as SciPy tabulates it
 from scipy.integrate._ivp import dop853_coefficients as tableau
 
+from .status import ACCEPTED, GUARD, NON_FINITE, STEP_TOO_SMALL
+
 N_STAGES = tableau.N_STAGES                  # 12 stages, plus f at the new point
 _A = np.ascontiguousarray(tableau.A)         # 16 x 16, the last 3 rows for the dense output
 _B = np.ascontiguousarray(tableau.B)
@@ -26,9 +28,6 @@ _E3 = np.ascontiguousarray(tableau.E3)
 _E5 = np.ascontiguousarray(tableau.E5)
 _D = np.ascontiguousarray(tableau.D)
 _SAFETY, _MIN_FACTOR, _MAX_FACTOR, _EXPONENT = 0.9, 0.2, 10.0, -1.0 / 8.0
-
-# statuses of a step
-ACCEPTED, STEP_TOO_SMALL, NON_FINITE, GUARD = 0, 2, 3, 4
 
 
 def derivative(t, y, model, out):
@@ -117,8 +116,9 @@ def initial_step(t, y, f, t_stop, max_step, rtol, atol, model):
 @njit(cache=True)
 def accepted_step(t, y, h_abs, t_stop, model, rtol, atol, max_step, K, y_new, tmp):
     """From (t, y) with K[0] = f(t, y), try steps (SciPy's control) until one is accepted or
-    fails. Returns (status, t_new, next step size, evaluations, detail): the detail is the
-    guard value for GUARD (at t_new = where it was seen), the step size for STEP_TOO_SMALL."""
+    fails. Returns (status, t_new, next step size, evaluations, detail): the status is
+    ACCEPTED, STEP_TOO_SMALL, NON_FINITE or GUARD (`status`); the detail is the guard value
+    for GUARD (at t_new = where it was seen), the step size for STEP_TOO_SMALL."""
     n = y.shape[0]
     nfev = 0
     min_step = 10.0 * abs(np.nextafter(t, math.inf) - t)
@@ -181,6 +181,13 @@ def dense(t_old, h, y_old, F, t, out):
             acc *= x if i % 2 == 0 else 1.0 - x
         out[j] = acc + y_old[j]
     return out
+
+
+@njit(cache=True)
+def dense_step(step, t, out):
+    """`dense` on a step packed as (t_old, h, y_old, F)."""
+    t_old, h, y_old, F = step
+    return dense(t_old, h, y_old, F, t, out)
 
 
 @njit(cache=True)

@@ -28,9 +28,26 @@ import numpy as np
 
 from . import dop853
 from .errors import IntegrationError
-from .orbit import MarsPhobosOrbit, kinematics_kernel
+from .orbit import (ORBIT_SIZE, P_GM_MARS, P_GM_PHOBOS, P_MU, P_NU, MarsPhobosOrbit,
+                    packed_kinematics)
 from .reel_law import LengthLaw, law_eval
 from .rotating_frame import frame_terms, gravity_kernel
+
+# the layout of `Elevator.packed` = (params, law1 spec, law2 spec)
+M_PARAMS, M_LAW1, M_LAW2 = 0, 1, 2
+# params: orbit.packed (P_SEMILATUS..P_NU of `orbit`), then
+P_ANCHOR = ORBIT_SIZE        # R_A, m: the anchor's distance from Phobos's centre
+P_M1 = ORBIT_SIZE + 1        # m1, kg
+P_M2 = ORBIT_SIZE + 2        # m2, kg
+# the state y
+Y_F, Y_TH1, Y_TH2, Y_W1, Y_W2 = 0, 1, 2, 3, 4    # f, th1, th2 (rad), th1', th2' (rad/s)
+# what `solve` returns
+S_TH1DD, S_TH2DD = 0, 1                  # th1'', th2'', rad/s^2
+S_T1, S_T2 = 2, 3                        # T1, T2, N
+S_FDOT = 4                               # df/dt, rad/s
+S_X1, S_Y1, S_X2, S_Y2 = 5, 6, 7, 8      # positions of m1, m2, m
+S_VX1, S_VY1, S_VX2, S_VY2 = 9, 10, 11, 12   # their velocities, m/s
+S_L1, S_L2 = 13, 14                      # l1, l2, m
 
 
 @dataclass(frozen=True)
@@ -46,8 +63,8 @@ class Elevator:
 
     @cached_property
     def packed(self) -> tuple:
-        """(parameters, law1.spec, law2.spec): the model as the compiled kernels take it;
-        parameters = orbit.packed followed by (R_A, m1, m2)."""
+        """(parameters, law1.spec, law2.spec) at M_PARAMS, M_LAW1, M_LAW2: the model as the
+        compiled kernels take it; parameters = orbit.packed followed by (R_A, m1, m2)."""
         params = np.concatenate((self.orbit.packed, (self.anchor_radius, self.m1, self.m2)))
         return params, self.law1.spec, self.law2.spec
 
@@ -69,11 +86,11 @@ class Kinematics:
 @njit(cache=True)
 def solve(t, y, params, law1, law2):
     """Core of the model, compiled: (th1'', th2'', T1, T2, df/dt, x1, y1, x2, y2, vx1, vy1,
-    vx2, vy2, l1, l2) at (t, y); the caller checks that l1, l2 > 0."""
-    f, th1, th2, w1, w2 = y[0], y[1], y[2], y[3], y[4]
-    gm_mars, gm_phobos, mu, nu = params[3], params[4], params[5], params[6]
-    anchor, m1, m2 = params[7], params[8], params[9]
-    r, rdot, rddot, fdot, fddot = kinematics_kernel(params[0], params[1], params[2], f)
+    vx2, vy2, l1, l2) at (t, y), at S_TH1DD..S_L2; the caller checks that l1, l2 > 0."""
+    f, th1, th2, w1, w2 = y[Y_F], y[Y_TH1], y[Y_TH2], y[Y_W1], y[Y_W2]
+    gm_mars, gm_phobos, mu, nu = params[P_GM_MARS], params[P_GM_PHOBOS], params[P_MU], params[P_NU]
+    anchor, m1, m2 = params[P_ANCHOR], params[P_M1], params[P_M2]
+    r, rdot, rddot, fdot, fddot = packed_kinematics(params, f)
     l1, l1d, l1dd = law_eval(law1, t)
     l2, l2d, l2dd = law_eval(law2, t)
     c1, s1 = math.cos(th1), math.sin(th1)
@@ -123,13 +140,13 @@ def _derivative(t, y, model, out):
         return None
 
     def implementation(t, y, model, out):
-        s = solve(t, y, model[0], model[1], model[2])
-        out[0] = s[4]
-        out[1] = y[3]
-        out[2] = y[4]
-        out[3] = s[0]
-        out[4] = s[1]
-        return min(s[13], s[14])
+        s = solve(t, y, model[M_PARAMS], model[M_LAW1], model[M_LAW2])
+        out[Y_F] = s[S_FDOT]
+        out[Y_TH1] = y[Y_W1]
+        out[Y_TH2] = y[Y_W2]
+        out[Y_W1] = s[S_TH1DD]
+        out[Y_W2] = s[S_TH2DD]
+        return min(s[S_L1], s[S_L2])
     return implementation
 
 
@@ -145,16 +162,16 @@ def sampled_columns(ts, ys, params, law1, law2):
         out[k, 1:6] = ys[k]
         out[k, 6:8] = law_eval(law1, ts[k])[:2]
         out[k, 8:10] = law_eval(law2, ts[k])[:2]
-        out[k, 10], out[k, 11] = s[2], s[3]
-        out[k, 12], out[k, 13], out[k, 14], out[k, 15] = s[5], s[6], s[7], s[8]
-        shortest = min(shortest, s[13], s[14])
+        out[k, 10], out[k, 11] = s[S_T1], s[S_T2]
+        out[k, 12], out[k, 13], out[k, 14], out[k, 15] = s[S_X1], s[S_Y1], s[S_X2], s[S_Y2]
+        shortest = min(shortest, s[S_L1], s[S_L2])
     return out, shortest
 
 
 def _solve(el: Elevator, t: float, y) -> tuple:
     out = solve(float(t), np.ascontiguousarray(y, dtype=float), *el.packed)
-    if not (out[13] > 0.0 and out[14] > 0.0):
-        raise IntegrationError(length_error(min(out[13], out[14]), t))
+    if not (out[S_L1] > 0.0 and out[S_L2] > 0.0):
+        raise IntegrationError(length_error(min(out[S_L1], out[S_L2]), t))
     return out
 
 
@@ -166,16 +183,17 @@ def length_error(length: float, t: float) -> str:
 def rhs(t: float, y, el: Elevator) -> np.ndarray:
     """dy/dt for y = (f, th1, th2, th1', th2')."""
     out = _solve(el, t, y)
-    return np.array((out[4], y[3], y[4], out[0], out[1]))
+    return np.array((out[S_FDOT], y[Y_W1], y[Y_W2], out[S_TH1DD], out[S_TH2DD]))
 
 
 def tensions(t: float, y, el: Elevator) -> tuple[float, float]:
     """(T1, T2) in newtons, positive when the segment pulls."""
     out = _solve(el, t, y)
-    return out[2], out[3]
+    return out[S_T1], out[S_T2]
 
 
 def evaluate(t: float, y, el: Elevator) -> tuple[float, float, float, float, Kinematics]:
     """(th1'', th2'', T1, T2, kinematics) at (t, y), for output and checks."""
     out = _solve(el, t, y)
-    return out[0], out[1], out[2], out[3], Kinematics(*out[5:13])
+    return (out[S_TH1DD], out[S_TH2DD], out[S_T1], out[S_T2],
+            Kinematics(*out[S_X1:S_VY2 + 1]))

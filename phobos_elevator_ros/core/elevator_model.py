@@ -13,13 +13,15 @@ import math
 import numpy as np
 
 from .elevator_dynamics import evaluate
-from .integrator import ElevatorIntegrator
-from .lumped_integrator import SLACK_START, SNAP, TAUT_AGAIN, ChainIntegrator
+from .integrator import ElevatorIntegrator, stop_reason
+from .lumped_integrator import (ST_PHI, ST_SLACK, ST_TMAX, ST_TMAX_S, ST_TMAX_T, ST_TMIN,
+                                ST_TOP_MAX, ST_TOP_MIN, ChainIntegrator)
 from .lumped_simulation import (chain_options, chain_release_state, chord_state,
                                 initial_chain, tether_properties)
-from .lumped_tether import positions, tensions
+from .lumped_tether import m1_node, positions, tensions
 from .scenario import Scenario
 from .simulation import build_elevator, initial_state, release_state, solver_options, with_reel
+from .status import EventKind
 
 
 @dataclass(frozen=True)
@@ -114,14 +116,13 @@ class RigidElevator(_Model):
             del log.extrema[i][:]
         events = [TetherEvent(e.t, 'ERROR', f'slack segment {e.segment}',
                               {'t_s': e.t, 'segment': e.segment, 'length_m': e.detail.get('l_m')})
-                  for e in log.events[self._events_seen:] if e.kind == 'slack']
+                  for e in log.events[self._events_seen:] if e.kind == EventKind.SLACK]
         self._events_seen = len(log.events)
         if running:
             return samples, events, None
         stop = self.integrator.stopped
-        reason = 'slack_segment' if stop.kind == 'slack' else stop.kind
-        return samples, events, (reason, f'{stop.kind} of segment {stop.segment} at '
-                                         f't = {stop.t:.3f} s')
+        return samples, events, (stop_reason(stop), f'{stop.kind.label} of segment '
+                                                    f'{stop.segment} at t = {stop.t:.3f} s')
 
     def now(self) -> Sample:
         return self.sample(self.integrator.t, self.integrator.y)
@@ -166,10 +167,10 @@ class RigidElevator(_Model):
                 'theta2_max_rad': self.theta_range[1][1]}
 
 
-# the chain loop's events as diagnostics: (level, message, `event` value)
-CHAIN_EVENTS = {SLACK_START: ('WARN', 'segment {} slack', 'slack_start'),
-                TAUT_AGAIN: ('WARN', 'segment {} taut again', 'taut_again'),
-                SNAP: ('WARN', 'segment {} snap tension {:.6g} N', 'snap')}
+# the chain loop's events as diagnostics: (level, message)
+CHAIN_EVENTS = {EventKind.SLACK_START: ('WARN', 'segment {} slack'),
+                EventKind.TAUT_AGAIN: ('WARN', 'segment {} taut again'),
+                EventKind.SNAP: ('WARN', 'segment {} snap tension {:.6g} N')}
 
 
 class LumpedElevator(_Model):
@@ -208,23 +209,23 @@ class LumpedElevator(_Model):
         events = []
         for kind, t, segment, value in log.events[self._events_seen:]:
             if kind in CHAIN_EVENTS:
-                level, text, name = CHAIN_EVENTS[kind]
-                events.append(TetherEvent(t, level, text.format(int(segment), value),
-                                          {'event': name, 't_s': t, 'segment': int(segment),
+                level, text = CHAIN_EVENTS[kind]
+                events.append(TetherEvent(t, level, text.format(segment, value),
+                                          {'event': kind.label, 't_s': t, 'segment': segment,
                                            'tension_N': value}))
         self._events_seen = len(log.events)
         if running:
             return samples, events, None
-        kind, t, arc = integ.ended
-        return samples, events, (kind, f'{kind} at t = {t:.3f} s, {arc:.1f} m of tether '
-                                       'from the anchor')
+        end = integ.ended
+        return samples, events, (end.kind.label, f'{end.kind.label} at t = {end.t:.3f} s, '
+                                                 f'{end.value:.1f} m of tether from the anchor')
 
     def now(self) -> Sample:
         return self.sample(self.integrator.t, self.integrator.y, self.integrator.model)
 
     def sample(self, t: float, y, model) -> Sample:
         el = self.elevator
-        i1 = int(model[0][11])
+        i1 = m1_node(model)
         th1, th2, w1, w2, _, _ = chord_state(y, model)
         T = tensions(t, y, model)
         points = np.vstack((np.zeros(3), positions(y))) + _anchor(self.scenario)
@@ -238,7 +239,7 @@ class LumpedElevator(_Model):
     def slack_segments(self, sample: Sample) -> list:
         """Segments with an element at zero tension (the loop's slack flags)."""
         stats = self.integrator.stats
-        return [k + 1 for k in (0, 1) if stats[3 + k] and (k == 0 or self.attached)]
+        return [k + 1 for k in (0, 1) if stats[ST_SLACK + k] and (k == 0 or self.attached)]
 
     def release(self) -> np.ndarray:
         """The end node's state now (or a rest release, as configured); its point mass leaves
@@ -252,18 +253,21 @@ class LumpedElevator(_Model):
     def extremes(self) -> dict:
         integ = self.integrator
         st = integ.stats
-        slack_starts = sum(1 for e in integ.log.events if e[0] == SLACK_START)
+        slack_starts = sum(1 for e in integ.log.events if e.kind == EventKind.SLACK_START)
         return {'slack_events': slack_starts, 'rhs_evals': integ.log.nfev,
-                'tension1_min_N': float(st[9]), 'tension1_max_N': float(st[11]),
-                'tension2_min_N': float(st[10]), 'tension2_max_N': float(st[12]),
+                'tension1_min_N': float(st[ST_TOP_MIN]), 'tension1_max_N': float(st[ST_TOP_MAX]),
+                'tension2_min_N': float(st[ST_TOP_MIN + 1]),
+                'tension2_max_N': float(st[ST_TOP_MAX + 1]),
                 'theta1_min_rad': self.theta_range[0][0],
                 'theta1_max_rad': self.theta_range[0][1],
                 'theta2_min_rad': self.theta_range[1][0],
                 'theta2_max_rad': self.theta_range[1][1],
-                'element_tension_max_N': float(st[0]), 'element_tension_max_t_s': float(st[1]),
-                'element_tension_max_arc_m': float(st[2]),
-                'element_tension_min_N': float(st[15]),
-                'out_of_plane1_max_rad': float(st[13]), 'out_of_plane2_max_rad': float(st[14]),
+                'element_tension_max_N': float(st[ST_TMAX]),
+                'element_tension_max_t_s': float(st[ST_TMAX_T]),
+                'element_tension_max_arc_m': float(st[ST_TMAX_S]),
+                'element_tension_min_N': float(st[ST_TMIN]),
+                'out_of_plane1_max_rad': float(st[ST_PHI]),
+                'out_of_plane2_max_rad': float(st[ST_PHI + 1]),
                 'nodes': int(integ.chain.nodes)}
 
 

@@ -19,19 +19,22 @@ from numba import njit, types
 from numba.typed import List
 import numpy as np
 
-from .dop853 import (ACCEPTED, GUARD, N_STAGES, NON_FINITE, STEP_TOO_SMALL, accepted_step,
-                     dense, dense_coefficients, derivative, initial_step, records_array)
-from .elevator_dynamics import Elevator, length_error, solve, tensions
+from .dop853 import (N_STAGES, accepted_step, dense, dense_coefficients, dense_step,
+                     derivative, initial_step, records_array)
+from .elevator_dynamics import (M_LAW1, M_LAW2, M_PARAMS, S_T1, Y_TH1, Y_W1, Elevator,
+                                length_error, solve, tensions)
 from .errors import IntegrationError
 from .reel_law import law_eval
+from .status import (ACCEPTED, DONE, GUARD, NON_FINITE, SLACK, STEP_TOO_SMALL, STOPPED,
+                     SWING_LIMIT, EventKind, Status)
 
 _XTOL = 1e-9                                 # s, for the instants of events
 
-# statuses of the compiled loop besides dop853's: a run that reached t_stop, or was stopped
-DONE, STOPPED = 5, 1
-SLACK, SWING_LIMIT = 0.0, 1.0
 _EXTREMUM = types.UniTuple(types.float64, 4)  # (segment index, t, theta, l)
 _EVENT = types.UniTuple(types.float64, 5)     # (kind, t, segment, detail 1, detail 2)
+# the fields of an _EVENT row: kind (EventKind), t (s), segment (1 or 2), its details: for
+# SLACK l (m), for SWING_LIMIT theta (rad) and l (m)
+E_KIND, E_T, E_SEGMENT, E_DETAIL1, E_DETAIL2 = 0, 1, 2, 3, 4
 
 
 @dataclass(frozen=True)
@@ -50,10 +53,15 @@ class SolverOptions:
 class Event:
     """Something that happened at sim time `t`: kind, segment (1 or 2, or 0) and detail."""
 
-    kind: str
+    kind: EventKind
     t: float
     segment: int = 0
     detail: dict = field(default_factory=dict)
+
+
+def stop_reason(event: Event) -> str:
+    """summary.json's termination reason for a run the stopping `event` ended."""
+    return 'slack_segment' if event.kind == EventKind.SLACK else event.kind.label
 
 
 @dataclass
@@ -80,13 +88,13 @@ def _length(law, t):
 @njit(cache=True)
 def _tension(t, step, model, i, tmp):
     """T_i (i = 0 or 1) on the interpolant of `step` = (t_old, h, y_old, F)."""
-    dense(step[0], step[1], step[2], step[3], t, tmp)
-    return solve(t, tmp, model[0], model[1], model[2])[2 + i]
+    dense_step(step, t, tmp)
+    return solve(t, tmp, model[M_PARAMS], model[M_LAW1], model[M_LAW2])[S_T1 + i]
 
 
 @njit(cache=True)
 def _component(t, step, j, tmp):
-    return dense(step[0], step[1], step[2], step[3], t, tmp)[j]
+    return dense_step(step, t, tmp)[j]
 
 
 @njit(cache=True)
@@ -98,9 +106,9 @@ def _root(what, i, a, b, fa, step, model, limit, tmp):
         if what == 0:
             fm = _tension(m, step, model, i, tmp)
         elif what == 1:
-            fm = _component(m, step, 3 + i, tmp)
+            fm = _component(m, step, Y_W1 + i, tmp)
         else:
-            fm = abs(_component(m, step, 1 + i, tmp)) - limit
+            fm = abs(_component(m, step, Y_TH1 + i, tmp)) - limit
         if (fm > 0.0) == (fa > 0.0):
             a, fa = m, fm
         else:
@@ -111,7 +119,8 @@ def _root(what, i, a, b, fa, step, model, limit, tmp):
 @njit(cache=True)
 def _golden_max(a, b, sign, i, step, model, tmp):
     """Largest sign * T_i on [a, b] by golden-section search, to 1e-6 of the step + 1e-9 s."""
-    xtol = 1e-6 * step[1] + 1e-9
+    _, h, _, _ = step
+    xtol = 1e-6 * h + 1e-9
     g = 0.5 * (math.sqrt(5.0) - 1.0)
     c, d = b - g * (b - a), a + g * (b - a)
     fc = sign * _tension(c, step, model, i, tmp)
@@ -163,45 +172,45 @@ def _scan_step(t_old, t_new, step, y_old, y_new, model, max_swing, stop_on_slack
                tmin, tmax, extrema, events, tmp):
     """Log what happens within one accepted step; return (the time the run reaches, whether
     a stopping event ended it there, that event)."""
-    law1, law2 = model[1], model[2]
-    s_new = solve(t_new, y_new, model[0], law1, law2)
+    law1, law2 = model[M_LAW1], model[M_LAW2]
+    s_new = solve(t_new, y_new, model[M_PARAMS], law1, law2)
     for i in range(2):
-        tmin[i] = min(tmin[i], s_new[2 + i])
-        tmax[i] = max(tmax[i], s_new[2 + i])
+        tmin[i] = min(tmin[i], s_new[S_T1 + i])
+        tmax[i] = max(tmax[i], s_new[S_T1 + i])
     _track_tension_extremes(t_old, t_new, step, model, tmin, tmax, tmp)
     stop_at, stopped, stop_is_slack = t_new, False, False
     stop_event = (0.0, 0.0, 0.0, 0.0, 0.0)
     for i in range(2):            # swing extrema: th_i' changes sign
-        if y_old[3 + i] * y_new[3 + i] < 0.0:
-            te = _root(1, i, t_old, t_new, y_old[3 + i], step, model, 0.0, tmp)
-            theta = _component(te, step, 1 + i, tmp)
+        if y_old[Y_W1 + i] * y_new[Y_W1 + i] < 0.0:
+            te = _root(1, i, t_old, t_new, y_old[Y_W1 + i], step, model, 0.0, tmp)
+            theta = _component(te, step, Y_TH1 + i, tmp)
             length = (_length(law1, te) if i == 0 else _length(law2, te))
             extrema.append((float(i), te, theta, length))
-    s_old = solve(t_old, y_old, model[0], law1, law2)
+    s_old = solve(t_old, y_old, model[M_PARAMS], law1, law2)
     for i in range(2):            # slack: a tension reaches zero
-        tension = s_new[2 + i]
+        tension = s_new[S_T1 + i]
         if tension <= 0.0 and slack[i] == 0.0:
-            before = s_old[2 + i]
+            before = s_old[S_T1 + i]
             ts = t_new if before <= 0.0 else _root(0, i, t_old, t_new, before, step, model,
                                                    0.0, tmp)
             slack[i] = 1.0
             length = _length(law1, ts) if i == 0 else _length(law2, ts)
-            event = (SLACK, ts, float(i + 1), length, 0.0)
+            event = (float(SLACK), ts, float(i + 1), length, 0.0)
             events.append(event)
             if stop_on_slack and ts < stop_at:
                 stop_at, stopped, stop_is_slack, stop_event = ts, True, True, event
         elif tension > 0.0:
             slack[i] = 0.0
     for i in range(2):            # swing limit
-        if abs(y_new[1 + i]) >= max_swing:
-            g_old = abs(y_old[1 + i]) - max_swing
+        if abs(y_new[Y_TH1 + i]) >= max_swing:
+            g_old = abs(y_old[Y_TH1 + i]) - max_swing
             ts = t_new if g_old >= 0.0 else _root(2, i, t_old, t_new, g_old, step, model,
                                                   max_swing, tmp)
             if ts < stop_at:
-                theta = _component(ts, step, 1 + i, tmp)
+                theta = _component(ts, step, Y_TH1 + i, tmp)
                 length = _length(law1, ts) if i == 0 else _length(law2, ts)
                 stop_at, stopped, stop_is_slack = ts, True, False
-                stop_event = (SWING_LIMIT, ts, float(i + 1), theta, length)
+                stop_event = (float(SWING_LIMIT), ts, float(i + 1), theta, length)
     if stopped and not stop_is_slack:
         events.append(stop_event)
     return stop_at, stopped, stop_event
@@ -321,25 +330,26 @@ class ElevatorIntegrator:
         for i, te, theta, length in extrema.tolist():
             log.extrema[int(i)].append((te, theta, length))
         for event in events.tolist():
-            log.slack_events += event[0] == SLACK
+            log.slack_events += event[E_KIND] == SLACK
             log.events.append(_event(event))
-        if status == GUARD:
+        status = Status(status)
+        if status == Status.GUARD:
             raise IntegrationError(length_error(detail[0], t))
-        if status == STEP_TOO_SMALL:
+        if status == Status.STEP_TOO_SMALL:
             raise IntegrationError(f'DOP853 failed at t = {t:.6g} s: Required step size is '
                                    f'less than spacing between numbers ({detail[0]:.3g} s).')
-        if status == NON_FINITE:
+        if status == Status.NON_FINITE:
             raise IntegrationError(f'non-finite state at t = {t:.6g} s: {y}')
         self.t, self.y = float(t), y
-        if status == STOPPED:
+        if status == Status.STOPPED:
             self.stopped = _event(detail)
             return False
         return True
 
 
 def _event(record) -> Event:
-    """An Event from the compiled loop's (kind, t, segment, detail 1, detail 2)."""
-    kind, t, segment, d1, d2 = record
-    if kind == SLACK:
-        return Event('slack', t, int(segment), {'l_m': d1})
-    return Event('swing_limit', t, int(segment), {'theta_rad': d1, 'l_m': d2})
+    """An Event from a row of the compiled loop (E_KIND..E_DETAIL2)."""
+    kind, t, segment = EventKind(int(record[E_KIND])), record[E_T], int(record[E_SEGMENT])
+    if kind == EventKind.SLACK:
+        return Event(kind, t, segment, {'l_m': record[E_DETAIL1]})
+    return Event(kind, t, segment, {'theta_rad': record[E_DETAIL1], 'l_m': record[E_DETAIL2]})

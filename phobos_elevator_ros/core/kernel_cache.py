@@ -12,8 +12,9 @@ import hashlib
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
-KERNEL_MODULES = ('orbit', 'rotating_frame', 'reel_law', 'elevator_dynamics', 'dop853',
-                  'integrator', 'probe_propagator', 'lumped_tether', 'lumped_integrator')
+KERNEL_MODULES = ('status', 'orbit', 'rotating_frame', 'reel_law', 'elevator_dynamics',
+                  'dop853', 'integrator', 'probe_propagator', 'lumped_tether',
+                  'lumped_integrator')
 STAMP = 'phobos-kernels.sha256'
 
 

@@ -22,75 +22,91 @@ two observations' rates), as the rigid integrator keeps them for the summary.
 
 from dataclasses import dataclass, field
 import math
+from typing import NamedTuple
 
 from numba import njit, types
 from numba.typed import List
 import numpy as np
 from scipy.optimize import brentq
 
-from .dop853 import (ACCEPTED, GUARD, N_STAGES, NON_FINITE, STEP_TOO_SMALL, accepted_step,
-                     dense, dense_coefficients, derivative, initial_step, records_array)
+from .dop853 import (N_STAGES, accepted_step, dense, dense_coefficients, derivative,
+                     initial_step, records_array)
 from .errors import IntegrationError
-from .lumped_tether import Chain, ChainStart, TetherProperties, chain_forces, pack
+from .lumped_tether import (CM_PARAMS, CM_POINT_MASS, CM_WORK, CP_BREAK, CP_I1, CP_R_A, Chain,
+                            ChainStart, TetherProperties, chain_forces, pack)
+from .status import (ACCEPTED, DONE, GUARD, PHOBOS_IMPACT, SLACK_START, SNAP, STOPPED, SWING,
+                     TAUT_AGAIN, TETHER_BREAK, EventKind, Status)
 
-DONE, ENDED = 5, 6
-TETHER_BREAK, PHOBOS_IMPACT = 1.0, 2.0
-SLACK_START, TAUT_AGAIN, SNAP = 0.0, 1.0, 2.0   # and TETHER_BREAK + 2, PHOBOS_IMPACT + 2
-SWING = 5.0                                     # an extremum of a chord's in-plane angle
 _EVENT = types.UniTuple(types.float64, 4)      # (kind, t, segment, value or arc position)
-# the running record `stats`: largest tension (value, t, arc position); per segment (k = 0, 1)
-# slack flag, watching for the snap, last top tension while watching, top tension min/max,
-# largest |out-of-plane angle|; smallest element tension; per segment the last top tension's t;
-# the segment of the largest tension; per segment the chord's in-plane angle rate, and the
-# time of these last observations
-_TMAX, _TMAX_T, _TMAX_S = 0, 1, 2
-_SLACK, _WATCH, _LAST, _TOP_MIN, _TOP_MAX, _PHI = 3, 5, 7, 9, 11, 13
-_TMIN, _LAST_T, _TMAX_SEG, _RATE, _OBS_T = 15, 16, 18, 19, 21
+_NOTHING = -1.0                                # what `_observe` returns when nothing ends
+# the running record `stats`; a field marked "per segment" takes two places, k = 0, 1
+ST_TMAX, ST_TMAX_T, ST_TMAX_S = 0, 1, 2   # largest element tension (N), its t (s), arc (m)
+ST_SLACK = 3                 # per segment: 1 while some element is slack, else 0
+ST_WATCH = 5                 # per segment: 1 while watching for the snap after TAUT_AGAIN
+ST_LAST = 7                  # per segment: the last top tension while watching, N
+ST_TOP_MIN = 9               # per segment: the smallest top-element tension, N
+ST_TOP_MAX = 11              # per segment: the largest top-element tension, N
+ST_PHI = 13                  # per segment: the largest |out-of-plane angle| of the chord, rad
+ST_TMIN = 15                 # the smallest element tension, N
+ST_LAST_T = 16               # per segment: the time of ST_LAST, s
+ST_TMAX_SEG = 18             # the segment (1 or 2) of ST_TMAX
+ST_RATE = 19                 # per segment: the chord's in-plane angle rate, rad/s
+ST_OBS_T = 21                # the time of the last observation, s
 N_STATS = 22
+
+
+class ChainEvent(NamedTuple):
+    """An event of the chain's loop: SLACK_START, TAUT_AGAIN and SNAP carry a top tension
+    (N), TETHER_BREAK and PHOBOS_IMPACT the arc position (m) from the anchor (segment 0)."""
+
+    kind: EventKind
+    t: float
+    segment: int
+    value: float
 
 
 def new_stats() -> np.ndarray:
     s = np.zeros(N_STATS)
-    s[_TMAX] = -math.inf
-    s[_TOP_MIN:_TOP_MIN + 2] = math.inf
-    s[_TOP_MAX:_TOP_MAX + 2] = -math.inf
-    s[_TMIN] = math.inf
+    s[ST_TMAX] = -math.inf
+    s[ST_TOP_MIN:ST_TOP_MIN + 2] = math.inf
+    s[ST_TOP_MAX:ST_TOP_MAX + 2] = -math.inf
+    s[ST_TMIN] = math.inf
     return s
 
 
 @njit(cache=True)
 def _observe(t, y, model, scratch, stats, events):
     """Update `stats` and `events` with the chain's state (t, y); return what ends the run
-    there: 0 nothing, TETHER_BREAK (an element beyond the breaking load) or PHOBOS_IMPACT (a
+    there: _NOTHING, TETHER_BREAK (an element beyond the breaking load) or PHOBOS_IMPACT (a
     node inside the sphere of radius R_A about Phobos's centre), with the arc position (m)
     of the element or node."""
     chain_forces(t, y, model, scratch)
-    params, point_mass, work = model[0], model[1], model[3]
+    params, point_mass, work = model[CM_PARAMS], model[CM_POINT_MASS], model[CM_WORK]
     n = point_mass.shape[0]
-    i1 = int(params[11])
-    radius, breaking = params[7], params[14]
+    i1 = int(params[CP_I1])
+    radius, breaking = params[CP_R_A], params[CP_BREAK]
     tension = work[:n]
     length = work[3 * n:]
     s = 0.0
-    end, where = 0.0, 0.0
+    end, where = _NOTHING, 0.0
     for e in range(n):
-        if tension[e] > stats[_TMAX]:
-            stats[_TMAX], stats[_TMAX_T], stats[_TMAX_S] = tension[e], t, s + 0.5 * length[e]
-            stats[_TMAX_SEG] = 1.0 if e <= i1 else 2.0
-        stats[_TMIN] = min(stats[_TMIN], tension[e])
-        if end == 0.0 and tension[e] > breaking:
-            end, where = TETHER_BREAK, s + 0.5 * length[e]
+        if tension[e] > stats[ST_TMAX]:
+            stats[ST_TMAX], stats[ST_TMAX_T], stats[ST_TMAX_S] = tension[e], t, s + 0.5 * length[e]
+            stats[ST_TMAX_SEG] = 1.0 if e <= i1 else 2.0
+        stats[ST_TMIN] = min(stats[ST_TMIN], tension[e])
+        if end == _NOTHING and tension[e] > breaking:
+            end, where = float(TETHER_BREAK), s + 0.5 * length[e]
         s += length[e]
         b = 1 + 6 * e
         dx = y[b] - radius
-        if end == 0.0 and dx * dx + y[b + 1] ** 2 + y[b + 2] ** 2 < radius * radius:
-            end, where = PHOBOS_IMPACT, s
+        if end == _NOTHING and dx * dx + y[b + 1] ** 2 + y[b + 2] ** 2 < radius * radius:
+            end, where = float(PHOBOS_IMPACT), s
     for k in range(2):
         first = 0 if k == 0 else i1 + 1
         last = i1 if k == 0 else n - 1
         top = tension[first]
-        stats[_TOP_MIN + k] = min(stats[_TOP_MIN + k], top)
-        stats[_TOP_MAX + k] = max(stats[_TOP_MAX + k], top)
+        stats[ST_TOP_MIN + k] = min(stats[ST_TOP_MIN + k], top)
+        stats[ST_TOP_MAX + k] = max(stats[ST_TOP_MAX + k], top)
         slack = False
         for e in range(first, last + 1):
             if tension[e] <= 0.0:
@@ -103,37 +119,39 @@ def _observe(t, y, model, scratch, stats, events):
             dx, dy, dz = dx - y[ib], dy - y[ib + 1], dz - y[ib + 2]
             wx, wy = wx - y[ib + 3], wy - y[ib + 4]
         phi = math.asin(dz / math.sqrt(dx * dx + dy * dy + dz * dz))
-        stats[_PHI + k] = max(stats[_PHI + k], abs(phi))
+        stats[ST_PHI + k] = max(stats[ST_PHI + k], abs(phi))
         rate = (dx * wy - dy * wx) / (dx * dx + dy * dy)     # of theta = atan2(-dy, -dx)
-        before = stats[_RATE + k]
+        before = stats[ST_RATE + k]
         if before * rate < 0.0:          # a swing extremum: the parabola's vertex through
-            lag = rate * (t - stats[_OBS_T]) / (rate - before)     # both rates
-            events.append((SWING, t - lag, float(k + 1),
+            lag = rate * (t - stats[ST_OBS_T]) / (rate - before)     # both rates
+            events.append((float(SWING), t - lag, float(k + 1),
                            math.atan2(-dy, -dx) - 0.5 * rate * lag))
-        stats[_RATE + k] = rate
-        if slack and stats[_SLACK + k] == 0.0:
-            stats[_SLACK + k] = 1.0
-            stats[_WATCH + k] = 0.0
-            events.append((SLACK_START, t, float(k + 1), 0.0))
-        elif not slack and stats[_SLACK + k] == 1.0:
-            stats[_SLACK + k] = 0.0
-            stats[_WATCH + k] = 1.0
-            stats[_LAST + k], stats[_LAST_T + k] = top, t
-            events.append((TAUT_AGAIN, t, float(k + 1), top))
-        elif stats[_WATCH + k] == 1.0:
-            if top < stats[_LAST + k]:
-                stats[_WATCH + k] = 0.0
-                events.append((SNAP, stats[_LAST_T + k], float(k + 1), stats[_LAST + k]))
+        stats[ST_RATE + k] = rate
+        if slack and stats[ST_SLACK + k] == 0.0:
+            stats[ST_SLACK + k] = 1.0
+            stats[ST_WATCH + k] = 0.0
+            events.append((float(SLACK_START), t, float(k + 1), 0.0))
+        elif not slack and stats[ST_SLACK + k] == 1.0:
+            stats[ST_SLACK + k] = 0.0
+            stats[ST_WATCH + k] = 1.0
+            stats[ST_LAST + k], stats[ST_LAST_T + k] = top, t
+            events.append((float(TAUT_AGAIN), t, float(k + 1), top))
+        elif stats[ST_WATCH + k] == 1.0:
+            if top < stats[ST_LAST + k]:
+                stats[ST_WATCH + k] = 0.0
+                events.append((float(SNAP), stats[ST_LAST_T + k], float(k + 1),
+                               stats[ST_LAST + k]))
             else:
-                stats[_LAST + k], stats[_LAST_T + k] = top, t
-    stats[_OBS_T] = t
+                stats[ST_LAST + k], stats[ST_LAST_T + k] = top, t
+    stats[ST_OBS_T] = t
     return end, where
 
 
 @njit(cache=True)
 def _run(t, y0, t_stop, h_abs, model, rtol, atol, max_step, samples, stats):
     """Integrate from (t, y0) to t_stop. Returns (status, t, y, next step size, evaluations,
-    steps, sampled states, their count, events, detail)."""
+    steps, sampled states, their count, events, detail): the detail is the guard for GUARD,
+    the step size for STEP_TOO_SMALL, the event kind for STOPPED (the last event's)."""
     n = y0.shape[0]
     out = np.empty((samples.shape[0], n))
     events = List.empty_list(_EVENT)
@@ -163,7 +181,7 @@ def _run(t, y0, t_stop, h_abs, model, rtol, atol, max_step, samples, stats):
         dense(t, h, y, F, t + 0.5 * h, mid)
         end, where = _observe(t + 0.5 * h, mid, model, scratch, stats, events)
         t_end = t + 0.5 * h
-        if end == 0.0:
+        if end == _NOTHING:
             end, where = _observe(t_new, y_new, model, scratch, stats, events)
             t_end = t_new
         nfev += 5
@@ -171,10 +189,11 @@ def _run(t, y0, t_stop, h_abs, model, rtol, atol, max_step, samples, stats):
             dense(t, h, y, F, samples[k], out[k])
             k += 1
         steps += 1
-        if end != 0.0:
-            events.append((end + 2.0, t_end, 0.0, where))
+        if end != _NOTHING:
+            events.append((end, t_end, 0.0, where))
             y_end = mid if t_end < t_new else y_new
-            return ENDED, t_end, y_end, h_next, nfev, steps, out, k, records_array(events, 4), end
+            return (STOPPED, t_end, y_end, h_next, nfev, steps, out, k, records_array(events, 4),
+                    end)
         t = t_new
         y[:] = y_new
         K[0, :] = K[N_STAGES, :]
@@ -185,7 +204,7 @@ def _run(t, y0, t_stop, h_abs, model, rtol, atol, max_step, samples, stats):
 @dataclass
 class ChainLog:
     """What the chain's integration saw: samples (t, state, model at that time), events
-    (kind, t, segment, value), and per segment the swing extrema (t, theta, l)."""
+    (`ChainEvent`s), and per segment the swing extrema (t, theta, l)."""
 
     t: list = field(default_factory=list)
     y: list = field(default_factory=list)
@@ -225,7 +244,7 @@ class ChainIntegrator:
         self.model = self._pack()
         self.stats = new_stats()
         self.log = ChainLog()
-        self.ended = None            # (kind, t, arc position) of what ended the run
+        self.ended: ChainEvent | None = None     # what ended the run
         self._step = 0.0
         events = List.empty_list(_EVENT)             # the start counts for the extremes too
         _observe(self.t, self.y, self.model, np.empty_like(self.y), self.stats, events)
@@ -355,13 +374,13 @@ class ChainIntegrator:
     def _log_events(self, events):
         """The compiled loop's events into the log: swing extrema with the segment's length
         (from the laws of the interval just integrated), the others as they are."""
-        for event in events:
-            kind, t, segment, value = event
+        for kind, t, segment, value in events:
             if kind == SWING:
                 k = int(segment) - 1
                 self.log.extrema[k].append((t, value, self.laws[k](t)[0]))
             else:
-                self.log.events.append(tuple(event))
+                self.log.events.append(ChainEvent(EventKind(int(kind)), t, int(segment),
+                                                  value))
 
     def advance(self, t_stop: float, sample_times=()) -> bool:
         """Integrate to t_stop, sampling at `sample_times` (ascending) into the log; False
@@ -390,14 +409,14 @@ class ChainIntegrator:
             log.y.append(out[q].copy())
             log.models.append(self.model)
         self._log_events(events.tolist())
-        if status == GUARD:
+        status = Status(status)
+        if status == Status.GUARD:
             raise IntegrationError(f'an element\'s unstretched length reached {detail:.6g} m '
                                    f'at t = {t:.6g} s')
-        if status == STEP_TOO_SMALL:
+        if status == Status.STEP_TOO_SMALL:
             raise IntegrationError(f'DOP853 failed at t = {t:.6g} s: step size {detail:.3g} s')
-        if status == NON_FINITE:
+        if status == Status.NON_FINITE:
             raise IntegrationError(f'non-finite state at t = {t:.6g} s')
         self.t, self.y, self._step = float(t), y, h_next
-        if status == ENDED:
-            kind = 'tether_break' if detail == TETHER_BREAK else 'phobos_impact'
-            self.ended = (kind, self.t, float(events[-1][3]))
+        if status == Status.STOPPED:
+            self.ended = self.log.events[-1]

@@ -14,13 +14,15 @@ import numpy as np
 from .elevator_dynamics import evaluate
 from .integrator import Event, RunLog
 from .libration import l1_height_above_anchor
-from .lumped_integrator import SLACK_START, SNAP, TAUT_AGAIN, ChainIntegrator, ChainOptions
-from .lumped_tether import (TetherProperties, node_masses, positions, straight_start, tensions,
-                            unstretched_lengths, velocities)
+from .lumped_integrator import (ST_PHI, ST_TMAX, ST_TMAX_S, ST_TMAX_SEG, ST_TMAX_T, ST_TMIN,
+                                ST_TOP_MAX, ST_TOP_MIN, ChainIntegrator, ChainOptions)
+from .lumped_tether import (CM_LAW1, CM_LAW2, TetherProperties, m1_node, node_masses,
+                            positions, straight_start, tensions, unstretched_lengths, velocities)
 from .reel_law import law_eval
 from .scenario import Scenario
 from .simulation import (COLUMNS, SimulationResult, build_elevator, fly_probe, initial_state,
                          release_state, schedule)
+from .status import EventKind
 from .summary import summarize
 
 # per sample and node: unstretched arc from the anchor, position relative to the anchor in the
@@ -54,7 +56,7 @@ def initial_chain(s: Scenario, el):
 
 def chord_state(y, model):
     """(th1, th2, th1', th2', phi1, phi2) of the chords anchor-m1 and m1-m2."""
-    i1 = int(model[0][11])
+    i1 = m1_node(model)
     u, v = positions(y), velocities(y)
     chords = (u[i1], u[-1] - u[i1])
     rates = (v[i1], v[-1] - v[i1])
@@ -73,11 +75,11 @@ def sample_rows(s: Scenario, log):
     for t, y, model in zip(log.t, log.y, log.models):
         r = orbit.kinematics(y[0])[0]
         anchor = np.array((orbit.nu * r - s.anchor_radius_m, 0.0, 0.0))
-        i1 = int(model[0][11])
+        i1 = m1_node(model)
         T = tensions(t, y, model)
         th1, th2, w1, w2, _, _ = chord_state(y, model)
-        l1, l1d, _ = law_eval(model[4], t)
-        l2, l2d, _ = law_eval(model[5], t)
+        l1, l1d, _ = law_eval(model[CM_LAW1], t)
+        l2, l2d, _ = law_eval(model[CM_LAW2], t)
         p = positions(y) + anchor
         rows.append((t, y[0], th1, th2, w1, w2, l1, l1d, l2, l2d, T[0], T[i1 + 1],
                      p[i1, 0], p[i1, 1], p[-1, 0], p[-1, 1]))
@@ -94,15 +96,14 @@ def slack_intervals(events, t_end: float) -> list[dict]:
     """Slack intervals per segment from the loop's events, with the snap tension after each."""
     intervals = []
     open_ = {}
-    for kind, t, segment, value in events:
-        seg = int(segment)
-        if kind == SLACK_START:
+    for kind, t, seg, value in events:
+        if kind == EventKind.SLACK_START:
             open_[seg] = {'segment': seg, 'start_s': t, 'end_s': None,
                           'snap_tension_N': None, 'snap_t_s': None}
             intervals.append(open_[seg])
-        elif kind == TAUT_AGAIN and seg in open_:
+        elif kind == EventKind.TAUT_AGAIN and seg in open_:
             open_[seg]['end_s'] = t
-        elif kind == SNAP and seg in open_:
+        elif kind == EventKind.SNAP and seg in open_:
             open_[seg]['snap_tension_N'] = value
             open_[seg]['snap_t_s'] = t
             del open_[seg]
@@ -123,20 +124,21 @@ def lumped_summary(s: Scenario, integ: ChainIntegrator) -> dict:
                    'axial_stiffness_N': s.tether_axial_stiffness_N,
                    'damping_ratio': s.tether_damping_ratio,
                    'max_element_m': s.tether_max_element_m},
-        'largest_element_tension': {'tension_N': float(st[0]), 't_s': float(st[1]),
-                                    'arc_from_anchor_m': float(st[2]),
-                                    'segment': int(st[18])},
-        'smallest_element_tension_N': float(st[15]),
+        'largest_element_tension': {'tension_N': float(st[ST_TMAX]), 't_s': float(st[ST_TMAX_T]),
+                                    'arc_from_anchor_m': float(st[ST_TMAX_S]),
+                                    'segment': int(st[ST_TMAX_SEG])},
+        'smallest_element_tension_N': float(st[ST_TMIN]),
         'slack_intervals': slack_intervals(integ.log.events, integ.t),
-        'largest_out_of_plane_rad': {'segment1': float(st[13]), 'segment2': float(st[14])},
+        'largest_out_of_plane_rad': {'segment1': float(st[ST_PHI]),
+                                     'segment2': float(st[ST_PHI + 1])},
         'nodes_final': int(integ.chain.nodes),
         'splits': int(integ.log.splits), 'merges': int(integ.log.merges),
         'tether_mass_kg': float(np.sum(masses) - s.m1_kg - s.m2_kg),
         'final_chord_state': dict(zip(('theta1_rad', 'theta2_rad'), chord_state(y, model)[:2])),
         'ended_by': (None if integ.ended is None else
-                     {'reason': integ.ended[0], 't_s': integ.ended[1],
-                      'arc_from_anchor_m': integ.ended[2],
-                      'l2_m': float(integ.laws[1](integ.ended[1])[0])}),
+                     {'reason': integ.ended.kind.label, 't_s': integ.ended.t,
+                      'arc_from_anchor_m': integ.ended.value,
+                      'l2_m': float(integ.laws[1](integ.ended.t)[0])}),
     }
 
 
@@ -175,11 +177,11 @@ def result(s: Scenario, integ: ChainIntegrator, reason: str, wall0: float, probe
         _log_now(integ)
     series, nodes = sample_rows(s, log)
     run_log = RunLog(nfev=log.nfev, steps=log.steps, extrema=log.extrema)
-    run_log.tension_min[:] = integ.stats[9:11].tolist()
-    run_log.tension_max[:] = integ.stats[11:13].tolist()
+    run_log.tension_min[:] = integ.stats[ST_TOP_MIN:ST_TOP_MIN + 2].tolist()
+    run_log.tension_max[:] = integ.stats[ST_TOP_MAX:ST_TOP_MAX + 2].tolist()
     intervals = slack_intervals(log.events, integ.t)
     run_log.slack_events = len(intervals)
-    run_log.events = [Event('slack', i['start_s'], i['segment'], {}) for i in intervals]
+    run_log.events = [Event(EventKind.SLACK, i['start_s'], i['segment'], {}) for i in intervals]
     summary = summarize(s, series, run_log, reason,
                         l1_height_above_anchor(s.orbit, s.anchor_radius_m), probe_summary, {},
                         time.perf_counter() - wall0)
@@ -199,7 +201,7 @@ def run(s: Scenario, progress=None, sample_times=None) -> SimulationResult:
         if progress is not None:
             progress(integ.t, t_end)
     if integ.ended is not None:
-        return result(s, integ, integ.ended[0], wall0)
+        return result(s, integ, integ.ended.kind.label, wall0)
     if release_t is not None:
         return result(s, integ, 'released', wall0,
                       *fly_probe(s, el.orbit, chain_release_state(s, integ, el)))

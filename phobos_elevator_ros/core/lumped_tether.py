@@ -31,12 +31,27 @@ from numba.extending import overload
 import numpy as np
 
 from . import dop853
-from .orbit import kinematics_kernel
+from .orbit import ORBIT_SIZE, P_GM_MARS, P_GM_PHOBOS, P_MU, P_NU, packed_kinematics
 from .reel_law import law_eval
 from .rotating_frame import frame_terms, gravity_3d
 
-# indices in the packed parameters (after orbit.packed's 7)
-_R_A, _RHO, _EA, _ZETA, _I1, _OFF1, _OFF2, _BREAK = 7, 8, 9, 10, 11, 12, 13, 14
+# the layout of `pack`'s model tuple
+CM_PARAMS = 0        # the parameters below
+CM_POINT_MASS = 1    # M_j per node, kg
+CM_LENGTHS = 2       # L_e per element at the last topology change, m
+CM_WORK = 3          # the kernels' scratch: tensions (N), masses, rates, lengths, N each
+CM_LAW1, CM_LAW2 = 4, 5      # the length laws' specs
+# its parameters: orbit.packed (P_SEMILATUS..P_NU of `orbit`), then
+CP_R_A = ORBIT_SIZE          # R_A, m: the anchor's distance from Phobos's centre
+CP_RHO = ORBIT_SIZE + 1      # rho, kg/m
+CP_EA = ORBIT_SIZE + 2       # EA, N
+CP_ZETA = ORBIT_SIZE + 3     # damping ratio of an element's axial mode
+CP_I1 = ORBIT_SIZE + 4       # i1, m1's node (an integer as a float)
+CP_OFF1 = ORBIT_SIZE + 5     # sum of segment 1's fixed elements, m
+CP_OFF2 = ORBIT_SIZE + 6     # sum of segment 2's fixed elements, m
+CP_BREAK = ORBIT_SIZE + 7    # breaking load, N
+# a node's six entries in the state, after f at 0: position, then velocity relative to A
+NODE_SIZE = 6
 
 
 @dataclass
@@ -78,8 +93,9 @@ class TetherProperties:
 
 
 def pack(orbit_packed, anchor_radius, tether: TetherProperties, chain: Chain, law1, law2):
-    """The model tuple the kernels take: (params, point masses, lengths, work, law1, law2);
-    work is the kernels' scratch (tensions, masses, rates, lengths of the last call)."""
+    """The model tuple the kernels take: (params, point masses, lengths, work, law1, law2) at
+    CM_PARAMS..CM_LAW2; work is the kernels' scratch (tensions, masses, rates, lengths of the
+    last call)."""
     off1, off2 = chain.offsets()
     params = np.concatenate((orbit_packed, (anchor_radius, tether.linear_density,
                                             tether.axial_stiffness, tether.damping_ratio,
@@ -93,15 +109,15 @@ def pack(orbit_packed, anchor_radius, tether: TetherProperties, chain: Chain, la
 @njit(cache=True)
 def element_lengths(t, params, lengths, law1, law2, out_len, out_rate):
     """Unstretched lengths L_e and their rates at t (only the two at m1 move)."""
-    i1 = int(params[_I1])
+    i1 = int(params[CP_I1])
     l1, l1d, _ = law_eval(law1, t)
     l2, l2d, _ = law_eval(law2, t)
     for e in range(lengths.shape[0]):
         out_len[e] = lengths[e]
         out_rate[e] = 0.0
-    out_len[i1] = l1 - params[_OFF1]
+    out_len[i1] = l1 - params[CP_OFF1]
     out_rate[i1] = l1d
-    out_len[i1 + 1] = l2 - params[_OFF2]
+    out_len[i1 + 1] = l2 - params[CP_OFF2]
     out_rate[i1 + 1] = l2d
 
 
@@ -116,8 +132,8 @@ def chain_forces(t, y, model, out):
     rate = work[2 * n:3 * n]
     length = work[3 * n:]
     element_lengths(t, params, lengths, law1, law2, length, rate)
-    rho, ea, zeta = params[_RHO], params[_EA], params[_ZETA]
-    i1 = int(params[_I1])
+    rho, ea, zeta = params[CP_RHO], params[CP_EA], params[CP_ZETA]
+    i1 = int(params[CP_I1])
     shortest = math.inf
     for j in range(n):
         right = length[j + 1] if j + 1 < n else 0.0
@@ -147,9 +163,9 @@ def chain_forces(t, y, model, out):
             strain_rate = ddot - rate[e] * d / le        # L_e eps_e'
             te = max(0.0, k * (d - le) + 2.0 * zeta * math.sqrt(k * mu_e) * strain_rate)
         tension[e] = te
-    r, rdot, rddot, fdot, fddot = kinematics_kernel(params[0], params[1], params[2], y[0])
-    gm_mars, gm_phobos, mu, nu = params[3], params[4], params[5], params[6]
-    ax = nu * r - params[_R_A]
+    r, rdot, rddot, fdot, fddot = packed_kinematics(params, y[0])
+    gm_mars, gm_phobos, mu, nu = params[P_GM_MARS], params[P_GM_PHOBOS], params[P_MU], params[P_NU]
+    ax = nu * r - params[CP_R_A]
     avx = nu * rdot
     out[0] = fdot
     vm1x, vm1y, vm1z = y[1 + 6 * i1 + 3], y[1 + 6 * i1 + 4], y[1 + 6 * i1 + 5]
@@ -207,41 +223,47 @@ def tensions(t: float, y, model) -> np.ndarray:
     """Element tensions (N) at (t, y)."""
     out = np.empty_like(y)
     chain_forces(float(t), np.ascontiguousarray(y, dtype=float), model, out)
-    return model[3][:model[1].shape[0]].copy()
+    return model[CM_WORK][:model[CM_POINT_MASS].shape[0]].copy()
+
+
+def m1_node(model) -> int:
+    """i1, the index of m1's node (and of segment 1's last element)."""
+    return int(model[CM_PARAMS][CP_I1])
 
 
 def node_masses(t: float, model) -> np.ndarray:
     """m_j = M_j + rho (L_j + L_j+1) / 2 at t (kg)."""
     L = unstretched_lengths(t, model)
-    return model[1] + 0.5 * model[0][_RHO] * (L + np.append(L[1:], 0.0))
+    return model[CM_POINT_MASS] + 0.5 * model[CM_PARAMS][CP_RHO] * (L + np.append(L[1:], 0.0))
 
 
 def unstretched_lengths(t: float, model) -> np.ndarray:
     """L_e at t (m)."""
-    params, _, lengths = model[:3]
+    lengths = model[CM_LENGTHS]
     n = lengths.shape[0]
     L, rate = np.empty(n), np.empty(n)
-    element_lengths(float(t), params, lengths, model[4], model[5], L, rate)
+    element_lengths(float(t), model[CM_PARAMS], lengths, model[CM_LAW1], model[CM_LAW2], L,
+                    rate)
     return L
 
 
 def positions(y) -> np.ndarray:
     """Node positions relative to the anchor, (N, 3)."""
-    return np.reshape(np.asarray(y)[1:], (-1, 6))[:, :3]
+    return np.reshape(np.asarray(y)[1:], (-1, NODE_SIZE))[:, :3]
 
 
 def velocities(y) -> np.ndarray:
-    return np.reshape(np.asarray(y)[1:], (-1, 6))[:, 3:]
+    return np.reshape(np.asarray(y)[1:], (-1, NODE_SIZE))[:, 3:]
 
 
 def jacobi_energy(t: float, y, model) -> float:
     """H = sum_j m_j (|v_j|^2/2 - n^2 (x_j^2 + y_j^2)/2 - GM1/d1 - GM2/d2)
     + sum_e EA (d_e - L_e)^2 / (2 L_e) over taut elements: the Jacobi integral of the chain
     (circular problem, fixed lengths; v in the rotating frame)."""
-    params = model[0]
-    r, rdot, _, fdot, _ = kinematics_kernel(params[0], params[1], params[2], float(y[0]))
-    gm_mars, gm_phobos, mu, nu = params[3], params[4], params[5], params[6]
-    anchor = np.array((nu * r - params[_R_A], 0.0, 0.0))
+    params = model[CM_PARAMS]
+    r, rdot, _, fdot, _ = packed_kinematics(params, float(y[0]))
+    gm_mars, gm_phobos, mu, nu = params[P_GM_MARS], params[P_GM_PHOBOS], params[P_MU], params[P_NU]
+    anchor = np.array((nu * r - params[CP_R_A], 0.0, 0.0))
     p = positions(y) + anchor
     v = velocities(y) + np.array((nu * rdot, 0.0, 0.0))
     m = node_masses(t, model)
@@ -252,7 +274,7 @@ def jacobi_energy(t: float, y, model) -> float:
     L = unstretched_lengths(t, model)
     chords = np.linalg.norm(np.diff(np.vstack((np.zeros(3), positions(y))), axis=0), axis=1)
     stretch = np.maximum(chords - L, 0.0)
-    return float(h + np.sum(params[_EA] * stretch ** 2 / (2.0 * L)))
+    return float(h + np.sum(params[CP_EA] * stretch ** 2 / (2.0 * L)))
 
 
 def direction(theta: float, phi: float) -> np.ndarray:

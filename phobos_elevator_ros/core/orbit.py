@@ -15,6 +15,16 @@ import numpy as np
 
 from . import constants
 
+# the layout of `MarsPhobosOrbit.packed`, which the compiled kernels read
+P_SEMILATUS = 0      # p = a (1 - e^2), m
+P_ECCENTRICITY = 1   # e
+P_GM = 2             # G (M1 + M2), m^3/s^2
+P_GM_MARS = 3        # G M1, m^3/s^2
+P_GM_PHOBOS = 4      # G M2, m^3/s^2
+P_MU = 5             # M2 / (M1 + M2)
+P_NU = 6             # M1 / (M1 + M2)
+ORBIT_SIZE = 7       # fields; a model's own parameters follow them
+
 
 @njit(cache=True)
 def kinematics_kernel(p: float, e: float, gm: float, f: float):
@@ -26,6 +36,12 @@ def kinematics_kernel(p: float, e: float, gm: float, f: float):
     rddot = r * fdot * fdot - gm / (r * r)
     fddot = -2.0 * rdot * fdot / r
     return r, rdot, rddot, fdot, fddot
+
+
+@njit(cache=True)
+def packed_kinematics(params, f: float):
+    """`kinematics_kernel` for the orbit packed at the head of `params`."""
+    return kinematics_kernel(params[P_SEMILATUS], params[P_ECCENTRICITY], params[P_GM], f)
 
 
 @dataclass(frozen=True)
@@ -69,7 +85,8 @@ class MarsPhobosOrbit:
 
     @cached_property
     def packed(self) -> np.ndarray:
-        """(p, e, GM, GM_Mars, GM_Phobos, mu, nu): what the compiled kernels take."""
+        """(p, e, GM, GM_Mars, GM_Phobos, mu, nu) at P_SEMILATUS..P_NU: what the compiled
+        kernels take."""
         return np.array((self.semilatus_rectum, self.eccentricity, self.gm, self.gm_mars,
                          self.gm_phobos, self.mu, self.nu))
 

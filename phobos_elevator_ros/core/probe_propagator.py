@@ -15,6 +15,7 @@ the last bits of t), the flight ending at the first terminal one.
 from dataclasses import dataclass, field
 from functools import lru_cache
 import math
+from typing import NamedTuple
 
 from numba import njit, types
 from numba.extending import overload
@@ -24,13 +25,17 @@ from scipy.optimize import brentq
 
 from . import constants, dop853
 from .errors import IntegrationError
-from .orbit import MarsPhobosOrbit, kinematics_kernel
+from .orbit import P_GM_MARS, P_GM_PHOBOS, P_MU, P_NU, MarsPhobosOrbit, packed_kinematics
 from .rotating_frame import frame_terms, gravity_kernel, to_mars_inertial
+from .status import (ACCEPTED, ENTRY_INTERFACE, MARS_SURFACE, PERIAPSIS, PHOBOS_SURFACE,
+                     STEP_TOO_SMALL, EventKind)
 
-# the events of a flight, in this order; the first two always end it
-MARS_SURFACE, PHOBOS_SURFACE, ENTRY_INTERFACE, PERIAPSIS = 0, 1, 2, 3
-_DIRECTION = (0.0, 0.0, -1.0, 1.0)
-_EVENT_ROW = types.UniTuple(types.float64, 7)     # (event, t, f, x, y, vx, vy)
+# the events of a flight are the first four EventKinds, each the index of its event function
+# (`_event_values`); the first two always end it
+N_EVENTS = 4
+_DIRECTION = (0.0, 0.0, -1.0, 1.0)               # per event: the crossing direction found
+_EVENT_ROW = types.UniTuple(types.float64, 7)     # (kind, t, f, x, y, vx, vy)
+_ROW_KIND, _ROW_T, _ROW_Z = 0, 1, 2               # kind, t (s), the state z from here on
 
 
 @dataclass(frozen=True)
@@ -68,8 +73,9 @@ class ProbeFlight:
 @njit(cache=True)
 def _probe_derivative(z, params, out):
     """dz/dt = (df/dt, vx, vy, g - C) for params = orbit.packed."""
-    r, _, _, fdot, fddot = kinematics_kernel(params[0], params[1], params[2], z[0])
-    gx, gy = gravity_kernel(params[3], params[4], params[5], params[6], r, z[1], z[2])
+    r, _, _, fdot, fddot = packed_kinematics(params, z[0])
+    gx, gy = gravity_kernel(params[P_GM_MARS], params[P_GM_PHOBOS], params[P_MU], params[P_NU],
+                            r, z[1], z[2])
     cx, cy = frame_terms(fdot, fddot, z[1], z[2], z[3], z[4])
     out[0] = fdot
     out[1] = z[3]
@@ -95,14 +101,14 @@ def _event_values(z, params, radii, out):
     """The event functions at z: distance to Mars's surface, to Phobos's bounding sphere, to
     the entry interface (radii = Mars, Phobos, entry interface), and the rate of the distance
     to Mars (times that distance; zero at a periapsis)."""
-    r, rdot, _, _, _ = kinematics_kernel(params[0], params[1], params[2], z[0])
-    mu, nu = params[5], params[6]
+    r, rdot, _, _, _ = packed_kinematics(params, z[0])
+    mu, nu = params[P_MU], params[P_NU]
     px, py = z[1] + mu * r, z[2]
     d_mars = math.hypot(px, py)
-    out[0] = d_mars - radii[0]
-    out[1] = math.hypot(z[1] - nu * r, z[2]) - radii[1]
-    out[2] = d_mars - radii[2]
-    out[3] = px * (z[3] + mu * rdot) + py * z[4]
+    out[MARS_SURFACE] = d_mars - radii[MARS_SURFACE]
+    out[PHOBOS_SURFACE] = math.hypot(z[1] - nu * r, z[2]) - radii[PHOBOS_SURFACE]
+    out[ENTRY_INTERFACE] = d_mars - radii[ENTRY_INTERFACE]
+    out[PERIAPSIS] = px * (z[3] + mu * rdot) + py * z[4]
 
 
 @njit(cache=True)
@@ -110,8 +116,7 @@ def _event_root(i, a, b, ga, step, params, radii, values, tmp):
     """Bisection on the step's interpolant for where event i changes sign in [a, b]."""
     while b - a > 4.0 * 2.220446049250313e-16 * max(abs(a), abs(b), 1.0):
         m = 0.5 * (a + b)
-        _event_values(dop853.dense(step[0], step[1], step[2], step[3], m, tmp), params, radii,
-                      values)
+        _event_values(dop853.dense_step(step, m, tmp), params, radii, values)
         if (values[i] > 0.0) == (ga > 0.0) and values[i] != 0.0:
             a, ga = m, values[i]
         else:
@@ -129,8 +134,8 @@ def _grow(array, size):
 @njit(cache=True)
 def _fly(t0, z0, t_max, params, rtol, atol, radii, active, terminal):
     """One flight from (t0, z0) until a terminal event or t_max. `active` and `terminal` flag
-    the four events. Returns (status, t_end, z_end, events (n, 7), the steps' interpolants
-    (t_old, h, y_old, F) and their count, evaluations)."""
+    the four events. Returns (status, t_end, z_end, events (n, 7) of _EVENT_ROW rows, the
+    steps' interpolants (t_old, h, y_old, F) and their count, evaluations)."""
     status, t, z, found, steps_t, steps_h, steps_y, steps_f, count, nfev = _fly_loop(
         t0, z0, t_max, params, rtol, atol, radii, active, terminal)
     return (status, t, z, dop853.records_array(found, 7), steps_t, steps_h, steps_y, steps_f,
@@ -145,7 +150,7 @@ def _fly_loop(t0, z0, t_max, params, rtol, atol, radii, active, terminal):
     K = np.zeros((16, n))
     F = np.zeros((7, n))
     z_new, tmp = np.empty(n), np.empty(n)
-    g_old, g_new, values = np.empty(4), np.empty(4), np.empty(4)
+    g_old, g_new, values = np.empty(N_EVENTS), np.empty(N_EVENTS), np.empty(N_EVENTS)
     steps_t, steps_h = np.empty(64), np.empty(64)
     steps_y, steps_f = np.empty((64, n)), np.empty((64, 7, n))
     count = 0
@@ -159,7 +164,7 @@ def _fly_loop(t0, z0, t_max, params, rtol, atol, radii, active, terminal):
         status, t_new, h_abs, evaluations, _ = dop853.accepted_step(
             t, z, h_abs, t_max, params, rtol, atol, math.inf, K, z_new, tmp)
         nfev += evaluations
-        if status != dop853.ACCEPTED:
+        if status != ACCEPTED:
             return status, t, z, found, steps_t, steps_h, steps_y, steps_f, count, nfev
         h = t_new - t
         dop853.dense_coefficients(t, z, h, K, z_new, params, F, tmp)
@@ -173,8 +178,8 @@ def _fly_loop(t0, z0, t_max, params, rtol, atol, radii, active, terminal):
         step = (t, h, z, F)
         _event_values(z_new, params, radii, g_new)
         t_stop, stop = t_new, False
-        roots = np.full(4, math.inf)
-        for i in range(4):
+        roots = np.full(N_EVENTS, math.inf)
+        for i in range(N_EVENTS):
             if not active[i]:
                 continue
             up = g_old[i] <= 0.0 <= g_new[i]
@@ -191,14 +196,14 @@ def _fly_loop(t0, z0, t_max, params, rtol, atol, radii, active, terminal):
                 found.append((float(i), roots[i], ze[0], ze[1], ze[2], ze[3], ze[4]))
         if stop:
             z_end = dop853.dense(t, h, z, F, t_stop, np.empty(n))
-            return dop853.ACCEPTED, t_stop, z_end, found, steps_t, steps_h, steps_y, steps_f, \
+            return ACCEPTED, t_stop, z_end, found, steps_t, steps_h, steps_y, steps_f, \
                 count, nfev
         t = t_new
         z[:] = z_new
         K[0, :] = K[dop853.N_STAGES, :]
         g_old[:] = g_new
         if t >= t_max:
-            return dop853.ACCEPTED, t, z, found, steps_t, steps_h, steps_y, steps_f, count, nfev
+            return ACCEPTED, t, z, found, steps_t, steps_h, steps_y, steps_f, count, nfev
 
 
 @njit(cache=True)
@@ -211,6 +216,14 @@ def _sample(times, steps_t, steps_h, steps_y, steps_f, count):
     return out
 
 
+class FlightEvent(NamedTuple):
+    """An event of a flight: its kind (MARS_SURFACE..PERIAPSIS), t (s), state z there."""
+
+    kind: EventKind
+    t: float
+    z: np.ndarray
+
+
 @dataclass
 class _Leg:
     """One solver run of a flight: its end, its events by kind, and its interpolants."""
@@ -218,7 +231,7 @@ class _Leg:
     t0: float
     t_end: float
     z_end: np.ndarray
-    events: list        # per event kind: [(t, z), ...]
+    events: list        # per event kind: [FlightEvent, ...]
     steps: tuple
 
     def sample(self, times):
@@ -228,18 +241,21 @@ class _Leg:
 def _leg(orbit, t0, z0, options, active, terminal) -> _Leg:
     o = options
     atol = np.full(5, o.atol)
-    radii = np.array((o.mars_radius, o.phobos_radius,
-                      o.mars_radius + o.entry_interface_altitude))
+    radii = np.empty(N_EVENTS - 1)          # of the surfaces, per event
+    radii[MARS_SURFACE], radii[PHOBOS_SURFACE] = o.mars_radius, o.phobos_radius
+    radii[ENTRY_INTERFACE] = o.mars_radius + o.entry_interface_altitude
     status, t_end, z_end, found, *steps = _fly(
         float(t0), np.array(z0, dtype=float), float(o.max_time), orbit.packed, o.rtol, atol,
         radii, np.array(active), np.array(terminal))
-    if status != dop853.ACCEPTED:
+    if status != ACCEPTED:
         raise IntegrationError(f'probe flight failed at t = {t_end:.6g} s: '
-                               + ('step size collapsed' if status == dop853.STEP_TOO_SMALL
+                               + ('step size collapsed' if status == STEP_TOO_SMALL
                                   else 'non-finite state'))
-    events = [[], [], [], []]
+    events = [[] for _ in range(N_EVENTS)]
     for row in found:
-        events[int(row[0])].append((float(row[1]), row[2:].copy()))
+        event = FlightEvent(EventKind(int(row[_ROW_KIND])), float(row[_ROW_T]),
+                            row[_ROW_Z:].copy())
+        events[event.kind].append(event)
     return _Leg(float(t0), float(t_end), z_end, events, tuple(steps[:-1]))
 
 
@@ -275,19 +291,19 @@ def propagate(orbit: MarsPhobosOrbit, z0, options: ProbeOptions = ProbeOptions()
     ei = legs[0].events[ENTRY_INTERFACE]
     # at the entry interface the flight ends unless its two-body periapsis lies below the
     # surface: then it goes on (no atmosphere is modelled) to the impact point
-    if ei and osculating_periapsis(orbit, ei[0][1]) < o.mars_radius:
-        legs.append(_leg(orbit, ei[0][0], ei[0][1], o, [True, True, False, True], terminal))
+    if ei and osculating_periapsis(orbit, ei[0].z) < o.mars_radius:
+        legs.append(_leg(orbit, ei[0].t, ei[0].z, o, [True, True, False, True], terminal))
     last = legs[-1]
     impact, phobos = last.events[MARS_SURFACE], last.events[PHOBOS_SURFACE]
     if impact:
-        outcome, tof = 'mars_impact', impact[0][0]
+        outcome, tof = 'mars_impact', impact[0].t
     elif phobos:
-        outcome, tof = 'phobos_impact', phobos[0][0]
+        outcome, tof = 'phobos_impact', phobos[0].t
     elif ei:
-        outcome, tof = 'entry_interface', ei[0][0]
+        outcome, tof = 'entry_interface', ei[0].t
     else:
         outcome, tof = 'orbit', last.t_end
-    passes = [z for leg in legs for _, z in leg.events[PERIAPSIS]]
+    passes = [event.z for leg in legs for event in leg.events[PERIAPSIS]]
     if passes:
         peri_radius = min(_mars_distance(orbit, z) for z in passes)
         source = 'trajectory'
@@ -302,7 +318,7 @@ def propagate(orbit: MarsPhobosOrbit, z0, options: ProbeOptions = ProbeOptions()
         states = np.vstack((legs[0].sample(times[split]), legs[1].sample(times[~split])))
     inertial = _inertial(states, orbit.packed)
     return ProbeFlight(outcome, float(tof), float(peri_radius) - o.mars_radius, source,
-                       ei[0][0] if ei else None, times, states[:, 1:], inertial)
+                       ei[0].t if ei else None, times, states[:, 1:], inertial)
 
 
 @njit(cache=True)
@@ -311,8 +327,8 @@ def _inertial(states, params):
     out = np.empty((states.shape[0], 4))
     for k in range(states.shape[0]):
         f = states[k, 0]
-        r, rdot, _, fdot, _ = kinematics_kernel(params[0], params[1], params[2], f)
-        out[k] = to_mars_inertial(params[5], f, r, rdot, fdot, states[k, 1], states[k, 2],
+        r, rdot, _, fdot, _ = packed_kinematics(params, f)
+        out[k] = to_mars_inertial(params[P_MU], f, r, rdot, fdot, states[k, 1], states[k, 2],
                                   states[k, 3], states[k, 4])
     return out
 

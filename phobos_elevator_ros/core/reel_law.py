@@ -23,15 +23,23 @@ from scipy.optimize import brentq
 
 from .errors import ConfigurationError
 
-# A law's compiled form `spec` = (params, times, values): params[0] is the kind, the value is
-# params[1] + params[2] * base(t) (a complement is the same base with another offset and sign).
+# A law's compiled form `spec` = (head, times, values): the law is
+# head[L_OFFSET] + head[L_SCALE] * base(t) (a complement is the same base with another offset
+# and sign), base the kind's law of its arguments from L_ARGS on; `times` and `values` (t, and
+# rows of (l, l', l'')) are the samples of a SAMPLED law.
+L_KIND = 0           # CONSTANT, THREE_PHASE or SAMPLED
+L_OFFSET = 1         # m
+L_SCALE = 2          # 1 or -1
+L_ARGS = 3           # CONSTANT: l (m); THREE_PHASE: the fields of `ThreePhaseReel.spec`
+L_SIZE = 9
 CONSTANT, THREE_PHASE, SAMPLED = 0.0, 1.0, 2.0
 _NO_SAMPLES = (np.zeros(1), np.zeros((1, 3)))
 
 
-def _spec(kind: float, *params, times=None, values=None) -> tuple:
-    head = np.zeros(9)
-    head[:3 + len(params)] = (kind, 0.0, 1.0, *params)
+def _spec(kind: float, *args, times=None, values=None) -> tuple:
+    head = np.zeros(L_SIZE)
+    head[L_KIND], head[L_OFFSET], head[L_SCALE] = kind, 0.0, 1.0
+    head[L_ARGS:L_ARGS + len(args)] = args
     if times is None:
         return (head, *_NO_SAMPLES)
     return head, np.ascontiguousarray(times, dtype=float), np.ascontiguousarray(values, dtype=float)
@@ -99,13 +107,15 @@ def _quintic_hermite(ts, vals, t):
 def law_eval(spec, t):
     """(l, dl/dt, d2l/dt2) of a law's compiled form at t."""
     p, ts, vals = spec
-    if p[0] == CONSTANT:
-        base = (p[3], 0.0, 0.0)
-    elif p[0] == THREE_PHASE:
-        base = _three_phase(p[3], p[4], p[5], p[6], p[7], p[8], t)
+    if p[L_KIND] == CONSTANT:
+        base = (p[L_ARGS], 0.0, 0.0)
+    elif p[L_KIND] == THREE_PHASE:
+        base = _three_phase(p[L_ARGS], p[L_ARGS + 1], p[L_ARGS + 2], p[L_ARGS + 3],
+                            p[L_ARGS + 4], p[L_ARGS + 5], t)
     else:
         base = _quintic_hermite(ts, vals, t)
-    return p[1] + p[2] * base[0], p[2] * base[1], p[2] * base[2]
+    offset, scale = p[L_OFFSET], p[L_SCALE]
+    return offset + scale * base[0], scale * base[1], scale * base[2]
 
 
 class _CompiledLaw:
@@ -148,7 +158,7 @@ class ComplementLength(_CompiledLaw):
     def spec(self) -> tuple:
         head, times, values = self.law.spec
         head = head.copy()
-        head[1], head[2] = self.total - head[1], -head[2]
+        head[L_OFFSET], head[L_SCALE] = self.total - head[L_OFFSET], -head[L_SCALE]
         return head, times, values
 
 
@@ -206,6 +216,7 @@ class ThreePhaseReel(_CompiledLaw):
 
     @cached_property
     def spec(self) -> tuple:
+        """The arguments at L_ARGS: l_s (m), l_e (m), V (m/s), t_v (s), t0 (s), t_f (s)."""
         return _spec(THREE_PHASE, self.start, self.target, self.velocity, self.ramp_time,
                      self.t0, self.t_end)
 

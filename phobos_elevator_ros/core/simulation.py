@@ -13,7 +13,7 @@ import numpy as np
 from . import adiabatic
 from .elevator_dynamics import Elevator, evaluate, length_error, sampled_columns
 from .errors import IntegrationError
-from .integrator import ElevatorIntegrator, RunLog, SolverOptions
+from .integrator import ElevatorIntegrator, RunLog, SolverOptions, stop_reason
 from .libration import l1_height_above_anchor
 from .orbit import MarsPhobosOrbit
 from .probe_propagator import (ProbeFlight, ProbeOptions, propagate, rebase, rest_release_state,
@@ -199,8 +199,7 @@ def run(s: Scenario, progress=None, sample_times=None) -> SimulationResult:
     series = time_series(el, np.array(log.t), np.array(log.y))
     probe, probe_summary = None, None
     if integrator.stopped is not None:
-        ev = integrator.stopped
-        reason = 'slack_segment' if ev.kind == 'slack' else ev.kind
+        reason = stop_reason(integrator.stopped)
     elif release_t is not None:
         reason = 'released'
         probe, probe_summary = fly_probe(s, el.orbit,

@@ -13,8 +13,9 @@ from ..core import scenario, simulation
 from ..core.elevator_dynamics import Elevator, evaluate
 from ..core.lumped_integrator import ChainIntegrator, ChainOptions
 from ..core.lumped_simulation import chain_options, initial_chain, tether_properties
-from ..core.lumped_tether import (TetherProperties, jacobi_energy, node_masses, positions,
-                                  straight_start, tensions, unstretched_lengths, velocities)
+from ..core.lumped_tether import (CM_POINT_MASS, TetherProperties, jacobi_energy, node_masses,
+                                  positions, straight_start, tensions, unstretched_lengths,
+                                  velocities)
 from ..core.orbit import MarsPhobosOrbit
 from ..core.reel_law import ConstantLength
 from ..core.scenario import TETHER_AXIAL_STIFFNESS, TETHER_LINEAR_DENSITY
@@ -188,7 +189,7 @@ def tether_mass_error() -> dict:
         splits, merges = splits + chain.log.splits, merges + chain.log.merges
         for t, model in zip(chain.log.t, chain.log.models):
             lengths = unstretched_lengths(t, model)
-            own = node_masses(t, model) - model[1]
+            own = node_masses(t, model) - model[CM_POINT_MASS]
             between = 0.5 * rho * lengths[0] + np.cumsum(own) \
                 - 0.5 * rho * np.append(lengths[1:], 0.0)
             worst = max(worst, float(np.abs(between / (rho * np.cumsum(lengths)) - 1.0).max()))
