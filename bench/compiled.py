@@ -13,7 +13,7 @@ from numba import njit
 import numpy as np
 
 from phobos_elevator_ros.core.dop853 import derivative
-import phobos_elevator_ros.core.elevator_dynamics  # noqa: F401  (registers its derivative)
+from phobos_elevator_ros.core.elevator_dynamics import Y_W1   # and registers its derivative
 from phobos_elevator_ros.core.reel_law import ThreePhaseReel
 
 HERE = Path(__file__).resolve().parent
@@ -105,7 +105,7 @@ def _core_loop(n, t0, dt, y, model):
     acc = 0.0
     for i in range(n):
         derivative(t0 + i * dt, y, model, out)
-        acc += out[3]
+        acc += out[Y_W1]
     return acc
 
 

@@ -183,7 +183,7 @@ def dense(t_old, h, y_old, F, t, out):
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def dense_step(step, t, out):
     """`dense` on a step packed as (t_old, h, y_old, F)."""
     t_old, h, y_old, F = step

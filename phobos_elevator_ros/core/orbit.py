@@ -38,7 +38,7 @@ def kinematics_kernel(p: float, e: float, gm: float, f: float):
     return r, rdot, rddot, fdot, fddot
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def packed_kinematics(params, f: float):
     """`kinematics_kernel` for the orbit packed at the head of `params`."""
     return kinematics_kernel(params[P_SEMILATUS], params[P_ECCENTRICITY], params[P_GM], f)
