@@ -29,6 +29,7 @@ from .status import (ACCEPTED, DONE, GUARD, NON_FINITE, SLACK, STEP_TOO_SMALL, S
                      SWING_LIMIT, EventKind, Status)
 
 _XTOL = 1e-9                                 # s, for the instants of events
+_TENSION, _RATE, _SWING = 0, 1, 2            # what `_root` finds the zero of
 
 _EXTREMUM = types.UniTuple(types.float64, 4)  # (segment index, t, theta, l)
 _EVENT = types.UniTuple(types.float64, 5)     # (kind, t, segment, detail 1, detail 2)
@@ -100,12 +101,12 @@ def _component(t, step, j, tmp):
 @njit(cache=True)
 def _root(what, i, a, b, fa, step, model, limit, tmp):
     """Bisection for the instant in [a, b] where quantity `what` changes sign, given its value
-    fa at a: 0 = T_i, 1 = rate of theta_i, 2 = |theta_i| - limit."""
+    fa at a: _TENSION = T_i, _RATE = rate of theta_i, _SWING = |theta_i| - limit."""
     while b - a > _XTOL + 4.4e-16 * abs(b):
         m = 0.5 * (a + b)
-        if what == 0:
+        if what == _TENSION:
             fm = _tension(m, step, model, i, tmp)
-        elif what == 1:
+        elif what == _RATE:
             fm = _component(m, step, Y_W1 + i, tmp)
         else:
             fm = abs(_component(m, step, Y_TH1 + i, tmp)) - limit
@@ -182,7 +183,7 @@ def _scan_step(t_old, t_new, step, y_old, y_new, model, max_swing, stop_on_slack
     stop_event = (0.0, 0.0, 0.0, 0.0, 0.0)
     for i in range(2):            # swing extrema: th_i' changes sign
         if y_old[Y_W1 + i] * y_new[Y_W1 + i] < 0.0:
-            te = _root(1, i, t_old, t_new, y_old[Y_W1 + i], step, model, 0.0, tmp)
+            te = _root(_RATE, i, t_old, t_new, y_old[Y_W1 + i], step, model, 0.0, tmp)
             theta = _component(te, step, Y_TH1 + i, tmp)
             length = (_length(law1, te) if i == 0 else _length(law2, te))
             extrema.append((float(i), te, theta, length))
@@ -191,8 +192,8 @@ def _scan_step(t_old, t_new, step, y_old, y_new, model, max_swing, stop_on_slack
         tension = s_new[S_T1 + i]
         if tension <= 0.0 and slack[i] == 0.0:
             before = s_old[S_T1 + i]
-            ts = t_new if before <= 0.0 else _root(0, i, t_old, t_new, before, step, model,
-                                                   0.0, tmp)
+            ts = t_new if before <= 0.0 else _root(_TENSION, i, t_old, t_new, before, step,
+                                                   model, 0.0, tmp)
             slack[i] = 1.0
             length = _length(law1, ts) if i == 0 else _length(law2, ts)
             event = (float(SLACK), ts, float(i + 1), length, 0.0)
@@ -204,7 +205,7 @@ def _scan_step(t_old, t_new, step, y_old, y_new, model, max_swing, stop_on_slack
     for i in range(2):            # swing limit
         if abs(y_new[Y_TH1 + i]) >= max_swing:
             g_old = abs(y_old[Y_TH1 + i]) - max_swing
-            ts = t_new if g_old >= 0.0 else _root(2, i, t_old, t_new, g_old, step, model,
+            ts = t_new if g_old >= 0.0 else _root(_SWING, i, t_old, t_new, g_old, step, model,
                                                   max_swing, tmp)
             if ts < stop_at:
                 theta = _component(ts, step, Y_TH1 + i, tmp)

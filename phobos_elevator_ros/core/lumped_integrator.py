@@ -32,8 +32,9 @@ from scipy.optimize import brentq
 from .dop853 import (N_STAGES, accepted_step, dense, dense_coefficients, derivative,
                      initial_step, records_array)
 from .errors import IntegrationError
-from .lumped_tether import (CM_PARAMS, CM_POINT_MASS, CM_WORK, CP_BREAK, CP_I1, CP_R_A, Chain,
-                            ChainStart, TetherProperties, chain_forces, pack)
+from .lumped_tether import (CM_PARAMS, CM_POINT_MASS, CM_WORK, CP_BREAK, CP_I1, CP_R_A,
+                            NODE_SIZE, Chain, ChainStart, TetherProperties, chain_forces,
+                            pack)
 from .status import (ACCEPTED, DONE, GUARD, PHOBOS_IMPACT, SLACK_START, SNAP, STOPPED, SWING,
                      TAUT_AGAIN, TETHER_BREAK, EventKind, Status)
 
@@ -97,7 +98,7 @@ def _observe(t, y, model, scratch, stats, events):
         if end == _NOTHING and tension[e] > breaking:
             end, where = float(TETHER_BREAK), s + 0.5 * length[e]
         s += length[e]
-        b = 1 + 6 * e
+        b = 1 + NODE_SIZE * e
         dx = y[b] - radius
         if end == _NOTHING and dx * dx + y[b + 1] ** 2 + y[b + 2] ** 2 < radius * radius:
             end, where = float(PHOBOS_IMPACT), s
@@ -111,11 +112,11 @@ def _observe(t, y, model, scratch, stats, events):
         for e in range(first, last + 1):
             if tension[e] <= 0.0:
                 slack = True
-        ob = 1 + 6 * last
+        ob = 1 + NODE_SIZE * last
         dx, dy, dz = y[ob], y[ob + 1], y[ob + 2]
         wx, wy = y[ob + 3], y[ob + 4]
         if k == 1:
-            ib = 1 + 6 * i1
+            ib = 1 + NODE_SIZE * i1
             dx, dy, dz = dx - y[ib], dy - y[ib + 1], dz - y[ib + 2]
             wx, wy = wx - y[ib + 3], wy - y[ib + 4]
         phi = math.asin(dz / math.sqrt(dx * dx + dy * dy + dz * dz))
@@ -311,7 +312,7 @@ class ChainIntegrator:
         return best
 
     def _nodes(self):
-        return np.reshape(self.y[1:], (-1, 6)).copy()
+        return np.reshape(self.y[1:], (-1, NODE_SIZE)).copy()
 
     def _set_nodes(self, nodes, chain: Chain):
         self.chain = chain
@@ -332,7 +333,7 @@ class ChainIntegrator:
         L = self._lengths_now()
         nodes = self._nodes()
         e = c.i1 + which                      # the element's index (its outer node)
-        inner = nodes[e - 1] if e > 0 else np.zeros(6)
+        inner = nodes[e - 1] if e > 0 else np.zeros(NODE_SIZE)
         new = 0.5 * (inner + nodes[e])
         nodes = np.insert(nodes, e, new, axis=0)
         half = 0.5 * L[e]

@@ -141,11 +141,11 @@ def chain_forces(t, y, model, out):
         shortest = min(shortest, length[j])
     for e in range(n):
         le = length[e]
-        b = 1 + 6 * e
+        b = 1 + NODE_SIZE * e
         dx, dy, dz = y[b], y[b + 1], y[b + 2]
         dvx, dvy, dvz = y[b + 3], y[b + 4], y[b + 5]
         if e > 0:
-            a = b - 6
+            a = b - NODE_SIZE
             dx -= y[a]
             dy -= y[a + 1]
             dz -= y[a + 2]
@@ -168,21 +168,22 @@ def chain_forces(t, y, model, out):
     ax = nu * r - params[CP_R_A]
     avx = nu * rdot
     out[0] = fdot
-    vm1x, vm1y, vm1z = y[1 + 6 * i1 + 3], y[1 + 6 * i1 + 4], y[1 + 6 * i1 + 5]
+    b1 = 1 + NODE_SIZE * i1
+    vm1x, vm1y, vm1z = y[b1 + 3], y[b1 + 4], y[b1 + 5]
     for j in range(n):
-        b = 1 + 6 * j
+        b = 1 + NODE_SIZE * j
         ux, uy, uz = y[b], y[b + 1], y[b + 2]
         vx, vy, vz = y[b + 3], y[b + 4], y[b + 5]
         fx, fy, fz = 0.0, 0.0, 0.0
         for e, sign in ((j, -1.0), (j + 1, 1.0)):   # element above pulls up, below pulls down
             if e >= n or tension[e] == 0.0:
                 continue
-            o = 1 + 6 * e
+            o = 1 + NODE_SIZE * e
             ex, ey, ez = y[o], y[o + 1], y[o + 2]
             if e > 0:
-                ex -= y[o - 6]
-                ey -= y[o - 5]
-                ez -= y[o - 4]
+                ex -= y[o - NODE_SIZE]
+                ey -= y[o - NODE_SIZE + 1]
+                ez -= y[o - NODE_SIZE + 2]
             s = sign * tension[e] / math.sqrt(ex * ex + ey * ey + ez * ez)
             fx += s * ex
             fy += s * ey
@@ -203,7 +204,7 @@ def chain_forces(t, y, model, out):
         out[b + 4] = fy / m + gy - cy
         out[b + 5] = fz / m + gz
     for j in range(n):
-        b = 1 + 6 * j
+        b = 1 + NODE_SIZE * j
         out[b], out[b + 1], out[b + 2] = y[b + 3], y[b + 4], y[b + 5]
     return shortest
 
