@@ -33,7 +33,7 @@ from .status import (ACCEPTED, ENTRY_INTERFACE, MARS_SURFACE, PERIAPSIS, PHOBOS_
 # the events of a flight are the first four EventKinds, each the index of its event function
 # (`_event_values`); the first two always end it
 N_EVENTS = 4
-_DIRECTION = (0.0, 0.0, -1.0, 1.0)               # per event: the crossing direction found
+_DIRECTION = (0.0, 0.0, -1.0, 1.0)               # per event: the crossing that counts (0: any)
 _EVENT_ROW = types.UniTuple(types.float64, 7)     # (kind, t, f, x, y, vx, vy)
 _ROW_KIND, _ROW_T, _ROW_Z = 0, 1, 2               # kind, t (s), the state z from here on
 
@@ -241,7 +241,7 @@ class _Leg:
 def _leg(orbit, t0, z0, options, active, terminal) -> _Leg:
     o = options
     atol = np.full(5, o.atol)
-    radii = np.empty(N_EVENTS - 1)          # of the surfaces, per event
+    radii = np.empty(N_EVENTS - 1)          # of the three surfaces, indexed by their kind
     radii[MARS_SURFACE], radii[PHOBOS_SURFACE] = o.mars_radius, o.phobos_radius
     radii[ENTRY_INTERFACE] = o.mars_radius + o.entry_interface_altitude
     status, t_end, z_end, found, *steps = _fly(
