@@ -22,10 +22,12 @@ HOLD_RETRY_S = 0.01
 DISCOVERY_WINDOW_S = 2.0    # wall time a graph's start watches the domain for another graph
 LONE_DISCOVERY_WINDOW_S = 5.0   # the same for a lone elevator_dynamics: a fresh process has
                                 # been seen to need more than 2 s to discover a running graph
-# With localhost discovery, Fast DDS announces a new participant to the first four participant
-# ids of the host; the others find it, or it them, at their periodic announcement (every 3 s):
-# measured here, a running graph showed up 0.1 to 3.9 s after a watcher started. So the watch
-# goes on until the nodes seen have not changed for one period and a margin (at most MAX).
+# With localhost discovery, rmw_fastrtps gives each participant 127.0.0.1 as initial peer, on
+# the ports of 32 participant ids; measured here, a running graph showed up 0.05 to 3.9 s after
+# a watcher started (participants announce themselves again every 3 s), and under load it has
+# been seen not at all for 25 s. So the watch goes on until the nodes seen have not changed for
+# one period and a margin (at most MAX); a graph of this host is refused by the domain's lock
+# (domain_lock) before any of this, without discovery.
 DISCOVERY_SETTLE_S = 3.5
 MAX_DISCOVERY_WINDOW_S = 15.0
 
