@@ -32,6 +32,7 @@ from phobos_elevator_ros.core import scenario
 from phobos_elevator_ros.core.elevator_model import elevator_model
 from phobos_elevator_ros.core.libration import l1_distance_from_phobos
 from phobos_elevator_ros.core.simulation import build_elevator
+from phobos_elevator_ros.nodes.qos import qos_profile
 
 
 MARKERS = ('object', 'bytes')
@@ -51,13 +52,14 @@ def main(periods: int, marker_form: str = 'object') -> dict:
     dynamics = rclpy.create_node('floor_dynamics')
     controller = rclpy.create_node('floor_controller')
     recorder = rclpy.create_node('floor_recorder')
-    clock_pub = dynamics.create_publisher(Clock, ifc.CLOCK, ifc.CLOCK_QOS)
-    state_pub = dynamics.create_publisher(JointState, ifc.JOINT_STATES, ifc.RELIABLE)
-    pos_pub = dynamics.create_publisher(PoseArray, ifc.POSITIONS, ifc.RELIABLE)
-    marker_pub = dynamics.create_publisher(MarkerArray, ifc.MARKERS, ifc.RELIABLE)
+    reliable, clock_qos = qos_profile(ifc.RELIABLE), qos_profile(ifc.CLOCK_QOS)
+    clock_pub = dynamics.create_publisher(Clock, ifc.CLOCK, clock_qos)
+    state_pub = dynamics.create_publisher(JointState, ifc.JOINT_STATES, reliable)
+    pos_pub = dynamics.create_publisher(PoseArray, ifc.POSITIONS, reliable)
+    marker_pub = dynamics.create_publisher(MarkerArray, ifc.MARKERS, reliable)
     serialized = scene()
     scene_msg = deserialize_message(serialized, MarkerArray)
-    command_pub = controller.create_publisher(JointTrajectory, ifc.REEL_COMMAND, ifc.RELIABLE)
+    command_pub = controller.create_publisher(JointTrajectory, ifc.REEL_COMMAND, reliable)
     done = [0]
 
     def period(k):
@@ -90,13 +92,13 @@ def main(periods: int, marker_form: str = 'object') -> dict:
         if done[0] < periods:
             period(done[0])
 
-    controller.create_subscription(JointState, ifc.JOINT_STATES, on_state, ifc.RELIABLE)
-    dynamics.create_subscription(JointTrajectory, ifc.REEL_COMMAND, on_command, ifc.RELIABLE)
-    for topic, msg_type, qos in ((ifc.CLOCK, Clock, ifc.CLOCK_QOS),
-                                 (ifc.JOINT_STATES, JointState, ifc.RELIABLE),
-                                 (ifc.POSITIONS, PoseArray, ifc.RELIABLE),
-                                 (ifc.MARKERS, MarkerArray, ifc.RELIABLE),
-                                 (ifc.REEL_COMMAND, JointTrajectory, ifc.RELIABLE)):
+    controller.create_subscription(JointState, ifc.JOINT_STATES, on_state, reliable)
+    dynamics.create_subscription(JointTrajectory, ifc.REEL_COMMAND, on_command, reliable)
+    for topic, msg_type, qos in ((ifc.CLOCK, Clock, clock_qos),
+                                 (ifc.JOINT_STATES, JointState, reliable),
+                                 (ifc.POSITIONS, PoseArray, reliable),
+                                 (ifc.MARKERS, MarkerArray, reliable),
+                                 (ifc.REEL_COMMAND, JointTrajectory, reliable)):
         recorder.create_subscription(msg_type, topic, lambda raw: None, qos, raw=True)
     executor = EventsExecutor()
     for node in (dynamics, controller, recorder):

@@ -21,9 +21,9 @@ from sensor_msgs.msg import JointState
 
 from phobos_elevator_ros import interfaces as ifc
 from phobos_elevator_ros.core import scenario
-from phobos_elevator_ros.graph import known_topics
 from phobos_elevator_ros.nodes.climber_controller import ClimberController
 from phobos_elevator_ros.nodes.elevator_dynamics import ElevatorDynamics
+from phobos_elevator_ros.nodes.qos import known_topics, qos_profile
 from phobos_elevator_ros.nodes.recorder import BagRecorder
 
 
@@ -55,9 +55,9 @@ def main():
     monitor = rclpy.create_node('run_graph_from_script')
     seen = {}
     monitor.create_subscription(JointState, ifc.JOINT_STATES,
-                                lambda msg: seen.update(state=msg), ifc.RELIABLE)
+                                lambda msg: seen.update(state=msg), qos_profile(ifc.RELIABLE))
     monitor.create_subscription(DiagnosticStatus, ifc.TERMINATION,
-                                lambda msg: seen.update(end=msg), ifc.LATCHED)
+                                lambda msg: seen.update(end=msg), qos_profile(ifc.LATCHED))
 
     executor = SingleThreadedExecutor()
     for node in (recorder, dynamics, controller, monitor):

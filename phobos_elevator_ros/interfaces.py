@@ -1,9 +1,31 @@
-"""The graph's topic contract in one place: names, joint names, frames and QoS profiles.
+"""The graph's topic contract in one place: names, types, QoS, joint names and frames.
 
-Units follow REP 103: metres, seconds, radians, newtons. Every stamp is sim time.
+Plain data, no rclpy: tools without ROS import it (the bag readers, a summary). The nodes
+layer turns a `Qos` into an rclpy QoSProfile and a type name into its message class
+(`nodes.qos`). Units follow REP 103: metres, seconds, radians, newtons. Every stamp is sim
+time.
 """
 
-from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy)
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Qos:
+    """A topic's QoS: history keep last `depth`; reliable or best effort; transient local
+    (latched) or volatile."""
+
+    depth: int
+    reliable: bool = True
+    transient_local: bool = False
+
+
+@dataclass(frozen=True)
+class Topic:
+    """A topic's message type (`pkg/msg/Type`) and QoS."""
+
+    type: str
+    qos: Qos
+
 
 # topics
 CLOCK = '/clock'
@@ -59,13 +81,27 @@ RELEASE = 'release'
 
 # keep last 1000: a reader (the recorder) may fall that far behind a lockstep run before a
 # message is lost (100 was seen to lose one under load)
-RELIABLE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
-                      reliability=ReliabilityPolicy.RELIABLE,
-                      durability=DurabilityPolicy.VOLATILE)
-LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
-                     reliability=ReliabilityPolicy.RELIABLE,
-                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+RELIABLE = Qos(depth=1000)
+LATCHED = Qos(depth=1, transient_local=True)
 # /clock: reliable publisher (as ros_gz_bridge), matched by rclpy's best-effort sim-time reader
-CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
-                       reliability=ReliabilityPolicy.RELIABLE,
-                       durability=DurabilityPolicy.VOLATILE)
+CLOCK_QOS = Qos(depth=1000)
+
+# every topic of the graph: the recorder subscribes to them all from its start
+TOPICS = {
+    CLOCK: Topic('rosgraph_msgs/msg/Clock', CLOCK_QOS),
+    JOINT_STATES: Topic('sensor_msgs/msg/JointState', RELIABLE),
+    POSITIONS: Topic('geometry_msgs/msg/PoseArray', RELIABLE),
+    TETHER_NODES: Topic('geometry_msgs/msg/PoseArray', RELIABLE),
+    TETHER_ELEMENTS: Topic('sensor_msgs/msg/JointState', RELIABLE),
+    MARKERS: Topic('visualization_msgs/msg/MarkerArray', RELIABLE),
+    DIAGNOSTICS: Topic('diagnostic_msgs/msg/DiagnosticArray', RELIABLE),
+    REEL_COMMAND: Topic('trajectory_msgs/msg/JointTrajectory', RELIABLE),
+    SEPARATION_STATUS: Topic('std_msgs/msg/Header', RELIABLE),
+    MANEUVER_COMPLETE: Topic('std_msgs/msg/Bool', LATCHED),
+    TERMINATION: Topic('diagnostic_msgs/msg/DiagnosticStatus', LATCHED),
+    RELEASE_STATE: Topic('nav_msgs/msg/Odometry', LATCHED),
+    SCENARIO: Topic('std_msgs/msg/String', LATCHED),
+    PROBE_ODOMETRY: Topic('nav_msgs/msg/Odometry', RELIABLE),
+    PROBE_PATH: Topic('nav_msgs/msg/Path', LATCHED),
+    PROBE_OUTCOME: Topic('diagnostic_msgs/msg/DiagnosticStatus', LATCHED),
+}

@@ -24,7 +24,6 @@ takes ``bytes`` and hands them to ``publish_raw`` -- no decode/encode round trip
   At the end, reliable publishers get up to 1 s to have their samples acknowledged.
 """
 
-import importlib
 import sys
 import time
 from pathlib import Path, PurePath
@@ -111,17 +110,6 @@ def clock_qos():
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                       reliability=ReliabilityPolicy.BEST_EFFORT,
                       durability=DurabilityPolicy.VOLATILE)
-
-
-def message_class(type_name: str):
-    """The Python message class of ``pkg/msg/Type`` (or ``pkg/Type``)."""
-    parts = type_name.split('/')
-    if len(parts) == 2:
-        parts = [parts[0], 'msg', parts[1]]
-    if len(parts) != 3:
-        raise ValueError(f'type name not understood: {type_name!r}')
-    module = importlib.import_module(f'{parts[0]}.{parts[1]}')
-    return getattr(module, parts[2])
 
 
 def _open(path):
@@ -279,6 +267,8 @@ def replay(bag_dir, rate: float = 1.0, clock: bool = False, clock_rate: float = 
     import rclpy
     import rclpy.context
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+
+    from phobos_elevator_ros.nodes.qos import message_class
 
     own = node is None
     context = executor = None

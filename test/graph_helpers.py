@@ -24,6 +24,7 @@ from trajectory_msgs.msg import JointTrajectory
 
 from phobos_elevator_ros import conversions as conv
 from phobos_elevator_ros import interfaces as ifc
+from phobos_elevator_ros.nodes.qos import qos_profile
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / 'examples'
@@ -175,7 +176,7 @@ class UserTool:
         self.executor = rclpy.executors.SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
 
-    def received(self, msg_type, topic, qos=ifc.RELIABLE, with_info=False) -> list:
+    def received(self, msg_type, topic, qos=qos_profile(ifc.RELIABLE), with_info=False) -> list:
         """A subscription of topic: the list its messages (or (message, info dict)) go to."""
         messages = []
         callback = (lambda msg, info: messages.append((msg, info))) if with_info \
@@ -259,10 +260,11 @@ class ScriptedController(UserTool):
         self.joint = ifc.TETHER1_LENGTH if s.configuration == 'classical' else ifc.TETHER2_LENGTH
         self.faults = faults or {}
         self.commands = self.node.create_publisher(JointTrajectory, ifc.REEL_COMMAND,
-                                                   ifc.RELIABLE)
-        self.complete = self.node.create_publisher(Bool, ifc.MANEUVER_COMPLETE, ifc.LATCHED)
+                                                   qos_profile(ifc.RELIABLE))
+        self.complete = self.node.create_publisher(Bool, ifc.MANEUVER_COMPLETE,
+                                                   qos_profile(ifc.LATCHED))
         self.node.create_subscription(JointState, ifc.JOINT_STATES, self.state_callback,
-                                      ifc.RELIABLE)
+                                      qos_profile(ifc.RELIABLE))
 
     def command(self, t_ns: int) -> JointTrajectory:
         """The law's command for the control period from t_ns."""

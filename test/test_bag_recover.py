@@ -18,6 +18,7 @@ from sensor_msgs.msg import JointState
 
 from graph_helpers import flushed_messages, recorder_process, TOOL, UserTool, wait_for
 from phobos_elevator_ros import interfaces
+from phobos_elevator_ros.nodes.qos import qos_profile
 
 RATE_HZ = 100.0
 N_FLUSHED = 200                # messages the file must hold before the kill
@@ -74,7 +75,7 @@ def test_a_killed_recorder_s_bag_is_recovered(tmp_path):
 
     with recorder_process(bag) as recorder, UserTool('phobos_test_recover_publisher') as tool:
         pub = tool.node.create_publisher(JointState, interfaces.JOINT_STATES,
-                                         interfaces.RELIABLE)
+                                         qos_profile(interfaces.RELIABLE))
         tool.wait_until_recorded(
             mcap_file, lambda: pub.publish(JointState(name=PRIMING)),
             {interfaces.JOINT_STATES: lambda t, data: True}, recorder)
@@ -151,7 +152,7 @@ def test_a_write_failing_on_a_full_disk_stops_the_recorder_and_leaves_a_recovera
         with recorder_process(bag, 'min_free_bytes:=0', log=log) as recorder, \
                 UserTool('phobos_test_disk_filler') as tool:
             pub = tool.node.create_publisher(JointState, interfaces.JOINT_STATES,
-                                             interfaces.RELIABLE)
+                                             qos_profile(interfaces.RELIABLE))
             # matched here only: messages lost before the recorder's side matches are not
             # missed below (no gap is asked from the first one recorded on)
             tool.wait(lambda: pub.get_subscription_count() >= 1, 20.0, 'the recorder')

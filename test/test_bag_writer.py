@@ -18,6 +18,7 @@ from phobos_elevator_ros.bag import (RecordingError, Rosbag2McapWriter, read_mes
                                      topic_counts)
 from phobos_elevator_ros.bag.types import message_definition
 from phobos_elevator_ros.core.errors import ElevatorError
+from phobos_elevator_ros.nodes.qos import qos_profile
 
 N = 5
 
@@ -37,7 +38,7 @@ def _clock(i):
 def _write(bag, compression='none'):
     with Rosbag2McapWriter(bag, compression=compression) as writer:
         writer.add_topic(interfaces.JOINT_STATES, 'sensor_msgs/msg/JointState',
-                         [interfaces.RELIABLE])
+                         [qos_profile(interfaces.RELIABLE)])
         writer.add_topic(interfaces.CLOCK, 'rosgraph_msgs/msg/Clock',
                          [{'history': 'keep_last', 'depth': 10, 'reliability': 'reliable',
                            'durability': 'volatile'}])
@@ -86,7 +87,8 @@ def test_files_and_metadata_yaml(bag):
     assert isinstance(qos, list) and isinstance(qos[0], dict)
     assert qos[0]['history'] == 'keep_last' and qos[0]['depth'] == 1000
     assert qos[0]['reliability'] == 'reliable' and qos[0]['durability'] == 'volatile'
-    assert qos[0]['liveliness'] == interfaces.RELIABLE.liveliness.short_key  # system_default
+    # system_default
+    assert qos[0]['liveliness'] == qos_profile(interfaces.RELIABLE).liveliness.short_key
     assert set(qos[0]['deadline']) == {'sec', 'nsec'}
     # the type store's hash, that of the installed type description (test_bag_types)
     assert topics[interfaces.CLOCK]['topic_metadata']['type_description_hash'] == \
@@ -195,7 +197,7 @@ def test_refuses_non_empty_directory(tmp_path):
 def test_close_twice_and_chunks(tmp_path):
     path = Path(tmp_path) / 'many'
     writer = Rosbag2McapWriter(path, chunk_size=4096)
-    writer.add_topic('/big', 'std_msgs/msg/String', [interfaces.LATCHED])
+    writer.add_topic('/big', 'std_msgs/msg/String', [qos_profile(interfaces.LATCHED)])
     from std_msgs.msg import String
     for i in range(200):
         writer.write('/big', serialize_message(String(data='x' * 100 + str(i))), i, i)

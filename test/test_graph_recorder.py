@@ -13,6 +13,7 @@ import yaml
 from graph_helpers import recorder_process, UserTool
 from phobos_elevator_ros import conversions as conv
 from phobos_elevator_ros import interfaces
+from phobos_elevator_ros.nodes.qos import qos_profile
 
 LATCHED_TOPIC = '/phobos_test/latched_status'
 N_JOINT_STATES = 20
@@ -42,9 +43,10 @@ def test_recorder_records_known_and_late_topics(tmp_path):
 
     with recorder_process(bag, 'use_sim_time:=true') as recorder, \
             UserTool('phobos_test_graph_publisher') as tool:
-        clock_pub = tool.node.create_publisher(Clock, interfaces.CLOCK, interfaces.CLOCK_QOS)
+        clock_pub = tool.node.create_publisher(Clock, interfaces.CLOCK,
+                                               qos_profile(interfaces.CLOCK_QOS))
         joint_pub = tool.node.create_publisher(JointState, interfaces.JOINT_STATES,
-                                               interfaces.RELIABLE)
+                                               qos_profile(interfaces.RELIABLE))
         # the recorder's subscriptions of both topics (known at its start) have matched these
         # publishers, and its clock reads sim time, once it has written a /clock message and
         # a joint state at a log time from SIM_START_S on
@@ -63,7 +65,8 @@ def test_recorder_records_known_and_late_topics(tmp_path):
             if i % 4 == 3:
                 tick_clock(sent_clock)
         # a latched topic appears later: published once before the recorder can know it
-        latched_pub = tool.node.create_publisher(String, LATCHED_TOPIC, interfaces.LATCHED)
+        latched_pub = tool.node.create_publisher(String, LATCHED_TOPIC,
+                                                 qos_profile(interfaces.LATCHED))
         latched_pub.publish(String(data='release armed'))
         tool.wait(lambda: latched_pub.get_subscription_count() >= 1, TIMEOUT_S,
                   'the recorder to discover the latched topic')

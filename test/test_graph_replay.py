@@ -26,6 +26,7 @@ from graph_helpers import TOOL, UserTool
 from phobos_elevator_ros import interfaces
 from phobos_elevator_ros.bag.writer import Rosbag2McapWriter
 from phobos_elevator_ros.core.errors import ConfigurationError
+from phobos_elevator_ros.nodes.qos import qos_profile
 from phobos_elevator_ros.replay import replay
 
 LATCHED_TOPIC = '/phobos_test/replay_latched'
@@ -65,10 +66,11 @@ def bag(tmp_path_factory):
     path = tmp_path_factory.mktemp('replay') / 'replay_bag'
     joints = [serialize_message(_joint_state(i)) for i in range(N_JOINTS)]
     with Rosbag2McapWriter(path) as writer:
-        writer.add_topic(interfaces.CLOCK, 'rosgraph_msgs/msg/Clock', [interfaces.CLOCK_QOS])
-        writer.add_topic(LATCHED_TOPIC, 'std_msgs/msg/String', [interfaces.LATCHED])
+        writer.add_topic(interfaces.CLOCK, 'rosgraph_msgs/msg/Clock',
+                         [qos_profile(interfaces.CLOCK_QOS)])
+        writer.add_topic(LATCHED_TOPIC, 'std_msgs/msg/String', [qos_profile(interfaces.LATCHED)])
         writer.add_topic(interfaces.JOINT_STATES, 'sensor_msgs/msg/JointState',
-                         [interfaces.RELIABLE])
+                         [qos_profile(interfaces.RELIABLE)])
         for k in range(N_CLOCK):
             t = BAG_START_NS + k * 100_000_000
             writer.write(interfaces.CLOCK, serialize_message(Clock(clock=Time(
@@ -107,7 +109,7 @@ class Listener(UserTool):
             BEST_EFFORT_SUB)
         self.node.create_subscription(String, LATCHED_TOPIC,
                                       recorder(LATCHED_TOPIC, lambda m: m.data),
-                                      interfaces.LATCHED)
+                                      qos_profile(interfaces.LATCHED))
 
     def run_replay(self, bag_path, *options, stop_when=None, expect=None):
         """Run the CLI replay in a subprocess while spinning, SIGINT once stop_when() holds;

@@ -14,6 +14,7 @@ from graph_helpers import Launch, launch, SHORT_CLASSICAL, TOOL, UserTool
 from phobos_elevator_ros import interfaces as ifc
 from phobos_elevator_ros.bag.reader import read_messages
 from phobos_elevator_ros.bag_summary import bag_summary, read_run
+from phobos_elevator_ros.nodes.qos import qos_profile
 
 SLOWER = ('--set', 'telemetry_rate_hz=0.1', '--set', 'control_rate_hz=0.1')   # ~20,000 periods
 
@@ -83,7 +84,7 @@ def test_a_lone_dynamics_node_exits_when_its_run_ends(tmp_path):
     # no controller: the run ends by command_timeout, a failure (exit 1), and the node exits
     # once its termination is acknowledged by this tool's reader
     with UserTool() as tool:
-        ends = tool.received(DiagnosticStatus, ifc.TERMINATION, ifc.LATCHED)
+        ends = tool.received(DiagnosticStatus, ifc.TERMINATION, qos_profile(ifc.LATCHED))
         lone = subprocess.run([sys.executable, '-m', 'phobos_elevator_ros.nodes.'
                                'elevator_dynamics', '--ros-args', '-p', 'command_timeout_s:=2.0'],
                               capture_output=True, text=True, timeout=120)
@@ -130,7 +131,7 @@ def test_a_plain_volatile_publisher_reaches_the_dynamics_node(tmp_path):
         # what `ros2 topic pub /elevator/maneuver_complete std_msgs/msg/Bool` creates: volatile
         pub = user.node.create_publisher(Bool, ifc.MANEUVER_COMPLETE, 10)
         user.received(JointState, ifc.JOINT_STATES, 10)     # the reader the run waits for
-        ended = user.received(DiagnosticStatus, ifc.TERMINATION, ifc.LATCHED)
+        ended = user.received(DiagnosticStatus, ifc.TERMINATION, qos_profile(ifc.LATCHED))
 
         def complete():
             # once the dynamics and the recorder read the topic, and again until the run ends:

@@ -95,7 +95,7 @@ def _end_reason(run) -> str | None:
 
 
 def handle(args) -> int:
-    from ..graph import StopRequest
+    from ..nodes.graph import StopRequest
     with StopRequest() as stop:       # a signal from here on stops the run in order
         return _launch(args, stop)
 
@@ -106,7 +106,7 @@ def _launch(args, stop) -> int:
     bag = args.bag or Path('runs') / f'{sc.scenario}-bag'
     check_bag_path(bag)
     from ..bag_summary import bag_summary
-    from ..graph import run_graph
+    from ..nodes.graph import run_graph
     from ..nodes.runner import restrict_discovery
     restrict_discovery(args.discovery_range.upper())      # for every node process too
     created = _make_bag_dir(bag)

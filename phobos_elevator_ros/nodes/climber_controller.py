@@ -26,6 +26,7 @@ from .. import interfaces as ifc
 from ..core.libration_damping import LibrationDamping, Measurement
 from ..core.simulation import build_elevator
 from .parameters import declare_scenario
+from .qos import qos_profile
 from .readiness import HeldPublisher, graph_readers
 from .runner import run
 
@@ -43,16 +44,18 @@ class ClimberController(Node):
         # with a probe to fly, the graph goes on after the manoeuvre: hold the lengths
         self.keep_holding = s.release_length_m > 0.0
         self.create_subscription(Odometry, ifc.RELEASE_STATE, self.release_callback,
-                                 ifc.LATCHED)
+                                 qos_profile(ifc.LATCHED))
         self.last_stamp = -1
         # the first command waits until the dynamics and the recorder read the topic
-        self.command_pub = HeldPublisher(self, JointTrajectory, ifc.REEL_COMMAND, ifc.RELIABLE,
-                                         graph_readers(self), s.startup_timeout_s)
-        self.complete_pub = self.create_publisher(Bool, ifc.MANEUVER_COMPLETE, ifc.LATCHED)
+        self.command_pub = HeldPublisher(self, JointTrajectory, ifc.REEL_COMMAND,
+                                         qos_profile(ifc.RELIABLE), graph_readers(self),
+                                         s.startup_timeout_s)
+        self.complete_pub = self.create_publisher(Bool, ifc.MANEUVER_COMPLETE,
+                                                  qos_profile(ifc.LATCHED))
         self.complete_pub.publish(Bool(data=False))
         # serialized: only the stamp is read, unless a feedback law needs the values
         self.create_subscription(JointState, ifc.JOINT_STATES, self.state_callback,
-                                 ifc.RELIABLE, raw=True)
+                                 qos_profile(ifc.RELIABLE), raw=True)
 
     def release_callback(self, msg: Odometry):
         self.keep_holding = True          # a manual release: the probe's flight goes on

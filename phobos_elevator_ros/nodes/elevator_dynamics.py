@@ -40,6 +40,7 @@ from ..core.simulation import probe_orbit
 from . import diagnostics as diag
 from . import domain_lock, lockstep
 from .parameters import declare_scenario
+from .qos import qos_profile
 from .readiness import (LONE_DISCOVERY_WINDOW_S, check_domain_free, graph_conflict,
                         launcher_name, missing_readers)
 from .runner import run
@@ -124,31 +125,31 @@ class ElevatorDynamics(Node):
                                    l1_distance_from_phobos(s.orbit))
         self.flight_orbit = probe_orbit(s)
         self.release_anomaly = None     # (t_ns, f) at the release: the flight's frame
-        self.clock_pub = self.create_publisher(ClockMsg, ifc.CLOCK, ifc.CLOCK_QOS)
-        self.state_pub = self.create_publisher(JointState, ifc.JOINT_STATES, ifc.RELIABLE)
-        self.pos_pub = self.create_publisher(PoseArray, ifc.POSITIONS, ifc.RELIABLE)
-        self.marker_pub = self.create_publisher(MarkerArray, ifc.MARKERS, ifc.RELIABLE)
+        reliable, latched = qos_profile(ifc.RELIABLE), qos_profile(ifc.LATCHED)
+        self.clock_pub = self.create_publisher(ClockMsg, ifc.CLOCK, qos_profile(ifc.CLOCK_QOS))
+        self.state_pub = self.create_publisher(JointState, ifc.JOINT_STATES, reliable)
+        self.pos_pub = self.create_publisher(PoseArray, ifc.POSITIONS, reliable)
+        self.marker_pub = self.create_publisher(MarkerArray, ifc.MARKERS, reliable)
         self.shape_pubs = ()
         if self.lumped:
-            self.shape_pubs = (self.create_publisher(PoseArray, ifc.TETHER_NODES, ifc.RELIABLE),
-                               self.create_publisher(JointState, ifc.TETHER_ELEMENTS,
-                                                     ifc.RELIABLE))
-        self.diag_pub = self.create_publisher(DiagnosticArray, ifc.DIAGNOSTICS, ifc.RELIABLE)
-        self.term_pub = self.create_publisher(DiagnosticStatus, ifc.TERMINATION, ifc.LATCHED)
-        self.release_pub = self.create_publisher(Odometry, ifc.RELEASE_STATE, ifc.LATCHED)
-        self.scenario_pub = self.create_publisher(String, ifc.SCENARIO, ifc.LATCHED)
+            self.shape_pubs = (self.create_publisher(PoseArray, ifc.TETHER_NODES, reliable),
+                               self.create_publisher(JointState, ifc.TETHER_ELEMENTS, reliable))
+        self.diag_pub = self.create_publisher(DiagnosticArray, ifc.DIAGNOSTICS, reliable)
+        self.term_pub = self.create_publisher(DiagnosticStatus, ifc.TERMINATION, latched)
+        self.release_pub = self.create_publisher(Odometry, ifc.RELEASE_STATE, latched)
+        self.scenario_pub = self.create_publisher(String, ifc.SCENARIO, latched)
         # serialized: read by hand (conversions.trajectory)
         self.create_subscription(JointTrajectory, ifc.REEL_COMMAND, self.command_callback,
-                                 ifc.RELIABLE, raw=True)
+                                 reliable, raw=True)
         self.create_subscription(Header, ifc.SEPARATION_STATUS, self.separation_callback,
-                                 ifc.RELIABLE)
+                                 reliable)
         # volatile: matches a user's plain publisher as well as the controller's latched one
         self.create_subscription(Bool, ifc.MANEUVER_COMPLETE, self.complete_callback,
-                                 ifc.RELIABLE)
+                                 reliable)
         self.create_subscription(DiagnosticStatus, ifc.PROBE_OUTCOME, self.outcome_callback,
-                                 ifc.LATCHED)
+                                 latched)
         self.create_subscription(Odometry, ifc.PROBE_ODOMETRY, self.probe_callback,
-                                 ifc.RELIABLE)
+                                 reliable)
         wall = Clock(clock_type=ClockType.STEADY_TIME)
         self.wall = wall
         self.created = wall.now()

@@ -21,6 +21,7 @@ from ..core.probe_propagator import ProbeOptions, propagate
 from ..core.simulation import flight_state, probe_options, probe_orbit
 from . import diagnostics as diag
 from .parameters import declare_scenario
+from .qos import qos_profile
 from .readiness import HeldPublisher, graph_readers
 from .runner import run
 
@@ -34,14 +35,16 @@ class ProbePropagator(Node):
         self.flight = None
         self.release_ns = None
         self.done = False
-        self.odom_pub = HeldPublisher(self, Odometry, ifc.PROBE_ODOMETRY, ifc.RELIABLE,
-                                      graph_readers(self), s.startup_timeout_s)
-        self.path_pub = self.create_publisher(Path, ifc.PROBE_PATH, ifc.LATCHED)
+        self.odom_pub = HeldPublisher(self, Odometry, ifc.PROBE_ODOMETRY,
+                                      qos_profile(ifc.RELIABLE), graph_readers(self),
+                                      s.startup_timeout_s)
+        self.path_pub = self.create_publisher(Path, ifc.PROBE_PATH, qos_profile(ifc.LATCHED))
         self.outcome_pub = self.create_publisher(DiagnosticStatus, ifc.PROBE_OUTCOME,
-                                                 ifc.LATCHED)
+                                                 qos_profile(ifc.LATCHED))
         self.create_subscription(Odometry, ifc.RELEASE_STATE, self.release_callback,
-                                 ifc.LATCHED)
-        self.create_subscription(ClockMsg, ifc.CLOCK, self.clock_callback, ifc.CLOCK_QOS)
+                                 qos_profile(ifc.LATCHED))
+        self.create_subscription(ClockMsg, ifc.CLOCK, self.clock_callback,
+                                 qos_profile(ifc.CLOCK_QOS))
 
     def release_callback(self, msg: Odometry):
         if self.flight is not None:

@@ -24,7 +24,6 @@ closes the bag, logs it, then shuts down.
 """
 
 import functools
-import importlib
 import signal
 import sys
 import time
@@ -38,6 +37,7 @@ from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityP
 
 from phobos_elevator_ros import interfaces
 from phobos_elevator_ros.bag.writer import CHUNK_SIZE, RecordingError, Rosbag2McapWriter
+from phobos_elevator_ros.nodes.qos import known_topics, message_class, type_name_of
 from phobos_elevator_ros.nodes.runner import BAD_INPUT, make_executor, refused
 
 EXCLUDED_TOPICS = frozenset({'/rosout', '/parameter_events'})
@@ -45,18 +45,6 @@ DISCOVERY_PERIOD_S = 0.1
 FLUSH_PERIOD_S = 2.0
 DEPTH = 1000
 MIN_FREE_BYTES = CHUNK_SIZE + 256 * 1024
-
-
-def message_class(type_name: str):
-    """The Python class of `pkg/msg/Type`."""
-    pkg, ns, name = type_name.split('/')
-    return getattr(importlib.import_module(f'{pkg}.{ns}'), name)
-
-
-def type_name_of(msg_type) -> str:
-    """`pkg/msg/Type` of a generated message class."""
-    pkg, ns = msg_type.__module__.split('.')[:2]
-    return f'{pkg}/{ns}/{msg_type.__name__}'
 
 
 def adapted_qos(offers) -> QoSProfile:
@@ -234,7 +222,7 @@ class BagRecorder(Node):
 
 def main(args=None, topics=None):
     """Entry point: record until SIGINT/SIGTERM, then close the bag. The graph's own topics
-    (`graph.known_topics`) are subscribed at start, so that a short-lived stream (a probe's
+    (`interfaces.TOPICS`) are subscribed at start, so that a short-lived stream (a probe's
     flight can take 0.1 s of wall time) is not lost to discovery; any other is discovered.
 
     rclpy's own signal handlers are not installed (they would shut the context down under a
@@ -242,7 +230,6 @@ def main(args=None, topics=None):
     delivered are taken, the bag closed and logged, then rclpy shut down. Exit status 0, 1 if
     recording failed, 2 if the recorder could not start (one line: a bag_path that is not a new
     or empty directory, a bad parameter)."""
-    from phobos_elevator_ros.graph import known_topics
     stop = []
     previous = {sig: signal.signal(sig, lambda signum, frame: stop.append(signum))
                 for sig in (signal.SIGINT, signal.SIGTERM)}

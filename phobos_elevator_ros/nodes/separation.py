@@ -24,6 +24,7 @@ from .. import interfaces as ifc
 from ..core.probe_propagator import ProbeOptions, propagate, rest_release_state
 from ..core.simulation import probe_options, probe_orbit
 from .parameters import declare_scenario
+from .qos import qos_profile
 from .readiness import HeldPublisher, graph_readers
 from .runner import run
 from .probe_propagator import ProbePropagator
@@ -52,10 +53,11 @@ class Separation(Node):
         self.requested = False
         self.probe = None
         self.probe_process = None
-        self.status_pub = HeldPublisher(self, Header, ifc.SEPARATION_STATUS, ifc.RELIABLE,
-                                        graph_readers(self), s.startup_timeout_s)
+        self.status_pub = HeldPublisher(self, Header, ifc.SEPARATION_STATUS,
+                                        qos_profile(ifc.RELIABLE), graph_readers(self),
+                                        s.startup_timeout_s)
         self.create_subscription(JointState, ifc.JOINT_STATES, self.state_callback,
-                                 ifc.RELIABLE)
+                                 qos_profile(ifc.RELIABLE))
         self.create_service(Trigger, ifc.RELEASE_SERVICE, self.release_callback)
 
     def destroy_node(self):

@@ -39,11 +39,12 @@ from rclpy.parameter import Parameter
 from diagnostic_msgs.msg import DiagnosticStatus
 import yaml
 
-from . import interfaces as ifc
-from .core.scenario import Scenario
-from .nodes import domain_lock
-from .nodes.readiness import DISCOVERY_WINDOW_S, check_domain_free, launcher_name
-from .nodes.runner import make_executor
+from .. import interfaces as ifc
+from ..core.scenario import Scenario
+from . import domain_lock
+from .qos import known_topics, qos_profile
+from .readiness import DISCOVERY_WINDOW_S, check_domain_free, launcher_name
+from .runner import make_executor
 
 # each node's process: `python -m MODULE` (the module of its lib/phobos_elevator_ros executable)
 NODE_MODULES = {ifc.RECORDER_NODE: 'phobos_elevator_ros.nodes.recorder',
@@ -99,34 +100,11 @@ class _Monitor(Node):
     def __init__(self, **kwargs):
         super().__init__(launcher_name(), **kwargs)
         self.termination = None
-        self.create_subscription(DiagnosticStatus, ifc.TERMINATION, self._callback, ifc.LATCHED)
+        self.create_subscription(DiagnosticStatus, ifc.TERMINATION, self._callback,
+                                 qos_profile(ifc.LATCHED))
 
     def _callback(self, msg):
         self.termination = {'reason': msg.message, **{kv.key: kv.value for kv in msg.values}}
-
-
-def known_topics() -> dict:
-    """The graph's topics and their QoS, subscribed by the recorder from its start."""
-    from diagnostic_msgs.msg import DiagnosticArray
-    from geometry_msgs.msg import PoseArray
-    from nav_msgs.msg import Odometry, Path as PathMsg
-    from rosgraph_msgs.msg import Clock
-    from sensor_msgs.msg import JointState
-    from std_msgs.msg import Bool, Header, String
-    from trajectory_msgs.msg import JointTrajectory
-    from visualization_msgs.msg import MarkerArray
-    return {ifc.CLOCK: (Clock, ifc.CLOCK_QOS), ifc.JOINT_STATES: (JointState, ifc.RELIABLE),
-            ifc.POSITIONS: (PoseArray, ifc.RELIABLE), ifc.TETHER_NODES: (PoseArray, ifc.RELIABLE),
-            ifc.TETHER_ELEMENTS: (JointState, ifc.RELIABLE),
-            ifc.MARKERS: (MarkerArray, ifc.RELIABLE), ifc.DIAGNOSTICS: (DiagnosticArray,
-                                                                       ifc.RELIABLE),
-            ifc.REEL_COMMAND: (JointTrajectory, ifc.RELIABLE),
-            ifc.SEPARATION_STATUS: (Header, ifc.RELIABLE),
-            ifc.MANEUVER_COMPLETE: (Bool, ifc.LATCHED), ifc.TERMINATION: (DiagnosticStatus,
-                                                                          ifc.LATCHED),
-            ifc.RELEASE_STATE: (Odometry, ifc.LATCHED), ifc.SCENARIO: (String, ifc.LATCHED),
-            ifc.PROBE_ODOMETRY: (Odometry, ifc.RELIABLE), ifc.PROBE_PATH: (PathMsg, ifc.LATCHED),
-            ifc.PROBE_OUTCOME: (DiagnosticStatus, ifc.LATCHED)}
 
 
 def node_names(s: Scenario, controller: bool) -> list[str]:
@@ -197,10 +175,10 @@ def run_graph(s: Scenario, bag: Path, controller: bool = True, processes: bool =
 
 
 def _run_in_process(names, doc, params_file, monitor, max_wall_s, stop):
-    from .nodes.climber_controller import ClimberController
-    from .nodes.elevator_dynamics import ElevatorDynamics
-    from .nodes.recorder import BagRecorder
-    from .nodes.separation import Separation
+    from .climber_controller import ClimberController
+    from .elevator_dynamics import ElevatorDynamics
+    from .recorder import BagRecorder
+    from .separation import Separation
     classes = {ifc.RECORDER_NODE: BagRecorder, ifc.DYNAMICS_NODE: ElevatorDynamics,
                ifc.CONTROLLER_NODE: ClimberController, ifc.SEPARATION_NODE: Separation}
     known = known_topics()
