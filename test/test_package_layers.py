@@ -1,0 +1,222 @@
+"""The package's layers, read from its source with `ast` (nothing is imported).
+
+Every `import` and `from ... import` of every module is an edge of the package's import graph,
+marked module level (run when the module is imported: at the top, in a class body, under an
+`if` or `try`) or function level (run only when the function is called). The rules:
+- no import cycle among the package's modules through module-level imports;
+- `core/` imports nothing of the package outside `core/` and nothing of ROS, at any level
+  (one function-level import of `resources` is still there: an expected failure);
+- `interfaces.py` (the topic contract) imports nothing of ROS, at any level;
+- `bag/` and `commands/` reach ROS only from inside functions: no chain of module-level
+  imports leads from them to rclpy or a ROS message package, so that the bag tools and the
+  CLI work where rclpy is absent.
+"""
+
+import ast
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+
+PACKAGE = Path(__file__).resolve().parents[1] / 'phobos_elevator_ros'
+# ROS distributions the package may import; message packages by their suffix
+ROS_PACKAGES = frozenset({'rclpy', 'rosidl_runtime_py', 'rosidl_parser', 'rpyutils',
+                          'ament_index_python', 'launch', 'launch_ros', 'rosbag2_py'})
+ROS_SUFFIXES = ('_msgs', '_srvs', '_interfaces')
+
+
+@dataclass(frozen=True)
+class Edge:
+    source: str          # importing module, e.g. 'phobos_elevator_ros.nodes.graph'
+    target: str          # a package module, or an outside top-level name ('rclpy')
+    line: int
+    module_level: bool
+
+    def __str__(self):
+        level = 'module level' if self.module_level else 'in a function'
+        return f'{self.source} -> {self.target} (line {self.line}, {level})'
+
+
+def is_ros(name: str) -> bool:
+    top = name.split('.')[0]
+    return top in ROS_PACKAGES or top.endswith(ROS_SUFFIXES)
+
+
+def modules(root: Path) -> dict:
+    """{dotted module name: path} of every module of the package at `root`."""
+    found = {}
+    for path in sorted(root.rglob('*.py')):
+        parts = path.relative_to(root.parent).with_suffix('').parts
+        found['.'.join(parts[:-1] if parts[-1] == '__init__' else parts)] = path
+    return found
+
+
+def _targets(node, name: str, is_package: bool, known) -> list:
+    """The modules an import statement in module `name` names."""
+    if isinstance(node, ast.Import):
+        return [_resolve(alias.name, known) for alias in node.names]
+    if node.level:
+        base = name.split('.')
+        base = base[:len(base) - node.level + (1 if is_package else 0)]
+        origin = '.'.join(base + ([node.module] if node.module else []))
+    else:
+        origin = node.module
+    if origin not in known:
+        return [_resolve(origin, known)]
+    # `from pkg import sub`: the submodule if there is one, else pkg itself
+    return [f'{origin}.{a.name}' if f'{origin}.{a.name}' in known else origin
+            for a in node.names]
+
+
+def _resolve(name: str, known) -> str:
+    """A package module as named, else the outside distribution's top-level name."""
+    while name and name not in known:
+        if '.' not in name:
+            return name
+        name = name.rsplit('.', 1)[0]
+    return name
+
+
+def import_graph(root: Path = PACKAGE) -> list[Edge]:
+    """Every import of the package at `root`, as edges."""
+    known = modules(root)
+    edges = []
+    for name, path in known.items():
+        tree = ast.parse(path.read_text(), filename=str(path))
+        is_package = path.name == '__init__.py'
+
+        def visit(node, in_function):
+            for child in ast.iter_child_nodes(node):
+                if isinstance(child, (ast.Import, ast.ImportFrom)):
+                    targets = dict.fromkeys(_targets(child, name, is_package, known))
+                    edges.extend(Edge(name, target, child.lineno, not in_function)
+                                 for target in targets)
+                visit(child, in_function or isinstance(
+                    child, (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda)))
+        visit(tree, False)
+    return edges
+
+
+def find_cycle(edges) -> list[str] | None:
+    """A cycle of module-level imports between package modules, as [a, b, ..., a], or None."""
+    inside = {e.source for e in edges}
+    graph = {}
+    for e in edges:
+        if e.module_level and e.target in inside and e.target != e.source:
+            graph.setdefault(e.source, set()).add(e.target)
+    state = {}                 # module -> 'open' while on the DFS path, 'done' after
+
+    def dfs(node, path):
+        state[node] = 'open'
+        path.append(node)
+        for nxt in sorted(graph.get(node, ())):
+            if state.get(nxt) == 'open':
+                return path[path.index(nxt):] + [nxt]
+            if nxt not in state:
+                cycle = dfs(nxt, path)
+                if cycle:
+                    return cycle
+        path.pop()
+        state[node] = 'done'
+        return None
+
+    for start in sorted(graph):
+        if start not in state:
+            cycle = dfs(start, [])
+            if cycle:
+                return cycle
+    return None
+
+
+def ros_chains(edges, sources) -> list[str]:
+    """For each module of `sources`: a chain of module-level imports that reaches ROS."""
+    by_source = {}
+    for e in edges:
+        if e.module_level:
+            by_source.setdefault(e.source, []).append(e)
+    found = []
+    for source in sorted(sources):
+        seen, frontier = {source}, [[source]]
+        while frontier:                       # breadth first: the shortest chain
+            chain = frontier.pop(0)
+            hit = next((e for e in by_source.get(chain[-1], ()) if is_ros(e.target)), None)
+            if hit is not None:
+                found.append(' -> '.join(chain + [f'{hit.target} (line {hit.line})']))
+                break
+            for e in by_source.get(chain[-1], ()):
+                if e.target in by_source and e.target not in seen:
+                    seen.add(e.target)
+                    frontier.append(chain + [e.target])
+    return found
+
+
+def _in(layer: str, module: str) -> bool:
+    return module == layer or module.startswith(layer + '.')
+
+
+EDGES = import_graph()
+NAMES = set(modules(PACKAGE))
+
+
+def _edges(source, target):
+    return [e for e in EDGES if e.source == f'phobos_elevator_ros.{source}' and
+            e.target == f'phobos_elevator_ros.{target}']
+
+
+def test_the_graph_sees_the_package_s_modules_and_both_kinds_of_import():
+    assert {'phobos_elevator_ros.interfaces', 'phobos_elevator_ros.nodes.graph',
+            'phobos_elevator_ros.core.scenario', 'phobos_elevator_ros.bag.writer'} <= NAMES
+    assert [e.module_level for e in _edges('nodes.graph', 'nodes.qos')] == [True]
+    assert [e.module_level for e in _edges('commands.launch', 'nodes.graph')] == [False, False]
+
+
+def test_no_import_cycle_among_the_package_s_modules():
+    cycle = find_cycle(EDGES)
+    assert cycle is None, 'import cycle (module level): ' + ' -> '.join(cycle)
+
+
+def _outside_core(module_level_only: bool) -> list[str]:
+    core = 'phobos_elevator_ros.core'
+    return [str(e) for e in EDGES if _in(core, e.source) and (
+        is_ros(e.target) or (e.target in NAMES and not _in(core, e.target) and (
+            e.module_level or not module_level_only)))]
+
+
+def test_core_imports_nothing_of_ros_and_nothing_outside_core_at_module_level():
+    bad = _outside_core(module_level_only=True)
+    assert not bad, 'core/ imports outside core/:\n' + '\n'.join(bad)
+
+
+@pytest.mark.xfail(strict=True, reason='core/scenario.py builtin_dir() imports ..resources '
+                   '(which looks up ament_index_python) in a function; not fixed here')
+def test_core_imports_nothing_outside_core_even_in_functions():
+    bad = _outside_core(module_level_only=False)
+    assert not bad, 'core/ imports outside core/:\n' + '\n'.join(bad)
+
+
+def test_the_topic_contract_imports_nothing_of_ros():
+    bad = [str(e) for e in EDGES
+           if e.source == 'phobos_elevator_ros.interfaces' and is_ros(e.target)]
+    assert not bad, 'interfaces.py imports ROS:\n' + '\n'.join(bad)
+
+
+def test_bag_tools_and_commands_reach_ros_only_from_inside_functions():
+    layers = ('phobos_elevator_ros.bag', 'phobos_elevator_ros.commands')
+    chains = ros_chains(EDGES, [m for m in NAMES if any(_in(layer, m) for layer in layers)])
+    assert not chains, 'module-level imports reaching ROS:\n' + '\n'.join(chains)
+
+
+def test_the_checks_find_a_cycle_and_a_ros_import_planted_in_a_package(tmp_path):
+    root = tmp_path / 'pkg'
+    (root / 'sub').mkdir(parents=True)
+    (root / '__init__.py').write_text('')
+    (root / 'sub' / '__init__.py').write_text('from . import b\n')
+    (root / 'a.py').write_text('import os\n\ndef f():\n    from pkg import b\n')
+    (root / 'sub' / 'b.py').write_text('from .. import c\n')
+    (root / 'c.py').write_text('from .sub.b import x\nimport rclpy.qos\n')
+    edges = import_graph(root)
+    assert Edge('pkg.a', 'pkg', 4, False) in edges                    # `pkg.b` is not a module
+    assert Edge('pkg.sub', 'pkg.sub.b', 1, True) in edges
+    assert find_cycle(edges) == ['pkg.c', 'pkg.sub.b', 'pkg.c']
+    assert ros_chains(edges, ['pkg.sub']) == ['pkg.sub -> pkg.sub.b -> pkg.c -> rclpy (line 2)']
+    assert ros_chains(edges, ['pkg.a']) == []
