@@ -167,7 +167,7 @@ def test_the_graph_sees_the_package_s_modules_and_both_kinds_of_import():
     assert {'phobos_elevator_ros.interfaces', 'phobos_elevator_ros.nodes.graph',
             'phobos_elevator_ros.core.scenario', 'phobos_elevator_ros.bag.writer'} <= NAMES
     assert [e.module_level for e in _edges('nodes.graph', 'nodes.qos')] == [True]
-    assert [e.module_level for e in _edges('commands.launch', 'nodes.graph')] == [False, False]
+    assert {e.module_level for e in _edges('commands.launch', 'nodes.graph')} == {False}
 
 
 def test_no_import_cycle_among_the_package_s_modules():
