@@ -1,6 +1,7 @@
 """Build the package with colcon in a scratch workspace and check the install tree."""
 
 import os
+from pathlib import Path
 import shutil
 import subprocess
 import sys
@@ -64,3 +65,16 @@ def test_colcon_build_installs_package(tmp_path, symlink):
     # as ROS does: every executable in lib/<package>/, none in bin/ to shadow a user's PATH
     assert sorted(p.name for p in (inst / 'lib' / PKG).iterdir()) == sorted(expected_exes)
     assert not (inst / 'bin').exists(), sorted(p.name for p in (inst / 'bin').iterdir())
+    if symlink:
+        return          # the symlinked package resolves to the source tree and its config/
+    # the installed core finds its built-in scenarios in share/ (without ament_index_python)
+    site = [str(p) for p in inst.glob('lib/python3*/site-packages')]
+    found = subprocess.run(
+        [sys.executable, '-c', 'from phobos_elevator_ros.core import scenario; '
+         'print(scenario.builtin_dir()); print(scenario.__file__)'],
+        env={**env, 'PYTHONPATH': os.pathsep.join(site)}, cwd=tmp_path, capture_output=True,
+        text=True, timeout=120)
+    assert found.returncode == 0, found.stderr[-3000:]
+    builtin, module = found.stdout.split()
+    assert module.startswith(str(ws)), module            # the workspace's copy, not the venv's
+    assert Path(builtin) == share / 'config'

@@ -4,8 +4,7 @@ Every `import` and `from ... import` of every module is an edge of the package's
 marked module level (run when the module is imported: at the top, in a class body, under an
 `if` or `try`) or function level (run only when the function is called). The rules:
 - no import cycle among the package's modules through module-level imports;
-- `core/` imports nothing of the package outside `core/` and nothing of ROS, at any level
-  (one function-level import of `resources` is still there: an expected failure);
+- `core/` imports nothing of the package outside `core/` and nothing of ROS, at any level;
 - `interfaces.py` (the topic contract) imports nothing of ROS, at any level;
 - `bag/` and `commands/` reach ROS only from inside functions: no chain of module-level
   imports leads from them to rclpy or a ROS message package, so that the bag tools and the
@@ -187,8 +186,6 @@ def test_core_imports_nothing_of_ros_and_nothing_outside_core_at_module_level():
     assert not bad, 'core/ imports outside core/:\n' + '\n'.join(bad)
 
 
-@pytest.mark.xfail(strict=True, reason='core/scenario.py builtin_dir() imports ..resources '
-                   '(which looks up ament_index_python) in a function; not fixed here')
 def test_core_imports_nothing_outside_core_even_in_functions():
     bad = _outside_core(module_level_only=False)
     assert not bad, 'core/ imports outside core/:\n' + '\n'.join(bad)

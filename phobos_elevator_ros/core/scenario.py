@@ -12,6 +12,7 @@ import math
 import os
 from pathlib import Path
 import re
+import sys
 
 import yaml
 
@@ -404,9 +405,16 @@ def _parse_yaml(text: str, source: str) -> dict:
 
 
 def builtin_dir() -> Path:
-    """The folder of the built-in scenario files (installed share/ or the source tree)."""
-    from .. import resources
-    return resources.config_dir()
+    """The folder of the built-in scenario files: config/ of the source tree (an editable or a
+    colcon symlink install), else share/phobos_elevator_ros/config of the prefix the package is
+    installed in (<prefix>/lib/pythonX.Y/site-packages/phobos_elevator_ros, as pip and colcon
+    lay it out), else of sys.prefix."""
+    package = Path(__file__).resolve().parents[1]
+    if (package.parent / 'package.xml').is_file() and (package.parent / 'config').is_dir():
+        return package.parent / 'config'
+    installed = [prefix / 'share' / package.name / 'config'
+                 for prefix in (package.parents[3], Path(sys.prefix))]
+    return next((path for path in installed if path.is_dir()), installed[-1])
 
 
 def builtin_names() -> list[str]:
