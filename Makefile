@@ -7,7 +7,7 @@ PYTEST_ARGS ?=
 # The project's main job: the default scenario end to end.
 RUN_CMD ?= rm -rf runs/make-run && $(VENV)/bin/phobos-elevator launch classical-ascent --bag runs/make-run/bag && $(VENV)/bin/phobos-elevator plot runs/make-run/bag --out runs/make-run/figures
 
-.PHONY: venv install run test test-fast validation bench clean
+.PHONY: venv install run lint test test-fast validation bench clean
 
 venv: $(VPY)
 
@@ -28,6 +28,10 @@ $(STAMP): $(VPY) requirements.txt requirements-dev.txt setup.py setup.cfg packag
 
 run: install
 	$(RUN_CMD)
+
+# ruff with the rules of ament_flake8 and ament_pep257 (ruff.toml)
+lint: install
+	$(VENV)/bin/ruff check .
 
 test: install
 	$(VPY) -m pytest -q test $(PYTEST_ARGS)
