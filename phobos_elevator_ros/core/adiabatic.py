@@ -19,8 +19,8 @@ import numpy as np
 from .orbit import MarsPhobosOrbit
 
 
-def restoring_pull(orbit: MarsPhobosOrbit, b: float, l: float) -> float:
-    """The bracket of eq. (64): restoring acceleration per radian of swing, m/s^2."""
+def restoring_pull(orbit: MarsPhobosOrbit, b: float, l: float) -> float:  # noqa: E741 (length)
+    """Return the bracket of eq. (64): restoring acceleration per radian of swing, m/s^2."""
     a = orbit.semi_major_axis
     to_mars = b + orbit.mu * a
     to_phobos = b - orbit.nu * a     # negative: B is on Mars's side of Phobos
@@ -29,12 +29,13 @@ def restoring_pull(orbit: MarsPhobosOrbit, b: float, l: float) -> float:
             + orbit.gm_phobos * to_phobos / abs(to_phobos - l) ** 3 - b * n2)
 
 
-def omega(orbit: MarsPhobosOrbit, b: float, l: float) -> float:
-    """Small-swing angular frequency omega(l), rad/s (eq. 64, corrected)."""
+def omega(orbit: MarsPhobosOrbit, b: float, l: float) -> float:  # noqa: E741 (l: a length)
+    """Small-swing angular frequency at length l, rad/s (eq. 64, corrected)."""
     return math.sqrt(restoring_pull(orbit, b, l) / l)
 
 
-def amplitude(orbit: MarsPhobosOrbit, b: float, l: float, constant: float) -> float:
+def amplitude(orbit: MarsPhobosOrbit, b: float, l: float,  # noqa: E741 (l: a length)
+              constant: float) -> float:
     """A(l) = C / sqrt(l^2 omega(l)) (eq. 71)."""
     return constant / math.sqrt(l * l * omega(orbit, b, l))
 

@@ -21,14 +21,21 @@ from .libration import l1_height_above_anchor
 from .libration_damping import LibrationDamping, Measurement, station_position
 from .lumped_simulation import chord_state
 from .lumped_tether import tensions as chain_tensions
-from .reel_law import SampledLengthLaw, law_eval
-from .simulation import (COLUMNS, SimulationResult, build_elevator, hovering_envelope,
-                         initial_state, solver_options, with_reel)
+from .reel_law import law_eval, SampledLengthLaw
+from .simulation import (
+    build_elevator,
+    COLUMNS,
+    hovering_envelope,
+    initial_state,
+    SimulationResult,
+    solver_options,
+    with_reel,
+)
 from .summary import summarize
 
 
 def measure(el, t: float, y) -> Measurement:
-    """What /elevator/joint_states carries at (t, y)."""
+    """Return what /elevator/joint_states carries at (t, y)."""
     t1, t2 = evaluate(t, y, el)[2:4]
     (l1, v1, _), (l2, v2, _) = el.law1(t), el.law2(t)
     return Measurement(float(y[1]), float(y[2]), float(y[3]), float(y[4]), l1, v1, l2, v2,
@@ -36,9 +43,12 @@ def measure(el, t: float, y) -> Measurement:
 
 
 def swing_window(s) -> float:
-    """The span over which the final swing is measured: the hold after arrival, and at least
-    one small-swing period at the final length (hovering: 2 pi / omega(l_e) of eq. 64;
-    classical: the whole tether's 2 pi / (3^0.5 n), the tidal limit), s."""
+    """Return the span over which the final swing is measured, s.
+
+    The hold after arrival, and at least one small-swing period at the final length (hovering:
+    2 pi / omega(l_e) of eq. 64; classical: the whole tether's 2 pi / (3^0.5 n), the tidal
+    limit).
+    """
     if s.configuration == 'hovering':
         omega = adiabatic.omega(s.orbit, station_position(s), s.reel_target_m)
     else:
@@ -47,8 +57,11 @@ def swing_window(s) -> float:
 
 
 def final_amplitude(t, theta, extrema, window: float) -> float:
-    """Half the peak-to-peak of theta over the last `window` seconds of a run, from the samples
-    (t, theta) and the swing extrema [(t, theta, l), ...] the integrator found, rad."""
+    """Half the peak-to-peak of theta over the last `window` seconds of a run.
+
+    From the samples (t, theta) and the swing extrema [(t, theta, l), ...] the integrator found,
+    rad.
+    """
     start = t[-1] - window
     values = [float(v) for tv, v in zip(t, theta) if tv >= start]
     values += [e[1] for e in extrema if e[0] >= start]
@@ -56,8 +69,10 @@ def final_amplitude(t, theta, extrema, window: float) -> float:
 
 
 class RigidPlant:
-    """The rigid model under the law: its integrator, and the sampled rows of each period
-    (computed with that period's laws)."""
+    """The rigid model under the law.
+
+    Its integrator, and the sampled rows of each period (computed with that period's laws).
+    """
 
     def __init__(self, s, el):
         self.s, self.el = s, el
@@ -91,15 +106,18 @@ class RigidPlant:
         series = {name: data[keep, i] for i, name in enumerate(COLUMNS)}
         log.t[:], log.y[:] = series['t_s'].tolist(), list(data[keep, 1:6])
         envelope = hovering_envelope(s, self.el, log) if s.configuration == 'hovering' else {}
-        summary = summarize(s, series, log, reason, l1_height_above_anchor(s.orbit,
-                                                                          s.anchor_radius_m),
+        summary = summarize(s, series, log, reason,
+                            l1_height_above_anchor(s.orbit, s.anchor_radius_m),
                             None, envelope, time.perf_counter() - wall0)
         return SimulationResult(s, series, log, summary, None, envelope)
 
 
 class LumpedPlant:
-    """The lumped-mass tether under the law: the law measures the chords and the top elements
-    (what /elevator/joint_states carries for it) and moves the unstretched lengths."""
+    """The lumped-mass tether under the law.
+
+    The law measures the chords and the top elements (what /elevator/joint_states carries for it)
+    and moves the unstretched lengths.
+    """
 
     def __init__(self, s, el):
         self.s = s
@@ -109,8 +127,10 @@ class LumpedPlant:
         return measure_chain(self.integrator.t, self.integrator.y, self.integrator.model)
 
     def advance(self, el, t_stop: float, stamps) -> bool:
-        """Integrate to t_stop on the laws of `el`; False when the tether broke or hit
-        Phobos (slack does not stop it)."""
+        """Integrate to t_stop on the laws of `el`.
+
+        False when the tether broke or hit Phobos (slack does not stop it).
+        """
         self.integrator.set_laws(el.law1, el.law2)
         return self.integrator.advance(t_stop, stamps)
 
@@ -122,8 +142,11 @@ class LumpedPlant:
 
 
 def measure_chain(t: float, y, model) -> Measurement:
-    """The chain's joint state: chord angles and rates, the laws' lengths and rates (the
-    unstretched tether deployed), the top element's tension of each segment."""
+    """Return the chain's joint state.
+
+    Chord angles and rates, the laws' lengths and rates (the unstretched tether deployed), the top
+    element's tension of each segment.
+    """
     th1, th2, w1, w2 = chord_state(y, model)[:4]
     (l1, v1, _), (l2, v2, _) = law_eval(model[4], t), law_eval(model[5], t)
     top = chain_tensions(t, y, model)
@@ -132,9 +155,11 @@ def measure_chain(t: float, y, model) -> Measurement:
 
 
 def run_controlled(s, progress=None, sample_times=None):
-    """Integrate scenario `s` under its feedback law with either tether model; a
-    SimulationResult as `simulation.run`. The series is sampled at the telemetry instants (or
-    `sample_times`) and the end."""
+    """Integrate scenario `s` under its feedback law with either tether model.
+
+    A SimulationResult as `simulation.run`. The series is sampled at the telemetry instants (or
+    `sample_times`) and the end.
+    """
     wall0 = time.perf_counter()
     law = LibrationDamping(s)
     el = with_reel(build_elevator(s)[0], s,
@@ -170,9 +195,11 @@ def run_controlled(s, progress=None, sample_times=None):
 
 
 def control_summary(s, series: dict, extrema, arrival_s, periods: int) -> dict:
-    """summary['reel_control']: the arrival at the target (s, None if not reached), the control
-    periods run, the largest |theta| of the reeled segment and its final swing (rad), from the
-    samples and the integrator's swing extrema (none for a run read from a bag)."""
+    """summary['reel_control']: the arrival at the target (s, None if not reached).
+
+    The control periods run, the largest |theta| of the reeled segment and its final swing (rad),
+    from the samples and the integrator's swing extrema (none for a run read from a bag).
+    """
     swing = series['theta1_rad' if s.reeled_segment == 1 else 'theta2_rad']
     return {
         'law': s.reel_law,

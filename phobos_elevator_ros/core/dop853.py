@@ -15,6 +15,7 @@ import math
 
 from numba import njit
 import numpy as np
+
 # the Butcher tableau of DOP853 (Hairer's dop853.f), as SciPy tabulates it
 from scipy.integrate._ivp import dop853_coefficients as tableau
 
@@ -32,8 +33,11 @@ ACCEPTED, STEP_TOO_SMALL, NON_FINITE, GUARD = 0, 2, 3, 4
 
 
 def derivative(t, y, model, out):
-    """dy/dt of the system `model` describes, into `out`; returns a guard value that must stay
-    > 0 (the elevator's shorter segment; +inf for a system without one). Compiled only."""
+    """dy/dt of the system `model` describes, into `out`.
+
+    Returns a guard value that must stay > 0 (the elevator's shorter segment; +inf for a system
+    without one). Compiled only.
+    """
     raise NotImplementedError('derivative is implemented per model type, in compiled code')
 
 
@@ -51,7 +55,9 @@ def _stage(t, y, h, K, s, model, tmp):
 @njit(cache=True)
 def _rk_step(t, y, h, K, model, y_new, tmp):
     """One step of size h from (t, y), K[0] = f(t, y); K[12] = f(t + h, y_new).
-    Returns (smallest guard seen, t where it was seen)."""
+
+    Returns (smallest guard seen, t where it was seen).
+    """
     guard, t_at = math.inf, t
     for s in range(1, N_STAGES):
         g = _stage(t, y, h, K, s, model, tmp)
@@ -116,9 +122,11 @@ def initial_step(t, y, f, t_stop, max_step, rtol, atol, model):
 
 @njit(cache=True)
 def accepted_step(t, y, h_abs, t_stop, model, rtol, atol, max_step, K, y_new, tmp):
-    """From (t, y) with K[0] = f(t, y), try steps (SciPy's control) until one is accepted or
-    fails. Returns (status, t_new, next step size, evaluations, detail): the detail is the
-    guard value for GUARD (at t_new = where it was seen), the step size for STEP_TOO_SMALL."""
+    """From (t, y) with K[0] = f(t, y), try steps (SciPy's control) until one is accepted or fails.
+
+    Returns (status, t_new, next step size, evaluations, detail): the detail is the guard value for
+    GUARD (at t_new = where it was seen), the step size for STEP_TOO_SMALL.
+    """
     n = y.shape[0]
     nfev = 0
     min_step = 10.0 * abs(np.nextafter(t, math.inf) - t)
@@ -155,7 +163,7 @@ def accepted_step(t, y, h_abs, t_stop, model, rtol, atol, max_step, K, y_new, tm
 
 @njit(cache=True)
 def dense_coefficients(t_old, y_old, h, K, y_new, model, F, tmp):
-    """The 7th-order interpolant of the accepted step (three more stages), into F (7 x n)."""
+    """Compute the accepted step's 7th-order interpolant (three more stages), into F (7 x n)."""
     for s in range(N_STAGES + 1, 16):
         _stage(t_old, y_old, h, K, s, model, tmp)
     for j in range(y_old.shape[0]):
@@ -172,7 +180,7 @@ def dense_coefficients(t_old, y_old, h, K, y_new, model, F, tmp):
 
 @njit(cache=True)
 def dense(t_old, h, y_old, F, t, out):
-    """The interpolant of the step from t_old (size h) at t, into out."""
+    """Evaluate the interpolant of the step from t_old (size h) at t, into out."""
     x = (t - t_old) / h
     for j in range(y_old.shape[0]):
         acc = 0.0
@@ -185,7 +193,7 @@ def dense(t_old, h, y_old, F, t, out):
 
 @njit(cache=True)
 def records_array(records, width):
-    """A typed list of event tuples as an array (much cheaper to hand back to Python)."""
+    """Return a typed list of event tuples as an array (much cheaper to hand back to Python)."""
     out = np.empty((len(records), width))
     for i, record in enumerate(records):
         for j in range(width):

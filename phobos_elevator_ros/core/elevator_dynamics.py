@@ -28,8 +28,8 @@ import numpy as np
 
 from . import dop853
 from .errors import IntegrationError
-from .orbit import MarsPhobosOrbit, kinematics_kernel
-from .reel_law import LengthLaw, law_eval
+from .orbit import kinematics_kernel, MarsPhobosOrbit
+from .reel_law import law_eval, LengthLaw
 from .rotating_frame import frame_terms, gravity_kernel
 
 
@@ -46,8 +46,10 @@ class Elevator:
 
     @cached_property
     def packed(self) -> tuple:
-        """(parameters, law1.spec, law2.spec): the model as the compiled kernels take it;
-        parameters = orbit.packed followed by (R_A, m1, m2)."""
+        """(parameters, law1.spec, law2.spec): the model as the compiled kernels take it.
+
+        parameters = orbit.packed followed by (R_A, m1, m2).
+        """
         params = np.concatenate((self.orbit.packed, (self.anchor_radius, self.m1, self.m2)))
         return params, self.law1.spec, self.law2.spec
 
@@ -68,8 +70,11 @@ class Kinematics:
 
 @njit(cache=True)
 def solve(t, y, params, law1, law2):
-    """Core of the model, compiled: (th1'', th2'', T1, T2, df/dt, x1, y1, x2, y2, vx1, vy1,
-    vx2, vy2, l1, l2) at (t, y); the caller checks that l1, l2 > 0."""
+    """Core of the model, compiled.
+
+    (th1'', th2'', T1, T2, df/dt, x1, y1, x2, y2, vx1, vy1, vx2, vy2, l1, l2) at (t, y); the caller
+    checks that l1, l2 > 0.
+    """
     f, th1, th2, w1, w2 = y[0], y[1], y[2], y[3], y[4]
     gm_mars, gm_phobos, mu, nu = params[3], params[4], params[5], params[6]
     anchor, m1, m2 = params[7], params[8], params[9]
@@ -117,8 +122,10 @@ def solve(t, y, params, law1, law2):
 
 @overload(dop853.derivative)
 def _derivative(t, y, model, out):
-    """dop853's right-hand side for the elevator's model = Elevator.packed; the guard it
-    returns is min(l1, l2)."""
+    """dop853's right-hand side for the elevator's model = Elevator.packed.
+
+    The guard it returns is min(l1, l2).
+    """
     if not (isinstance(model, types.BaseTuple) and len(model) == 3):
         return None
 
@@ -135,8 +142,11 @@ def _derivative(t, y, model, out):
 
 @njit(cache=True)
 def sampled_columns(ts, ys, params, law1, law2):
-    """For states ys (N, 5) at times ts: rows (t, y, l1, l1', l2, l2', T1, T2, x1, y1, x2, y2)
-    and the shortest length met (the caller checks it is > 0)."""
+    """For states ys (N, 5) at times ts.
+
+    Rows (t, y, l1, l1', l2, l2', T1, T2, x1, y1, x2, y2) and the shortest length met (the caller
+    checks it is > 0).
+    """
     out = np.empty((ts.shape[0], 16))
     shortest = np.inf
     for k in range(ts.shape[0]):

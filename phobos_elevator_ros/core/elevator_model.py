@@ -14,9 +14,14 @@ import numpy as np
 
 from .elevator_dynamics import evaluate
 from .integrator import ElevatorIntegrator
-from .lumped_integrator import SLACK_START, SNAP, TAUT_AGAIN, ChainIntegrator
-from .lumped_simulation import (chain_options, chain_release_state, chord_state,
-                                initial_chain, tether_properties)
+from .lumped_integrator import ChainIntegrator, SLACK_START, SNAP, TAUT_AGAIN
+from .lumped_simulation import (
+    chain_options,
+    chain_release_state,
+    chord_state,
+    initial_chain,
+    tether_properties,
+)
 from .lumped_tether import positions, tensions
 from .scenario import Scenario
 from .simulation import build_elevator, initial_state, release_state, solver_options, with_reel
@@ -24,11 +29,14 @@ from .simulation import build_elevator, initial_state, release_state, solver_opt
 
 @dataclass(frozen=True)
 class Sample:
-    """One instant of the run as published: the true anomaly f of Phobos's orbit; chord angles (rad) and rates (rad/s) of both
-    segments, their lengths (m) and rates (m/s), the top element's tension of each (N); the
-    tether's polyline `points` (anchor first, then every node, m) with the tension (N) and
-    stretched length (m) of the element ending at each point; `masses` the rows of `points`
-    that are the climber/station and the end-mass (while attached)."""
+    """One instant of the run as published.
+
+    The true anomaly f of Phobos's orbit; chord angles (rad) and rates (rad/s) of both segments,
+    their lengths (m) and rates (m/s), the top element's tension of each (N); the tether's polyline
+    `points` (anchor first, then every node, m) with the tension (N) and stretched length (m) of
+    the element ending at each point; `masses` the rows of `points` that are the climber/station
+    and the end-mass (while attached).
+    """
 
     t: float
     f: float
@@ -58,8 +66,10 @@ def _anchor(s: Scenario) -> np.ndarray:
 
 
 class _Model:
-    """What both models share: the scenario's `Elevator` with the reeled segment's law (the
-    other segment's law follows: constant, or the classical complement)."""
+    """What both models share: the scenario's `Elevator` with the reeled segment's law.
+
+    The other segment's law follows: constant, or the classical complement.
+    """
 
     def __init__(self, s: Scenario, reeled_law):
         self.scenario = s
@@ -102,8 +112,11 @@ class RigidElevator(_Model):
         self.integrator.elevator = self.elevator
 
     def advance(self, t_stop: float, stamps) -> tuple:
-        """Integrate to t_stop, sampling at `stamps`: (samples, events, end) with end None
-        while the run goes on, else (termination reason, message) at the state `now()`."""
+        """Integrate to t_stop, sampling at `stamps`.
+
+        (samples, events, end) with end None while the run goes on, else (termination reason,
+        message) at the state `now()`.
+        """
         log = self.integrator.log
         running = self.integrator.advance(t_stop, stamps)
         samples = [self.sample(t, y) for t, y in zip(log.t, log.y)]
@@ -145,8 +158,10 @@ class RigidElevator(_Model):
                 if tension <= 0.0 and (i == 0 or self.attached)]
 
     def release(self) -> np.ndarray:
-        """The end-mass's state (f, x, y, vx, vy) now, in the elevator's orbit model; the
-        end-mass leaves the model."""
+        """Return the end-mass's state (f, x, y, vx, vy) now, in the elevator's orbit model.
+
+        The end-mass leaves the model.
+        """
         t, y = self.integrator.t, self.integrator.y
         z = release_state(self.scenario, self.elevator, t, y)
         self.attached = False
@@ -155,7 +170,7 @@ class RigidElevator(_Model):
         return z
 
     def extremes(self) -> dict:
-        """The run's counts and extremes so far, found inside the integrator's steps."""
+        """Return the run's counts and extremes so far, found inside the integrator's steps."""
         log = self.integrator.log
         return {'slack_events': log.slack_events, 'rhs_evals': log.nfev,
                 'tension1_min_N': log.tension_min[0], 'tension1_max_N': log.tension_max[0],
@@ -173,8 +188,11 @@ CHAIN_EVENTS = {SLACK_START: ('WARN', 'segment {} slack', 'slack_start'),
 
 
 class LumpedElevator(_Model):
-    """The elastic chain with mass (`tether_model: lumped`); chord angles from its nodes,
-    their extremes from the samples and the swing extrema the chain's loop finds."""
+    """The elastic chain with mass (`tether_model: lumped`).
+
+    Chord angles from its nodes, their extremes from the samples and the swing extrema the chain's
+    loop finds.
+    """
 
     def __init__(self, s: Scenario, reeled_law):
         super().__init__(s, reeled_law)
@@ -241,8 +259,10 @@ class LumpedElevator(_Model):
         return [k + 1 for k in (0, 1) if stats[3 + k] and (k == 0 or self.attached)]
 
     def release(self) -> np.ndarray:
-        """The end node's state now (or a rest release, as configured); its point mass leaves
-        the chain, the tether's own mass stays."""
+        """Return the end node's state now (or a rest release, as configured).
+
+        Its point mass leaves the chain, the tether's own mass stays.
+        """
         integ = self.integrator
         z = chain_release_state(self.scenario, integ, self.elevator)
         integ.release_end_mass()
@@ -268,5 +288,5 @@ class LumpedElevator(_Model):
 
 
 def elevator_model(s: Scenario, reeled_law):
-    """The scenario's tether model, starting from `reeled_law` on the reeled segment."""
+    """Return the scenario's tether model, starting from `reeled_law` on the reeled segment."""
     return (LumpedElevator if s.tether_model == 'lumped' else RigidElevator)(s, reeled_law)

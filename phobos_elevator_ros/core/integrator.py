@@ -19,8 +19,19 @@ from numba import njit, types
 from numba.typed import List
 import numpy as np
 
-from .dop853 import (ACCEPTED, GUARD, N_STAGES, NON_FINITE, STEP_TOO_SMALL, accepted_step,
-                     dense, dense_coefficients, derivative, initial_step, records_array)
+from .dop853 import (
+    ACCEPTED,
+    accepted_step,
+    dense,
+    dense_coefficients,
+    derivative,
+    GUARD,
+    initial_step,
+    N_STAGES,
+    NON_FINITE,
+    records_array,
+    STEP_TOO_SMALL,
+)
 from .elevator_dynamics import Elevator, length_error, solve, tensions
 from .errors import IntegrationError
 from .reel_law import law_eval
@@ -91,8 +102,10 @@ def _component(t, step, j, tmp):
 
 @njit(cache=True)
 def _root(what, i, a, b, fa, step, model, limit, tmp):
-    """Bisection for the instant in [a, b] where quantity `what` changes sign, given its value
-    fa at a: 0 = T_i, 1 = rate of theta_i, 2 = |theta_i| - limit."""
+    """Bisection for the instant in [a, b] where quantity `what` changes sign.
+
+    Given its value fa at a: 0 = T_i, 1 = rate of theta_i, 2 = |theta_i| - limit.
+    """
     while b - a > _XTOL + 4.4e-16 * abs(b):
         m = 0.5 * (a + b)
         if what == 0:
@@ -133,8 +146,11 @@ def _golden_max(a, b, sign, i, step, model, tmp):
 
 @njit(cache=True)
 def _track_tension_extremes(t_old, t_new, step, model, tmin, tmax, tmp):
-    """Tension extremes inside a step: five samples, and where an interior one beats the run's
-    extreme so far and its neighbours, a golden-section search around it."""
+    """Tension extremes inside a step.
+
+    Five samples, and where an interior one beats the run's extreme so far and its neighbours, a
+    golden-section search around it.
+    """
     ts = np.empty(5)
     col = np.empty((5, 2))
     for q in range(5):
@@ -161,8 +177,10 @@ def _track_tension_extremes(t_old, t_new, step, model, tmin, tmax, tmp):
 @njit(cache=True)
 def _scan_step(t_old, t_new, step, y_old, y_new, model, max_swing, stop_on_slack, slack,
                tmin, tmax, extrema, events, tmp):
-    """Log what happens within one accepted step; return (the time the run reaches, whether
-    a stopping event ended it there, that event)."""
+    """Log what happens within one accepted step.
+
+    Return (the time the run reaches, whether a stopping event ended it there, that event).
+    """
     law1, law2 = model[1], model[2]
     s_new = solve(t_new, y_new, model[0], law1, law2)
     for i in range(2):
@@ -210,9 +228,12 @@ def _scan_step(t_old, t_new, step, y_old, y_new, model, max_swing, stop_on_slack
 @njit(cache=True)
 def _run(t, y0, t_stop, h_abs, model, rtol, atol, max_step, max_swing, stop_on_slack,
          samples, slack, tmin, tmax):
-    """Integrate from (t, y0) to t_stop or a stopping event. Returns (status, t, y, next step
-    size, RHS evaluations, steps, sampled states, their count, extrema, events, detail): the
-    detail is the stopping event if status is STOPPED, else the failure's value first."""
+    """Integrate from (t, y0) to t_stop or a stopping event.
+
+    Returns (status, t, y, next step size, RHS evaluations, steps, sampled states, their count,
+    extrema, events, detail): the detail is the stopping event if status is STOPPED, else the
+    failure's value first.
+    """
     out = np.empty((samples.shape[0], y0.shape[0]))
     extrema = List.empty_list(_EXTREMUM)
     events = List.empty_list(_EVENT)
@@ -226,7 +247,7 @@ def _run(t, y0, t_stop, h_abs, model, rtol, atol, max_step, max_swing, stop_on_s
 @njit(cache=True)
 def _integrate(t, y0, t_stop, h_abs, model, rtol, atol, max_step, max_swing, stop_on_slack,
                samples, slack, tmin, tmax, out, extrema, events):
-    """The step loop of `_run`, filling `out` (samples), `extrema` and `events`."""
+    """Run the step loop of `_run`, filling `out` (samples), `extrema` and `events`."""
     n = y0.shape[0]
     y = y0.copy()
     K = np.zeros((16, n))
@@ -299,8 +320,11 @@ class ElevatorIntegrator:
         self.log.tension_max[:] = self._tmax.tolist()
 
     def advance(self, t_stop: float, sample_times=()) -> bool:
-        """Integrate up to t_stop (or an earlier stopping event); sample at `sample_times`
-        (ascending). Returns False when a stopping event ended the run (see `stopped`)."""
+        """Integrate up to t_stop (or an earlier stopping event).
+
+        Sample at `sample_times` (ascending). Returns False when a stopping event ended the run
+        (see `stopped`).
+        """
         if self.stopped is not None:
             return False
         if t_stop <= self.t:
@@ -338,7 +362,7 @@ class ElevatorIntegrator:
 
 
 def _event(record) -> Event:
-    """An Event from the compiled loop's (kind, t, segment, detail 1, detail 2)."""
+    """Return an Event from the compiled loop's (kind, t, segment, detail 1, detail 2)."""
     kind, t, segment, d1, d2 = record
     if kind == SLACK:
         return Event('slack', t, int(segment), {'l_m': d1})

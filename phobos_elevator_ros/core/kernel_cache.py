@@ -26,8 +26,11 @@ def digest(sources) -> str:
 
 
 def cache_folder() -> Path | None:
-    """Where Numba caches this folder's kernels: the first locator Numba itself would use
-    (NUMBA_CACHE_DIR, the in-tree __pycache__, the user-wide cache)."""
+    """Where Numba caches this folder's kernels.
+
+    The first locator Numba itself would use (NUMBA_CACHE_DIR, the in-tree __pycache__, the
+    user-wide cache).
+    """
     try:        # numba's own (private) list of locators, in the order it tries them
         from numba.core.caching import CacheImpl
         locators = CacheImpl._locator_classes
@@ -41,8 +44,10 @@ def cache_folder() -> Path | None:
 
 
 def refresh(folder: Path | None = None, modules=KERNEL_MODULES, source_dir: Path = HERE) -> bool:
-    """Delete the cached kernels of `modules` if their sources changed since the last call;
-    returns whether it did. Without a writable cache folder there is nothing to do."""
+    """Delete the cached kernels of `modules` if their sources changed since the last call.
+
+    Returns whether it did. Without a writable cache folder there is nothing to do.
+    """
     folder = cache_folder() if folder is None else Path(folder)
     if folder is None:
         return False

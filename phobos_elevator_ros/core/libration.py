@@ -30,12 +30,10 @@ def l1_distance_from_phobos(orbit: MarsPhobosOrbit) -> float:
 
 
 def hill_radius(orbit: MarsPhobosOrbit) -> float:
-    """a (mu / 3)^(1/3), the first-order approximation of the L1 distance, m."""
+    """Return the L1 distance to first order, a (mu / 3)^(1/3) with a the semi-major axis, m."""
     return orbit.semi_major_axis * (orbit.mu / 3.0) ** (1.0 / 3.0)
 
 
 def l1_height_above_anchor(orbit: MarsPhobosOrbit, anchor_radius: float) -> float:
     """Height (m) of L1 above an anchor `anchor_radius` from Phobos's centre."""
     return l1_distance_from_phobos(orbit) - anchor_radius
-
-

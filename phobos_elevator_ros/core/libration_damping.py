@@ -35,8 +35,10 @@ QUINTIC_PEAK = 64          # samples of the final quintic checked against the li
 
 @dataclass(frozen=True)
 class Measurement:
-    """The state as /elevator/joint_states carries it: angles (rad), rates (rad/s), lengths
-    (m), length rates (m/s), tensions (N)."""
+    """The state as /elevator/joint_states carries it.
+
+    Angles (rad), rates (rad/s), lengths (m), length rates (m/s), tensions (N).
+    """
 
     theta1: float
     theta2: float
@@ -51,8 +53,11 @@ class Measurement:
 
     @classmethod
     def from_joints(cls, position, velocity, effort) -> 'Measurement':
-        """From the joint arrays ordered tether1_angle, tether2_angle, tether1_length,
-        tether2_length (efforts: the lengths' tensions)."""
+        """Read the state from the joint arrays.
+
+        Ordered tether1_angle, tether2_angle, tether1_length, tether2_length (efforts: the
+        lengths' tensions).
+        """
         th1, th2, l1, l2 = position
         w1, w2, v1, v2 = velocity
         return cls(th1, th2, w1, w2, l1, v1, l2, v2, effort[2], effort[3])
@@ -63,17 +68,21 @@ def station_position(s) -> float:
     return s.orbit.nu * s.semi_major_axis_m - s.anchor_radius_m - s.l1_m
 
 
-def net_pull(orbit: MarsPhobosOrbit, b: float, l: float) -> float:
-    """Pull towards Mars per unit mass on a mass at rest on the primary line l below the
-    station at x = b (circular problem): GM1 / (x + mu a)^2 - GM2 / (nu a - x)^2 - n^2 x."""
+def net_pull(orbit: MarsPhobosOrbit, b: float, l: float) -> float:  # noqa: E741 (l: a length)
+    """Pull towards Mars per unit mass on a mass at rest on the primary line l below the station.
+
+    The station is at x = b (circular problem): GM1 / (x + mu a)^2 - GM2 / (nu a - x)^2 - n^2 x.
+    """
     a, x = orbit.semi_major_axis, b - l
     return (orbit.gm_mars / (x + orbit.mu * a) ** 2 - orbit.gm_phobos / (orbit.nu * a - x) ** 2
             - orbit.mean_motion ** 2 * x)
 
 
 class LibrationDamping:
-    """The law of the module docstring for one scenario; `command` answers each control
-    instant in turn (the final quintic makes it stateful)."""
+    """The law of the module docstring for one scenario.
+
+    `command` answers each control instant in turn (the final quintic makes it stateful).
+    """
 
     def __init__(self, s):
         self.s = s
@@ -87,7 +96,7 @@ class LibrationDamping:
         self.final_end_s = math.inf
         self.timed_out = False
 
-    def outward_limit(self, l: float) -> float:
+    def outward_limit(self, l: float) -> float:  # noqa: E741 (l: a length, the paper's symbol)
         """Largest outward reel acceleration at length l, m/s^2."""
         if not self.hovering:
             return self.accel
@@ -98,7 +107,7 @@ class LibrationDamping:
         return (m.l2, m.l2_rate) if self.hovering else (m.l1, m.l1_rate)
 
     def transverse_speed(self, m: Measurement) -> float:
-        """w of the module docstring, m/s."""
+        """W of the module docstring, m/s."""
         if self.hovering:
             return m.l2 * m.theta2_rate
         s = self.s
@@ -107,7 +116,7 @@ class LibrationDamping:
     def rate_wanted(self, m: Measurement) -> float:
         """v* = clip(v_nom + kappa w, -v_max, v_max)."""
         s = self.s
-        l, _ = self.reeled(m)
+        l, _ = self.reeled(m)  # noqa: E741 (l: a length, the paper's symbol)
         to_go = s.reel_target_m - l
         speed = min(s.reel_speed_mps, s.reel_rate_per_s * abs(to_go) + s.end_speed_mps)
         if self.hovering:
@@ -119,8 +128,11 @@ class LibrationDamping:
         return min(max(wanted, -s.max_reel_speed_mps), s.max_reel_speed_mps)
 
     def command(self, t_ns: int, m: Measurement) -> list | None:
-        """Points (t, l, l', l'') for [t_k, t_k + T] at t_k = t_ns, or None once the
-        manoeuvre is complete (final quintic done and hold_time_s over, or max_duration_s)."""
+        """Points (t, l, l', l'') for [t_k, t_k + T] at t_k = t_ns.
+
+        Or None once the manoeuvre is complete (final quintic done and hold_time_s over, or
+        max_duration_s).
+        """
         s = self.s
         t_a, t_b = t_ns / 1e9, (t_ns + self.period_ns) / 1e9
         if t_a >= self.final_end_s + s.hold_time_s:
@@ -128,7 +140,7 @@ class LibrationDamping:
         if t_a >= s.start_time_s + s.max_duration_s:
             self.timed_out = True
             return None
-        l, v = self.reeled(m)
+        l, v = self.reeled(m)  # noqa: E741 (l: a length, the paper's symbol)
         if t_a < s.start_time_s:
             return [(t_a, l, 0.0, 0.0), (t_b, l, 0.0, 0.0)]
         if self.final is None and self._near_target(l, v):
@@ -145,18 +157,24 @@ class LibrationDamping:
     def _braking_limit(self) -> float:
         return min(self.accel, self.outward_limit(self.s.reel_target_m))
 
-    def _near_target(self, l: float, v: float) -> bool:
-        """Whether the final approach starts now: one more period at this rate would leave
-        less than the braking distance 0.75 v^2 / a_b of the final quintic."""
+    def _near_target(self, l: float, v: float) -> bool:  # noqa: E741 (l: a length)
+        """Whether the final approach starts now.
+
+        One more period at this rate would leave less than the braking distance 0.75 v^2 / a_b of
+        the final quintic.
+        """
         to_go = self.s.reel_target_m - l
         if to_go * v <= 0.0:
             return abs(to_go) <= self.s.end_speed_mps * self.period
         return abs(to_go) - abs(v) * self.period <= 0.75 * v * v / self._braking_limit()
 
-    def _final_quintic(self, t_ns: int, l: float, v: float) -> SampledLengthLaw:
-        """The quintic from (l, v, 0) to (l_e, 0, 0). Its duration starts at 2 |l_e - l| / |v|
-        (peak deceleration 0.75 v^2 / |l_e - l|) and grows by 1.25 until its acceleration
-        and rate stay within the limits."""
+    def _final_quintic(self, t_ns: int, l: float,  # noqa: E741 (l: a length)
+                       v: float) -> SampledLengthLaw:
+        """Return the quintic from (l, v, 0) to (l_e, 0, 0).
+
+        Its duration starts at 2 |l_e - l| / |v| (peak deceleration 0.75 v^2 / |l_e - l|) and grows
+        by 1.25 until its acceleration and rate stay within the limits.
+        """
         s = self.s
         to_go = s.reel_target_m - l
         limit = self._braking_limit()

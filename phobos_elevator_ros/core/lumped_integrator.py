@@ -28,10 +28,21 @@ from numba.typed import List
 import numpy as np
 from scipy.optimize import brentq
 
-from .dop853 import (ACCEPTED, GUARD, N_STAGES, NON_FINITE, STEP_TOO_SMALL, accepted_step,
-                     dense, dense_coefficients, derivative, initial_step, records_array)
+from .dop853 import (
+    ACCEPTED,
+    accepted_step,
+    dense,
+    dense_coefficients,
+    derivative,
+    GUARD,
+    initial_step,
+    N_STAGES,
+    NON_FINITE,
+    records_array,
+    STEP_TOO_SMALL,
+)
 from .errors import IntegrationError
-from .lumped_tether import Chain, ChainStart, TetherProperties, chain_forces, pack
+from .lumped_tether import Chain, chain_forces, ChainStart, pack, TetherProperties
 
 DONE, ENDED = 5, 6
 TETHER_BREAK, PHOBOS_IMPACT = 1.0, 2.0
@@ -60,10 +71,12 @@ def new_stats() -> np.ndarray:
 
 @njit(cache=True)
 def _observe(t, y, model, scratch, stats, events):
-    """Update `stats` and `events` with the chain's state (t, y); return what ends the run
-    there: 0 nothing, TETHER_BREAK (an element beyond the breaking load) or PHOBOS_IMPACT (a
-    node inside the sphere of radius R_A about Phobos's centre), with the arc position (m)
-    of the element or node."""
+    """Update `stats` and `events` with the chain's state (t, y); return what ends the run there.
+
+    0 nothing, TETHER_BREAK (an element beyond the breaking load) or PHOBOS_IMPACT (a node
+    inside the sphere of radius R_A about Phobos's centre), with the arc position (m) of the
+    element or node.
+    """
     chain_forces(t, y, model, scratch)
     params, point_mass, work = model[0], model[1], model[3]
     n = point_mass.shape[0]
@@ -132,8 +145,11 @@ def _observe(t, y, model, scratch, stats, events):
 
 @njit(cache=True)
 def _run(t, y0, t_stop, h_abs, model, rtol, atol, max_step, samples, stats):
-    """Integrate from (t, y0) to t_stop. Returns (status, t, y, next step size, evaluations,
-    steps, sampled states, their count, events, detail)."""
+    """Integrate from (t, y0) to t_stop.
+
+    Returns (status, t, y, next step size, evaluations, steps, sampled states, their count, events,
+    detail).
+    """
     n = y0.shape[0]
     out = np.empty((samples.shape[0], n))
     events = List.empty_list(_EVENT)
@@ -184,8 +200,11 @@ def _run(t, y0, t_stop, h_abs, model, rtol, atol, max_step, samples, stats):
 
 @dataclass
 class ChainLog:
-    """What the chain's integration saw: samples (t, state, model at that time), events
-    (kind, t, segment, value), and per segment the swing extrema (t, theta, l)."""
+    """What the chain's integration saw.
+
+    Samples (t, state, model at that time), events (kind, t, segment, value), and per segment the
+    swing extrema (t, theta, l).
+    """
 
     t: list = field(default_factory=list)
     y: list = field(default_factory=list)
@@ -200,8 +219,10 @@ class ChainLog:
 
 @dataclass(frozen=True)
 class ChainOptions:
-    """DOP853's tolerances: rtol, and atol in metres on positions (atol * rate_scale on
-    velocities)."""
+    """DOP853's tolerances: rtol, and atol in metres on positions.
+
+    atol * rate_scale applies on velocities.
+    """
 
     rtol: float = 1e-10
     atol: float = 1e-6
@@ -236,12 +257,12 @@ class ChainIntegrator:
                     self.laws[0].spec, self.laws[1].spec)
 
     def set_laws(self, law1, law2):
-        """New length laws from now on (a reel command): they must continue the old ones."""
+        """Set new length laws from now on (a reel command): they must continue the old ones."""
         self.laws = (law1, law2)
         self.model = self._pack()
 
     def release_end_mass(self):
-        """The end-mass leaves: the end node keeps its share of tether mass and its velocity."""
+        """Let the end mass leave: the end node keeps its share of tether mass and its velocity."""
         masses = self.chain.point_mass.copy()
         masses[-1] = 0.0
         self.chain = Chain(masses, self.chain.lengths, self.chain.i1)
@@ -254,13 +275,15 @@ class ChainIntegrator:
 
     # -- topology --------------------------------------------------------------------------
     def variable_length(self, which: int, t: float) -> float:
-        """The unstretched length of variable element `which` (0: at m1 in segment 1, 1: in
-        segment 2) at t."""
+        """Return the unstretched length at t of variable element `which`.
+
+        `which` is 0 for the one at m1 in segment 1, 1 for segment 2's.
+        """
         off = self.chain.offsets()[which]
         return self.laws[which](t)[0] - off
 
     def _neighbour(self, which: int):
-        """The fixed element next to variable element `which` in its segment, or None."""
+        """Return the fixed element next to variable element `which` in its segment, or None."""
         i1, n = self.chain.i1, self.chain.nodes
         e = i1 - 1 if which == 0 else i1 + 2
         return e if 0 <= e < n else None
@@ -273,6 +296,7 @@ class ChainIntegrator:
             for kind, level in (('split', lmax), ('merge', lmin)):
                 if kind == 'merge' and self._neighbour(which) is None:
                     continue
+
                 def g(t, which=which, level=level):
                     return self.variable_length(which, t) - level
                 ga = g(t_a)
@@ -307,8 +331,10 @@ class ChainIntegrator:
         return L
 
     def split(self, which: int):
-        """Split the variable element `which` at its middle (the outer half keeps or becomes
-        fixed, the half at m1 stays variable)."""
+        """Split the variable element `which` at its middle.
+
+        The outer half keeps or becomes fixed, the half at m1 stays variable.
+        """
         c = self.chain
         L = self._lengths_now()
         nodes = self._nodes()
@@ -325,8 +351,10 @@ class ChainIntegrator:
         self.log.splits += 1
 
     def merge(self, which: int):
-        """Merge the variable element `which` with its fixed neighbour: the node between them
-        goes, its tether mass to its two neighbours at its velocity."""
+        """Merge the variable element `which` with its fixed neighbour.
+
+        The node between them goes, its tether mass to its two neighbours at its velocity.
+        """
         c = self.chain
         L = self._lengths_now()
         nodes = self._nodes()
@@ -353,8 +381,11 @@ class ChainIntegrator:
 
     # -- integration -----------------------------------------------------------------------
     def _log_events(self, events):
-        """The compiled loop's events into the log: swing extrema with the segment's length
-        (from the laws of the interval just integrated), the others as they are."""
+        """Copy the compiled loop's events into the log.
+
+        Swing extrema get the segment's length (from the laws of the interval just integrated),
+        the others go as they are.
+        """
         for event in events:
             kind, t, segment, value = event
             if kind == SWING:
@@ -364,8 +395,10 @@ class ChainIntegrator:
                 self.log.events.append(tuple(event))
 
     def advance(self, t_stop: float, sample_times=()) -> bool:
-        """Integrate to t_stop, sampling at `sample_times` (ascending) into the log; False
-        when the tether broke or hit Phobos (see `ended`)."""
+        """Integrate to t_stop, sampling at `sample_times` (ascending) into the log.
+
+        False when the tether broke or hit Phobos (see `ended`).
+        """
         while self.t < t_stop and self.ended is None:
             change = self.next_change(self.t, t_stop)
             t_seg = t_stop if change is None else max(change[0], self.t)
@@ -391,7 +424,7 @@ class ChainIntegrator:
             log.models.append(self.model)
         self._log_events(events.tolist())
         if status == GUARD:
-            raise IntegrationError(f'an element\'s unstretched length reached {detail:.6g} m '
+            raise IntegrationError(f"an element's unstretched length reached {detail:.6g} m "
                                    f'at t = {t:.6g} s')
         if status == STEP_TOO_SMALL:
             raise IntegrationError(f'DOP853 failed at t = {t:.6g} s: step size {detail:.3g} s')

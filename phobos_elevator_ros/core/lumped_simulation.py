@@ -14,13 +14,27 @@ import numpy as np
 from .elevator_dynamics import evaluate
 from .integrator import Event, RunLog
 from .libration import l1_height_above_anchor
-from .lumped_integrator import SLACK_START, SNAP, TAUT_AGAIN, ChainIntegrator, ChainOptions
-from .lumped_tether import (TetherProperties, node_masses, positions, straight_start, tensions,
-                            unstretched_lengths, velocities)
+from .lumped_integrator import ChainIntegrator, ChainOptions, SLACK_START, SNAP, TAUT_AGAIN
+from .lumped_tether import (
+    node_masses,
+    positions,
+    straight_start,
+    tensions,
+    TetherProperties,
+    unstretched_lengths,
+    velocities,
+)
 from .reel_law import law_eval
 from .scenario import Scenario
-from .simulation import (COLUMNS, SimulationResult, build_elevator, fly_probe, initial_state,
-                         release_state, schedule)
+from .simulation import (
+    build_elevator,
+    COLUMNS,
+    fly_probe,
+    initial_state,
+    release_state,
+    schedule,
+    SimulationResult,
+)
 from .summary import summarize
 
 # per sample and node: unstretched arc from the anchor, position relative to the anchor in the
@@ -35,13 +49,15 @@ def tether_properties(s: Scenario) -> TetherProperties:
 
 
 def chain_options(s: Scenario) -> ChainOptions:
-    """The scenario's rtol; atol (rad on the rigid angles) times 1e4 m on node positions."""
+    """Return the scenario's rtol; atol (rad on the rigid angles) times 1e4 m on node positions."""
     return ChainOptions(rtol=s.rtol, atol=s.atol * 1e4)
 
 
 def initial_chain(s: Scenario, el):
-    """The rigid model's start (angles, rates, lengths) with the out-of-plane angles, each
-    segment stretched by the rigid model's tension at t = 0."""
+    """Return the rigid model's start (angles, rates, lengths) with the out-of-plane angles.
+
+    Each segment stretched by the rigid model's tension at t = 0.
+    """
     y0 = initial_state(s)
     t1, t2 = evaluate(0.0, y0, el)[2:4]
     l1, l1d, _ = el.law1(0.0)
@@ -66,8 +82,10 @@ def chord_state(y, model):
 
 
 def sample_rows(s: Scenario, log):
-    """The rigid columns and the node table from the logged samples (the lengths from the laws
-    each sample's model carries)."""
+    """Return the rigid columns and the node table from the logged samples.
+
+    The lengths come from the laws each sample's model carries.
+    """
     rows, nodes = [], []
     orbit = s.orbit
     for t, y, model in zip(log.t, log.y, log.models):
@@ -141,8 +159,10 @@ def lumped_summary(s: Scenario, integ: ChainIntegrator) -> dict:
 
 
 def chain_release_state(s: Scenario, integ: ChainIntegrator, el) -> np.ndarray:
-    """The end-mass's state (f, x, y, vx, vy) at release: rest release as the rigid model's,
-    else the end node's actual in-plane position and velocity."""
+    """Return the end-mass's state (f, x, y, vx, vy) at release.
+
+    Rest release as the rigid model's, else the end node's actual in-plane position and velocity.
+    """
     if s.probe_release_velocity == 'rotating_rest':
         return release_state(s, el, integ.t, integ.y)
     r, rdot = s.orbit.kinematics(integ.y[0])[:2]
@@ -153,7 +173,7 @@ def chain_release_state(s: Scenario, integ: ChainIntegrator, el) -> np.ndarray:
 
 
 def start(s: Scenario, el) -> ChainIntegrator:
-    """The chain of scenario `s` on the length laws of `el`, its t = 0 sample logged."""
+    """Return the chain of scenario `s` on the length laws of `el`, its t = 0 sample logged."""
     integ = ChainIntegrator(s.orbit.packed, s.anchor_radius_m, tether_properties(s),
                             el.law1, el.law2, initial_chain(s, el), chain_options(s))
     _log_now(integ)
@@ -168,8 +188,10 @@ def _log_now(integ: ChainIntegrator):
 
 def result(s: Scenario, integ: ChainIntegrator, reason: str, wall0: float, probe=None,
            probe_summary=None) -> SimulationResult:
-    """The run's result from its logged samples and the end (logged if not sampled): the time
-    series, the node table, the summary with its `lumped` block."""
+    """Return the run's result from its logged samples and the end (logged if not sampled).
+
+    The time series, the node table, the summary with its `lumped` block.
+    """
     log = integ.log
     if log.t[-1] < integ.t:
         _log_now(integ)

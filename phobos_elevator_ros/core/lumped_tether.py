@@ -44,7 +44,8 @@ class Chain:
     """The chain's topology: point masses and unstretched lengths per node/element, m1's node.
 
     `lengths[i1]` and `lengths[i1 + 1]` are the variable elements; their stored values are
-    those at the last topology change (the kernels take them from the laws)."""
+    those at the last topology change (the kernels take them from the laws).
+    """
 
     point_mass: np.ndarray
     lengths: np.ndarray
@@ -55,8 +56,10 @@ class Chain:
         return self.point_mass.shape[0]
 
     def offsets(self) -> tuple[float, float]:
-        """Sums of each segment's fixed elements (the laws' lengths minus them give the
-        variable ones)."""
+        """Return the sums of each segment's fixed elements.
+
+        The laws' lengths minus them give the variable ones.
+        """
         L = self.lengths
         return float(L[:self.i1].sum()), float(L[self.i1 + 2:].sum())
 
@@ -78,8 +81,11 @@ class TetherProperties:
 
 
 def pack(orbit_packed, anchor_radius, tether: TetherProperties, chain: Chain, law1, law2):
-    """The model tuple the kernels take: (params, point masses, lengths, work, law1, law2);
-    work is the kernels' scratch (tensions, masses, rates, lengths of the last call)."""
+    """Return the model tuple the kernels take.
+
+    (params, point masses, lengths, work, law1, law2); work is the kernels' scratch (tensions,
+    masses, rates, lengths of the last call).
+    """
     off1, off2 = chain.offsets()
     params = np.concatenate((orbit_packed, (anchor_radius, tether.linear_density,
                                             tether.axial_stiffness, tether.damping_ratio,
@@ -107,8 +113,10 @@ def element_lengths(t, params, lengths, law1, law2, out_len, out_rate):
 
 @njit(cache=True)
 def chain_forces(t, y, model, out):
-    """dy/dt into `out` and the element tensions into model's work[:N]; returns the shortest
-    unstretched element (the guard, > 0)."""
+    """dy/dt into `out` and the element tensions into model's work[:N].
+
+    Returns the shortest unstretched element (the guard, > 0).
+    """
     params, point_mass, lengths, work, law1, law2 = model
     n = point_mass.shape[0]
     tension = work[:n]
@@ -204,7 +212,7 @@ def _derivative(t, y, model, out):
 
 
 def tensions(t: float, y, model) -> np.ndarray:
-    """Element tensions (N) at (t, y)."""
+    """Element tensions at (t, y), N."""
     out = np.empty_like(y)
     chain_forces(float(t), np.ascontiguousarray(y, dtype=float), model, out)
     return model[3][:model[1].shape[0]].copy()
@@ -235,9 +243,11 @@ def velocities(y) -> np.ndarray:
 
 
 def jacobi_energy(t: float, y, model) -> float:
-    """H = sum_j m_j (|v_j|^2/2 - n^2 (x_j^2 + y_j^2)/2 - GM1/d1 - GM2/d2)
-    + sum_e EA (d_e - L_e)^2 / (2 L_e) over taut elements: the Jacobi integral of the chain
-    (circular problem, fixed lengths; v in the rotating frame)."""
+    """Return the Jacobi integral of the chain (circular problem, fixed lengths).
+
+    H = sum_j m_j (|v_j|^2/2 - n^2 (x_j^2 + y_j^2)/2 - GM1/d1 - GM2/d2)
+    + sum_e EA (d_e - L_e)^2 / (2 L_e) over taut elements; v in the rotating frame.
+    """
     params = model[0]
     r, rdot, _, fdot, _ = kinematics_kernel(params[0], params[1], params[2], float(y[0]))
     gm_mars, gm_phobos, mu, nu = params[3], params[4], params[5], params[6]
@@ -256,14 +266,16 @@ def jacobi_energy(t: float, y, model) -> float:
 
 
 def direction(theta: float, phi: float) -> np.ndarray:
-    """Unit vector along a segment (from its inner end towards its mass): the rigid model's
-    e = (-cos th, -sin th) tilted by phi out of the orbit plane (towards +z)."""
+    """Return the unit vector along a segment (from its inner end towards its mass).
+
+    The rigid model's e = (-cos th, -sin th) tilted by phi out of the orbit plane (towards +z).
+    """
     return np.array((-math.cos(theta) * math.cos(phi), -math.sin(theta) * math.cos(phi),
                      math.sin(phi)))
 
 
 def divide(length: float, max_element: float) -> np.ndarray:
-    """A segment of unstretched `length` as the fewest equal elements of at most max_element."""
+    """Cut a segment of unstretched `length` into the fewest equal elements <= max_element."""
     count = max(1, math.ceil(length / max_element * (1.0 - 1e-12)))
     return np.full(count, length / count)
 
@@ -282,8 +294,11 @@ class ChainStart:
 
 
 def straight_start(m1, m2, l1, l2, l1_rate, l2_rate, angles, rates, tension, tether, f0=0.0):
-    """Nodes on the straight chords of the angles (th1, phi1, th2, phi2), each segment
-    stretched by its tension T_i / EA, moving as the rigid chords do at rates (th1', th2')."""
+    """Nodes on the straight chords of the angles (th1, phi1, th2, phi2).
+
+    Each segment stretched by its tension T_i / EA, moving as the rigid chords do at rates (th1',
+    th2').
+    """
     th1, ph1, th2, ph2 = angles
     w1, w2 = rates
     seg1, seg2 = divide(l1, tether.max_element), divide(l2, tether.max_element)

@@ -18,8 +18,10 @@ from . import constants
 
 @njit(cache=True)
 def kinematics_kernel(p: float, e: float, gm: float, f: float):
-    """(r, dr/dt, d2r/dt2, df/dt, d2f/dt2) at true anomaly f, for semilatus rectum p,
-    eccentricity e and GM = G (M1 + M2); compiled, so the integrator's loop can call it."""
+    """(r, dr/dt, d2r/dt2, df/dt, d2f/dt2) at true anomaly f, for semilatus rectum p.
+
+    Eccentricity e and GM = G (M1 + M2); compiled, so the integrator's loop can call it.
+    """
     r = p / (1.0 + e * math.cos(f))
     fdot = math.sqrt(gm * p) / (r * r)
     rdot = e * math.sin(f) * math.sqrt(gm / p)
@@ -54,12 +56,12 @@ class MarsPhobosOrbit:
 
     @property
     def semilatus_rectum(self) -> float:
-        """p = a (1 - e^2), m."""
+        """P = a (1 - e^2), m."""
         return self.semi_major_axis * (1.0 - self.eccentricity ** 2)
 
     @property
     def mean_motion(self) -> float:
-        """n = sqrt(GM / a^3), rad/s."""
+        """N = sqrt(GM / a^3), rad/s."""
         return math.sqrt(self.gm / self.semi_major_axis ** 3)
 
     @property
@@ -80,6 +82,7 @@ class MarsPhobosOrbit:
     def true_anomaly_at(self, t: float, f0: float = 0.0) -> float:
         """f(t) from Kepler's equation, continuous in t (f = f0 at t = 0)."""
         e = self.eccentricity
+
         def eccentric(f):
             return 2.0 * math.atan(math.sqrt((1.0 - e) / (1.0 + e)) * math.tan(0.5 * f))
         turns = math.floor((f0 + math.pi) / (2.0 * math.pi))

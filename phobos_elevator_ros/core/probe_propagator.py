@@ -24,7 +24,7 @@ from scipy.optimize import brentq
 
 from . import constants, dop853
 from .errors import IntegrationError
-from .orbit import MarsPhobosOrbit, kinematics_kernel
+from .orbit import kinematics_kernel, MarsPhobosOrbit
 from .rotating_frame import frame_terms, gravity_kernel, to_mars_inertial
 
 # the events of a flight, in this order; the first two always end it
@@ -92,9 +92,12 @@ def _derivative(t, y, model, out):
 
 @njit(cache=True)
 def _event_values(z, params, radii, out):
-    """The event functions at z: distance to Mars's surface, to Phobos's bounding sphere, to
-    the entry interface (radii = Mars, Phobos, entry interface), and the rate of the distance
-    to Mars (times that distance; zero at a periapsis)."""
+    """Return the event functions at z.
+
+    Distance to Mars's surface, to Phobos's bounding sphere, to the entry interface (radii = Mars,
+    Phobos, entry interface), and the rate of the distance to Mars (times that distance; zero at a
+    periapsis).
+    """
     r, rdot, _, _, _ = kinematics_kernel(params[0], params[1], params[2], z[0])
     mu, nu = params[5], params[6]
     px, py = z[1] + mu * r, z[2]
@@ -128,9 +131,11 @@ def _grow(array, size):
 
 @njit(cache=True)
 def _fly(t0, z0, t_max, params, rtol, atol, radii, active, terminal):
-    """One flight from (t0, z0) until a terminal event or t_max. `active` and `terminal` flag
-    the four events. Returns (status, t_end, z_end, events (n, 7), the steps' interpolants
-    (t_old, h, y_old, F) and their count, evaluations)."""
+    """One flight from (t0, z0) until a terminal event or t_max.
+
+    `active` and `terminal` flag the four events. Returns (status, t_end, z_end, events (n, 7), the
+    steps' interpolants (t_old, h, y_old, F) and their count, evaluations).
+    """
     status, t, z, found, steps_t, steps_h, steps_y, steps_f, count, nfev = _fly_loop(
         t0, z0, t_max, params, rtol, atol, radii, active, terminal)
     return (status, t, z, dop853.records_array(found, 7), steps_t, steps_h, steps_y, steps_f,
@@ -139,7 +144,7 @@ def _fly(t0, z0, t_max, params, rtol, atol, radii, active, terminal):
 
 @njit(cache=True)
 def _fly_loop(t0, z0, t_max, params, rtol, atol, radii, active, terminal):
-    """The step loop of `_fly`, with the events as a typed list."""
+    """Run the step loop of `_fly`, with the events as a typed list."""
     n = z0.shape[0]
     z = z0.copy()
     K = np.zeros((16, n))
@@ -203,7 +208,7 @@ def _fly_loop(t0, z0, t_max, params, rtol, atol, radii, active, terminal):
 
 @njit(cache=True)
 def _sample(times, steps_t, steps_h, steps_y, steps_f, count):
-    """The flight's states at `times` (within its steps), from the steps' interpolants."""
+    """Return the flight's states at `times` (within its steps), from the steps' interpolants."""
     out = np.empty((times.shape[0], steps_y.shape[1]))
     for k in range(times.shape[0]):
         i = max(min(np.searchsorted(steps_t[:count], times[k], side='right') - 1, count - 1), 0)
@@ -325,9 +330,11 @@ def rest_release_state(orbit: MarsPhobosOrbit, f: float, anchor_radius: float,
 
 
 def rebase(source: MarsPhobosOrbit, target: MarsPhobosOrbit, z) -> np.ndarray:
-    """Carry a state into another orbit model, keeping its position and velocity relative to
-    Phobos in the rotating frame (so a release from the elliptic elevator can fly in the
-    circular problem, where Phobos sits at nu a)."""
+    """Carry a state into another orbit model.
+
+    Keeping its position and velocity relative to Phobos in the rotating frame (so a release from
+    the elliptic elevator can fly in the circular problem, where Phobos sits at nu a).
+    """
     f, x, y, vx, vy = z
     r, rdot = source.kinematics(f)[:2]
     r_new, rdot_new = target.kinematics(f)[:2]
@@ -339,9 +346,12 @@ def rebase(source: MarsPhobosOrbit, target: MarsPhobosOrbit, z) -> np.ndarray:
 def shortest_release_length(orbit: MarsPhobosOrbit, anchor_radius: float, station_height: float,
                             target_radius: float, low: float, high: float,
                             options: ProbeOptions = ProbeOptions(), f: float = 0.0) -> float:
-    """Shortest l2 (m) whose rest release (eq. 36) from l1 + l2 below the anchor has its first
-    periapsis at `target_radius` from Mars's centre; Brent's method on [low, high]. Kept per
-    process for the same arguments: a sweep of release lengths asks the same question each run."""
+    """Shortest l2 (m) whose rest release has its first periapsis at `target_radius`.
+
+    The rest release (eq. 36) from l1 + l2 below the anchor; `target_radius` from Mars's centre;
+    Brent's method on [low, high]. Kept per process for the same arguments: a sweep of release
+    lengths asks the same question each run.
+    """
     point_mars = ProbeOptions(mars_radius=1.0, entry_interface_altitude=0.0,
                               phobos_radius=options.phobos_radius, max_time=options.max_time,
                               rtol=options.rtol, atol=options.atol, samples=2)

@@ -1,5 +1,7 @@
-"""Checks of a reel command: its points (t, l, l', l'') against the reel's current state, the
-reel's limits and the scenario's geometry, over the whole quintic Hermite law they define.
+"""Checks of a reel command.
+
+Its points (t, l, l', l'') against the reel's current state, the reel's limits and the scenario's
+geometry, over the whole quintic Hermite law they define.
 
 Between two points t_k < t_k+1 (h = t_k+1 - t_k, s = (t - t_k) / h) the length is the quintic
 p(s) = sum of the Hermite basis times (l_k, h l'_k, h^2 l''_k, l_k+1, h l'_k+1, h^2 l''_k+1)
@@ -19,7 +21,7 @@ import math
 from numba import njit
 import numpy as np
 
-from .scenario import Scenario, reel_length_bounds
+from .scenario import reel_length_bounds, Scenario
 
 LENGTH_TOL_M = 1e-6        # continuity of the first point with the current length
 RATE_TOL_MPS = 1e-6        # ... and with the current rate
@@ -84,8 +86,10 @@ def _unit_range(c):
 
 @njit(cache=True)
 def hermite_ranges(ts, vals, basis):
-    """Extremes over the law through samples ts (n,) of vals (n, 3) = (l, l', l''):
-    (l min, l max, l' min, l' max, l'' min, l'' max), the samples included."""
+    """Extremes over the law through samples ts (n,) of vals (n, 3) = (l, l', l'').
+
+    (l min, l max, l' min, l' max, l'' min, l'' max), the samples included.
+    """
     out = np.empty(6)
     for j in range(3):
         out[2 * j] = vals[:, j].min()
@@ -107,8 +111,10 @@ def hermite_ranges(ts, vals, basis):
 
 
 def warm_up() -> None:
-    """Compile (or load from Numba's cache) the range kernel now, not inside the first
-    lockstep period, where seconds of compilation would stall the run."""
+    """Compile (or load from Numba's cache) the range kernel now.
+
+    Not inside the first lockstep period, where seconds of compilation would stall the run.
+    """
     hermite_ranges(np.array((0.0, 1.0)), np.array(((1.0, 0.0, 0.0), (1.0, 0.0, 0.0))), _BASIS)
 
 
@@ -117,9 +123,12 @@ def _close(a: float, b: float, tolerance: float) -> bool:
 
 
 def check_points(points, current, s: Scenario) -> None:
-    """Raise CommandError unless the points (t, l, l', l'') of one command, ascending in t,
-    continue `current` = (l, l') of the reel at points[0]'s instant and keep the whole law
-    inside the scenario's limits and geometry (see the module's docstring)."""
+    """Raise CommandError unless the points (t, l, l', l'') of one command fit the reel.
+
+    The points, ascending in t, must continue `current` = (l, l') of the reel at points[0]'s
+    instant and keep the whole law inside the scenario's limits and geometry (see the module's
+    docstring).
+    """
     t0, l0, v0, _ = points[0]
     if not _close(l0, current[0], LENGTH_TOL_M):
         raise CommandError(f'first point: length {l0!r} m does not continue the current '
@@ -128,7 +137,7 @@ def check_points(points, current, s: Scenario) -> None:
         raise CommandError(f'first point: rate {v0!r} m/s does not continue the current '
                            f'rate {current[1]!r} m/s (tolerance {RATE_TOL_MPS:g} m/s)')
     for i in range(1, len(points)):
-        t, l, v, _ = points[i]
+        t, l, v, _ = points[i]  # noqa: E741 (l: a length, the paper's symbol)
         if t == points[i - 1][0] and not (_close(l, points[i - 1][1], LENGTH_TOL_M) and
                                           _close(v, points[i - 1][2], RATE_TOL_MPS)):
             raise CommandError(f'points {i - 1} and {i}: the same instant t = {t:g} s with '

@@ -2,7 +2,8 @@
 
 `ThreePhaseReel` is the law of paper eqs. (37)-(39) and (44)-(46): a sinusoidal acceleration
 over the ramp time t_v, constant speed V, and a sinusoidal braking over t_v. With tau = t - t0,
-    accelerating  l = l_s + (4 V t_v / pi) sin^2(pi tau / (4 t_v)),  dl/dt = V sin(pi tau / (2 t_v))
+    accelerating  l = l_s + (4 V t_v / pi) sin^2(pi tau / (4 t_v)),
+                  dl/dt = V sin(pi tau / (2 t_v))
     constant      l = l_s + V (tau - t_v (1 - 2/pi))
     braking       l = l_e - (4 V t_v / pi) sin^2(pi (t_f - t) / (4 t_v)),
                   dl/dt = +V sin(pi (t_f - t) / (2 t_v))
@@ -34,7 +35,8 @@ def _spec(kind: float, *params, times=None, values=None) -> tuple:
     head[:3 + len(params)] = (kind, 0.0, 1.0, *params)
     if times is None:
         return (head, *_NO_SAMPLES)
-    return head, np.ascontiguousarray(times, dtype=float), np.ascontiguousarray(values, dtype=float)
+    return (head, np.ascontiguousarray(times, dtype=float),
+            np.ascontiguousarray(values, dtype=float))
 
 
 @njit(cache=True)
@@ -58,7 +60,7 @@ def _three_phase(start, target, v, tv, t0, t_end, t):
 
 @njit(cache=True)
 def _quintic_hermite(ts, vals, t):
-    """The quintic through (l, l', l'') at the two samples around t; held outside them."""
+    """Return the quintic through (l, l', l'') at the two samples around t; held outside them."""
     n = ts.shape[0]
     if t < ts[0]:
         return vals[0, 0], 0.0, 0.0
@@ -116,8 +118,10 @@ class _CompiledLaw:
 
 
 class LengthLaw(Protocol):
-    """Anything the dynamics can ask for a segment's length and its two derivatives at t;
-    `spec` is the same law in the compiled form `law_eval` reads."""
+    """Anything the dynamics can ask for a segment's length and its two derivatives at t.
+
+    `spec` is the same law in the compiled form `law_eval` reads.
+    """
 
     spec: tuple
 
@@ -136,7 +140,6 @@ class ConstantLength(_CompiledLaw):
         return _spec(CONSTANT, self.length)
 
 
-
 @dataclass(frozen=True)
 class ComplementLength(_CompiledLaw):
     """total - law(t): the other segment of a classical elevator of constant total length."""
@@ -152,10 +155,12 @@ class ComplementLength(_CompiledLaw):
         return head, times, values
 
 
-
 def ramps_fit(travel: float, speed: float, ramp_time: float) -> bool:
-    """Whether a travel leaves room for both ramps, |l_e - l_s| >= 4 V t_v / pi (to 1e-12,
-    so that t_v = pi |l_e - l_s| / (4 V) itself fits whatever the rounding)."""
+    """Whether a travel leaves room for both ramps.
+
+    |l_e - l_s| >= 4 V t_v / pi (to 1e-12, so that t_v = pi |l_e - l_s| / (4 V) itself fits
+    whatever the rounding).
+    """
     return travel >= 4.0 * speed * ramp_time / math.pi * (1.0 - 1e-12)
 
 
@@ -215,7 +220,7 @@ class ThreePhaseReel(_CompiledLaw):
         return {}
 
     def command_points(self, t_a: float, t_b: float, per_ramp: int = 8) -> list:
-        """Samples (t, l, l', l'') of the law over [t_a, t_b] for a reel command.
+        """Sample (t, l, l', l'') of the law over [t_a, t_b] for a reel command.
 
         The constant-speed phase needs only its ends (the Hermite interpolant is then exact);
         each ramp gets `per_ramp` intervals. Where l'' jumps (t0 and t_f) the instant appears
@@ -232,7 +237,7 @@ class ThreePhaseReel(_CompiledLaw):
         jump = math.pi * self.velocity / (2.0 * self.ramp_time)
         points = []
         for t in sorted(times):
-            l, v, a = self(t)
+            l, v, a = self(t)  # noqa: E741 (l: a length, the paper's symbol)
             if t == t0 and t_a < t <= t_b:
                 points.append((t, l, v, 0.0))
             if t == tf and t_a <= t < t_b:
@@ -243,7 +248,7 @@ class ThreePhaseReel(_CompiledLaw):
         return points
 
     def time_at_length(self, length: float) -> float:
-        """The time at which the (monotonic) law passes `length`, by Brent's method."""
+        """Return the time at which the (monotonic) law passes `length`, by Brent's method."""
         low, high = sorted((self.start, self.target))
         if not low <= length <= high:
             raise ConfigurationError('release_length_m', length,
@@ -279,4 +284,3 @@ class SampledLengthLaw(_CompiledLaw):
     def spec(self) -> tuple:
         return _spec(SAMPLED, times=self.times,
                      values=np.column_stack((self.lengths, self.rates, self.accels)))
-

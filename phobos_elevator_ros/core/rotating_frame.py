@@ -1,5 +1,6 @@
-"""The working frame: origin at the Mars-Phobos barycentre, x from Mars towards Phobos,
-z along the orbital angular momentum, rotating with the primary line at df/dt.
+"""The working frame: origin at the Mars-Phobos barycentre, x from Mars towards Phobos.
+
+Z along the orbital angular momentum, rotating with the primary line at df/dt.
 
 For a point at (x, y) with rotating-frame velocity (vx, vy), its inertial acceleration written
 in this frame is (ax + cx, ay + cy) with the frame terms (paper eqs. 4-7, left-hand sides)
@@ -11,7 +12,6 @@ Mars is at (-mu r, 0) and Phobos at (nu r, 0).
 import math
 
 from numba import njit
-
 
 
 @njit(cache=True)
@@ -57,8 +57,11 @@ def to_mars_inertial(mu: float, f: float, r: float, rdot: float, fdot: float,
 @njit(cache=True)
 def gravity_3d(gm_mars: float, gm_phobos: float, mu: float, nu: float, r: float,
                x: float, y: float, z: float):
-    """gravity_kernel off the orbit plane: the pull of Mars (at (-mu r, 0, 0)) and Phobos (at
-    (nu r, 0, 0)) on a point at (x, y, z), m/s^2."""
+    """gravity_kernel off the orbit plane.
+
+    The pull of Mars (at (-mu r, 0, 0)) and Phobos (at (nu r, 0, 0)) on a point at (x, y, z),
+    m/s^2.
+    """
     dx1 = x + mu * r
     dx2 = x - nu * r
     s2 = y * y + z * z

@@ -67,7 +67,7 @@ PARAMETERS = (
     _f('l1_m', 10e3, 'hovering: fixed length of segment 1 (station height above the anchor), m.',
        0.0, 6e6, True),
     _f('reel_start_m', 10.0, 'Length of the reeled segment (l1 classical, l2 hovering) at the '
-       'start, m (the paper\'s l0).', 0.0, 6e6, True),
+       "start, m (the paper's l0).", 0.0, 6e6, True),
     _f('reel_target_m', 99990.0, 'Length of the reeled segment at the end of the manoeuvre, m.',
        0.0, 6e6, True),
     _f('reel_speed_mps', 0.5, 'Speed V of the constant-speed phase (magnitude; the direction '
@@ -84,13 +84,13 @@ PARAMETERS = (
     _f('gm_phobos_m3ps2', constants.GM_PHOBOS, 'GM of Phobos, m^3/s^2.', 0.0, INF, True),
     _f('semi_major_axis_m', constants.PHOBOS_SEMI_MAJOR_AXIS, 'Semi-major axis of Phobos, m.',
        1e6, 1e9),
-    _f('eccentricity', constants.PHOBOS_ECCENTRICITY, 'Eccentricity of Phobos\'s orbit '
+    _f('eccentricity', constants.PHOBOS_ECCENTRICITY, "Eccentricity of Phobos's orbit "
        '(0: circular restricted problem).', 0.0, 0.5),
     _f('initial_true_anomaly_rad', 0.0, 'True anomaly f of Phobos at t = 0 (0: periapsis), rad.',
        -2.0 * math.pi, 2.0 * math.pi),
     _f('anchor_radius_m', constants.PHOBOS_LONG_SEMI_AXIS, 'Distance R_A of the anchor from '
-       'Phobos\'s centre along the primary line, m.', 1e3, 1e5),
-    _f('mars_radius_m', constants.MARS_EQUATORIAL_RADIUS, 'Radius of Mars\'s surface in the '
+       "Phobos's centre along the primary line, m.", 1e3, 1e5),
+    _f('mars_radius_m', constants.MARS_EQUATORIAL_RADIUS, "Radius of Mars's surface in the "
        'orbital plane, m (equatorial: Phobos orbits near the equator).', 1e6, 1e7),
     _f('rtol', 1e-10, 'Relative tolerance of the integrator.', 1e-14, 1e-3),
     _f('atol', 1e-10, 'Absolute tolerance on angles (rad); rates get atol * 1e-3 s^-1.',
@@ -122,14 +122,14 @@ PARAMETERS = (
     _f('release_length_m', 0.0, 'hovering: release the end-mass as a free probe when l2 '
        'reaches this length, m (0: no release).', 0.0, 6e6),
     _s('probe_release_velocity', 'rotating_rest', 'rotating_rest: on the primary line at rest '
-       'in the rotating frame (paper eq. 36); tether: the end-mass\'s actual state.',
+       "in the rotating frame (paper eq. 36); tether: the end-mass's actual state.",
        ('rotating_rest', 'tether')),
     _s('probe_model', 'circular', 'Restricted problem for the free flight.',
        ('circular', 'elliptic')),
     _f('entry_interface_altitude_m', constants.ENTRY_INTERFACE_ALTITUDE,
        'Altitude of the entry interface above mars_radius_m, m.', 0.0, 1e6),
     _f('probe_max_time_s', 2.0 * 86400.0, 'Longest free flight propagated, s.', 0.0, 1e9, True),
-    _s('reel_law', 'three_phase', 'three_phase: the paper\'s prescribed law (reel_speed_mps, '
+    _s('reel_law', 'three_phase', "three_phase: the paper's prescribed law (reel_speed_mps, "
        'ramp_time_s); libration_damping: a sampled feedback law that reels towards '
        'reel_target_m and damps the swing through the Coriolis force of reeling '
        '(core/libration_damping.py).', ('three_phase', 'libration_damping')),
@@ -150,14 +150,14 @@ PARAMETERS = (
     _f('max_duration_s', 30.0 * 86400.0, 'libration_damping: the run ends (termination '
        'time_limit) if the target is not reached within this sim time after start_time_s, s.',
        0.0, 1e9, True),
-    _s('tether_model', 'rigid', 'rigid: two massless rigid planar segments (the paper\'s); '
+    _s('tether_model', 'rigid', "rigid: two massless rigid planar segments (the paper's); "
        'lumped: elastic chains of point masses in 3D that go slack (docs/model.md).',
        ('rigid', 'lumped')),
     _f('tether_linear_density_kg_per_m', TETHER_LINEAR_DENSITY, 'lumped: mass per unstretched '
        'metre of tether, kg/m (default: Zylon AS, 6e-9 m^2).', 0.0, 10.0),
     _f('tether_axial_stiffness_N', TETHER_AXIAL_STIFFNESS, 'lumped: axial stiffness EA of the '
        'tether, N.', 0.0, 1e9, True),
-    _f('tether_damping_ratio', 0.1, 'lumped: damping ratio of each element\'s axial mode.',
+    _f('tether_damping_ratio', 0.1, "lumped: damping ratio of each element's axial mode.",
        0.0, 10.0),
     _f('tether_max_element_m', 100e3, 'lumped: longest unstretched element, m (longer ones '
        'are split; variable ones below a quarter of it are merged).', 1.0, 6e6),
@@ -166,7 +166,7 @@ PARAMETERS = (
     _f('theta2_out_of_plane_rad', 0.0, 'lumped: initial angle of segment 2 out of the orbit '
        'plane (towards +z), rad.', -1.5, 1.5),
     _f('tether_breaking_load_N', TETHER_STRENGTH * TETHER_AREA, 'lumped: the run ends '
-       '(tether_break) when an element\'s tension exceeds this, N.', 0.0, INF, True),
+       "(tether_break) when an element's tension exceeds this, N.", 0.0, INF, True),
 )
 SPECS = {spec.name: spec for spec in PARAMETERS}
 
@@ -196,7 +196,7 @@ class _ScenarioViews:
         return {f.name: getattr(self, f.name) for f in fields(self)}
 
     def with_values(self, **values) -> 'Scenario':
-        """A copy with some parameters changed, validated as a whole again."""
+        """Return a copy with some parameters changed, validated as a whole again."""
         return from_parameters({**self.as_parameters(), **values})
 
 
@@ -254,19 +254,24 @@ def _reach(s: Scenario) -> float:
 
 
 def reel_length_bounds(s: Scenario) -> tuple[float, float, str]:
-    """(low, high, rule): the open interval the reeled segment's length must stay in, and why:
-    classical, both segments longer than zero within total_length_m; hovering, the end-mass
-    short of Mars's surface at periapsis (the same rules `_check_geometry` applies)."""
+    """(low, high, rule): the open interval the reeled segment's length must stay in, and why.
+
+    classical, both segments longer than zero within total_length_m; hovering, the end-mass short
+    of Mars's surface at periapsis (the same rules `_check_geometry` applies).
+    """
     if s.configuration == 'classical':
         return 0.0, s.total_length_m, f'0 < l1 < total_length_m = {s.total_length_m:g} m'
     reach = _reach(s)
-    return 0.0, reach - s.l1_m, (f'l1 + l2 below {reach:.0f} m, Mars\'s surface at '
+    return 0.0, reach - s.l1_m, (f"l1 + l2 below {reach:.0f} m, Mars's surface at "
                                  'periapsis')
 
 
 def _check_geometry(s: Scenario) -> None:
-    """Rules spanning several parameters: the tether stays between Phobos and Mars, the
-    station lies beyond L1, the probe is released inside the reel travel."""
+    """Rules spanning several parameters.
+
+    The tether stays between Phobos and Mars, the station lies beyond L1, the probe is released
+    inside the reel travel.
+    """
     ratio = s.gm_phobos_m3ps2 / s.gm_mars_m3ps2
     if not 1e-15 <= ratio <= 0.1:
         raise ConfigurationError('gm_phobos_m3ps2', s.gm_phobos_m3ps2,
@@ -309,7 +314,7 @@ def _check_geometry(s: Scenario) -> None:
         else:
             name = 'reel_start_m' if s.reel_start_m > s.reel_target_m else 'reel_target_m'
         raise ConfigurationError(name, getattr(s, name),
-                                 f'the tether would reach past Mars\'s surface: l1 + l2 = '
+                                 f"the tether would reach past Mars's surface: l1 + l2 = "
                                  f'{total:.0f} m must stay below {reach:.0f} m at periapsis')
     if s.reel_start_m == s.reel_target_m:
         raise ConfigurationError('reel_target_m', s.reel_target_m, 'must differ from '
@@ -346,8 +351,10 @@ def _check_geometry(s: Scenario) -> None:
 
 
 def _check_feedback(s: Scenario) -> None:
-    """Rules of the feedback laws: no release (its instant is the prescribed law's), a run
-    short enough to sample."""
+    """Rules of the feedback laws.
+
+    No release (its instant is the prescribed law's), a run short enough to sample.
+    """
     if s.release_length_m != 0.0:
         raise ConfigurationError('release_length_m', s.release_length_m,
                                  f'must be 0 with reel_law = {s.reel_law} (a release needs the '
@@ -360,8 +367,11 @@ def _check_feedback(s: Scenario) -> None:
 
 
 def planned_duration_s(s: Scenario) -> float:
-    """Sim time from 0 to the end of the manoeuvre and the hold (a release may end it earlier;
-    a feedback law ends at the latest max_duration_s after start_time_s)."""
+    """Sim time from 0 to the end of the manoeuvre and the hold.
+
+    A release may end it earlier; a feedback law ends at the latest max_duration_s after
+    start_time_s.
+    """
     if s.reel_law != 'three_phase':
         return s.start_time_s + s.max_duration_s + s.hold_time_s
     travel = abs(s.reel_target_m - s.reel_start_m)
@@ -375,11 +385,11 @@ class _Loader(yaml.SafeLoader):
 
 _Loader.add_implicit_resolver(
     'tag:yaml.org,2002:float',
-    re.compile(r'''^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+    re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
                 |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
                 |\.[0-9_]+(?:[eE][-+]?[0-9]+)?
                 |[-+]?\.(?:inf|Inf|INF)
-                |\.(?:nan|NaN|NAN))$''', re.X),
+                |\.(?:nan|NaN|NAN))$""", re.X),
     list('-+0123456789.'))
 
 
@@ -404,7 +414,7 @@ def _parse_yaml(text: str, source: str) -> dict:
 
 
 def builtin_dir() -> Path:
-    """The folder of the built-in scenario files (installed share/ or the source tree)."""
+    """Return the folder of the built-in scenario files (installed share/ or the source tree)."""
     from .. import resources
     return resources.config_dir()
 
@@ -414,7 +424,7 @@ def builtin_names() -> list[str]:
 
 
 def resolve(name_or_path: str) -> Path:
-    """A built-in scenario name or a path to a scenario file."""
+    """Return a built-in scenario name or a path to a scenario file."""
     path = Path(name_or_path)
     if path.suffix in ('.yaml', '.yml') or path.exists():
         if not path.is_file():
@@ -440,8 +450,10 @@ def parse_override(text: str) -> tuple[str, object]:
 
 
 def read_parameters(name_or_path: str) -> dict:
-    """The parameters of a built-in scenario or a scenario file, not yet validated; a file
-    larger than MAX_FILE_BYTES is refused before it is read."""
+    """Return the parameters of a built-in scenario or a scenario file, not yet validated.
+
+    A file larger than MAX_FILE_BYTES is refused before it is read.
+    """
     path = resolve(name_or_path)
     try:
         with path.open('rb') as stream:

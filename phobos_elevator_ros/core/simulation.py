@@ -16,8 +16,14 @@ from .errors import IntegrationError
 from .integrator import ElevatorIntegrator, RunLog, SolverOptions
 from .libration import l1_height_above_anchor
 from .orbit import MarsPhobosOrbit
-from .probe_propagator import (ProbeFlight, ProbeOptions, propagate, rebase, rest_release_state,
-                               shortest_release_length)
+from .probe_propagator import (
+    ProbeFlight,
+    ProbeOptions,
+    propagate,
+    rebase,
+    rest_release_state,
+    shortest_release_length,
+)
 from .reel_law import ComplementLength, ConstantLength, ThreePhaseReel
 from .scenario import Scenario
 from .summary import summarize
@@ -28,7 +34,7 @@ COLUMNS = ('t_s', 'f_rad', 'theta1_rad', 'theta2_rad', 'theta1_rate_radps', 'the
 
 
 def build_elevator(s: Scenario) -> tuple[Elevator, ThreePhaseReel]:
-    """The model of a scenario, and its reel law (l1's classical, l2's hovering)."""
+    """Return the model of a scenario, and its reel law (l1's classical, l2's hovering)."""
     law = ThreePhaseReel(s.reel_start_m, s.reel_target_m, s.reel_speed_mps, s.ramp_time_s,
                          s.start_time_s)
     if s.configuration == 'classical':
@@ -39,7 +45,7 @@ def build_elevator(s: Scenario) -> tuple[Elevator, ThreePhaseReel]:
 
 
 def with_reel(el: Elevator, s: Scenario, law) -> Elevator:
-    """The elevator with the reeled segment following `law` (classical: l2 = L - l1)."""
+    """Return the elevator with the reeled segment following `law` (classical: l2 = L - l1)."""
     if s.configuration == 'classical':
         return replace(el, law1=law, law2=ComplementLength(s.total_length_m, law))
     return replace(el, law2=law)
@@ -73,7 +79,7 @@ class SimulationResult:
 
 
 def time_series(el: Elevator, t, y) -> dict:
-    """The sampled columns of COLUMNS from states y (N, 5) at times t."""
+    """Return the sampled columns of COLUMNS from states y (N, 5) at times t."""
     t = np.ascontiguousarray(t, dtype=float)
     y = np.ascontiguousarray(np.reshape(y, (-1, 5)), dtype=float)
     data, shortest = sampled_columns(t, y, *el.packed)
@@ -83,16 +89,18 @@ def time_series(el: Elevator, t, y) -> dict:
 
 
 def probe_orbit(s: Scenario) -> MarsPhobosOrbit:
-    """The restricted problem the probe flies in: the elliptic one or its circular limit."""
+    """Return the restricted problem the probe flies in: the elliptic one or its circular limit."""
     if s.probe_model == 'elliptic':
         return s.orbit
     return MarsPhobosOrbit(s.gm_mars_m3ps2, s.gm_phobos_m3ps2, s.semi_major_axis_m, 0.0)
 
 
 def flight_state(s: Scenario, source: MarsPhobosOrbit, target: MarsPhobosOrbit, z):
-    """A release state z of the elevator's orbit model carried into the flight's: the same
-    place relative to Phobos; for the rest release (eq. 36) at rest in the flight's frame,
-    else with the same velocity relative to Phobos."""
+    """Return a release state z of the elevator's orbit model carried into the flight's.
+
+    The same place relative to Phobos; for the rest release (eq. 36) at rest in the flight's frame,
+    else with the same velocity relative to Phobos.
+    """
     moved = rebase(source, target, z)
     if s.probe_release_velocity == 'rotating_rest':
         moved[3:] = 0.0
@@ -100,7 +108,7 @@ def flight_state(s: Scenario, source: MarsPhobosOrbit, target: MarsPhobosOrbit, 
 
 
 def release_state(s: Scenario, el: Elevator, t: float, y) -> np.ndarray:
-    """The probe's state (f, x, y, vx, vy) at release, in the elevator's orbit model."""
+    """Return the probe's state (f, x, y, vx, vy) at release, in the elevator's orbit model."""
     if s.probe_release_velocity == 'rotating_rest':
         return rest_release_state(el.orbit, y[0], el.anchor_radius,
                                   el.law1(t)[0] + el.law2(t)[0])
@@ -109,8 +117,11 @@ def release_state(s: Scenario, el: Elevator, t: float, y) -> np.ndarray:
 
 
 def shortest_releases(s: Scenario, orbit: MarsPhobosOrbit) -> dict:
-    """Shortest release lengths l2 (km) whose rest release reaches the surface and the entry
-    interface, found by root-finding on the first periapsis (eq. 36 release, f = 0)."""
+    """Shortest release lengths l2 (km) reaching the surface and the entry interface.
+
+    Each for a rest release, found by root-finding on the first periapsis (eq. 36 release,
+    f = 0).
+    """
     options = probe_options(s)
     high = 0.99 * (orbit.semi_major_axis * (1.0 - orbit.eccentricity) - s.anchor_radius_m
                    - s.l1_m - s.mars_radius_m)
@@ -135,15 +146,17 @@ def hovering_envelope(s: Scenario, el: Elevator, log: RunLog) -> dict:
 
 
 def sample_instants(period_ns: int, t_end: float) -> list[float]:
-    """k * period for k >= 1 up to t_end, from whole nanoseconds as the graph stamps them."""
+    """K * period for k >= 1 up to t_end, from whole nanoseconds as the graph stamps them."""
     count = int(t_end * 1e9 // period_ns)
     return [k * period_ns / 1e9 for k in range(1, count + 1)]
 
 
 def schedule(s: Scenario, law: ThreePhaseReel, sample_times=None) -> tuple:
-    """(t_end, release instant or None, the instants to integrate to, the sample times) of a
-    prescribed-law run: the law's phase boundaries (where l'' jumps), every 1/200 of the run
-    (for progress) and, unless `sample_times` are given, the telemetry instants."""
+    """(t_end, release instant or None, instants to integrate to, sample times) of a run.
+
+    For a prescribed-law run: the law's phase boundaries (where l'' jumps), every 1/200 of the
+    run (for progress) and, unless `sample_times` are given, the telemetry instants.
+    """
     t_end = law.t_end + s.hold_time_s
     release_t = law.time_at_length(s.release_length_m) if s.release_length_m > 0.0 else None
     if release_t is not None:
@@ -158,8 +171,10 @@ def schedule(s: Scenario, law: ThreePhaseReel, sample_times=None) -> tuple:
 
 
 def fly_probe(s: Scenario, source: MarsPhobosOrbit, z) -> tuple[ProbeFlight, dict]:
-    """The released probe's flight from state z of the elevator's orbit model, and its summary
-    with the shortest release lengths."""
+    """Return the released probe's flight from state z of the elevator's orbit model.
+
+    And its summary with the shortest release lengths.
+    """
     flight_orbit = probe_orbit(s)
     probe = propagate(flight_orbit, flight_state(s, source, flight_orbit, z), probe_options(s))
     summary = probe.summary()
@@ -169,8 +184,9 @@ def fly_probe(s: Scenario, source: MarsPhobosOrbit, z) -> tuple[ProbeFlight, dic
 
 def run(s: Scenario, progress=None, sample_times=None) -> SimulationResult:
     """Integrate the scenario; `progress(t, t_end)` is called after each phase segment.
-    A feedback reel law (`reel_law` other than three_phase) runs in `controlled_run`, a
-    lumped tether under the prescribed law in `lumped_simulation`.
+
+    A feedback reel law (`reel_law` other than three_phase) runs in `controlled_run`, a lumped
+    tether under the prescribed law in `lumped_simulation`.
 
     The time series is sampled at the telemetry instants, the phase boundaries and the end, or
     at `sample_times` when given (to compare with a recorded run).
@@ -214,5 +230,3 @@ def run(s: Scenario, progress=None, sample_times=None) -> SimulationResult:
         probe_summary,
         envelope, time.perf_counter() - wall0)
     return SimulationResult(s, series, log, summary, probe, envelope)
-
-
