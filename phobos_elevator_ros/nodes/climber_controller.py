@@ -1,5 +1,7 @@
-"""The climber controller: answers each state at a control instant with the reel command for
-the coming control period, following the scenario's three-phase law, or with a feedback law
+"""The climber controller: the reel command for each control period.
+
+It answers each state at a control instant with the reel command for the coming control
+period, following the scenario's three-phase law, or with a feedback law
 (`reel_law: libration_damping`) computing the command from that joint state. At the first control
 instant at or after the law's end (+ hold_time_s) it publishes /elevator/maneuver_complete
 (latched) instead of a command, which ends a lockstep run; with a probe to fly it goes on
@@ -13,21 +15,19 @@ time_from_start runs from 0 to T_c; an instant listed twice carries an accelerat
 
 import sys
 
+from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
-from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
 from trajectory_msgs.msg import JointTrajectory
 
-from .. import cdr
-from .. import conversions as conv
-from .. import interfaces as ifc
+from .parameters import declare_scenario
+from .readiness import graph_readers, HeldPublisher
+from .runner import run
+from .. import cdr, conversions as conv, interfaces as ifc
 from ..core.libration_damping import LibrationDamping, Measurement
 from ..core.simulation import build_elevator
-from .parameters import declare_scenario
-from .readiness import HeldPublisher, graph_readers
-from .runner import run
 
 
 class ClimberController(Node):
@@ -82,7 +82,7 @@ class ClimberController(Node):
                                                        self.law.command_points(t_a, t_b)))
 
     def answer_feedback(self, t_ns: int, msg: JointState):
-        """The feedback law's command from this joint state, or the manoeuvre's end."""
+        """Answer this joint state with the feedback law's command, or the manoeuvre's end."""
         if len(msg.name) != len(ifc.JOINTS):
             return          # after a release: no feedback law runs with a probe
         points = self.feedback.command(t_ns, Measurement.from_joints(msg.position,

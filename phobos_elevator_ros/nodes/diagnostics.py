@@ -1,5 +1,8 @@
-"""DiagnosticStatus and DiagnosticArray as the nodes publish them: serialized by hand (`cdr`),
-one status with its key values (each value as str()), hardware_id empty."""
+"""DiagnosticStatus and DiagnosticArray as the nodes publish them.
+
+Serialized by hand (`cdr`), one status with its key values (each value as str()), hardware_id
+empty.
+"""
 
 from diagnostic_msgs.msg import DiagnosticStatus
 
@@ -24,14 +27,14 @@ def _write_status(w: cdr.Writer, name: str, level: bytes, message: str, values: 
 
 
 def status(name: str, level: bytes, message: str, /, **values) -> bytes:
-    """A serialized diagnostic_msgs/DiagnosticStatus (any key, `name` too, may be a value's)."""
+    """Serialize a diagnostic_msgs/DiagnosticStatus (any key, `name` too, may be a value's)."""
     w = cdr.Writer()
     _write_status(w, name, level, message, values)
     return w.value()
 
 
 def array(stamp_ns: int, name: str, level: bytes, message: str, /, **values) -> bytes:
-    """A serialized diagnostic_msgs/DiagnosticArray stamped stamp_ns holding one status."""
+    """Return a serialized diagnostic_msgs/DiagnosticArray stamped stamp_ns holding one status."""
     w = cdr.Writer()
     cdr.header(w, stamp_ns, _EMPTY)
     w.u32(1)

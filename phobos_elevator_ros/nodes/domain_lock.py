@@ -19,7 +19,7 @@ _held_by_process = []
 
 
 def lock_path(domain: str) -> Path:
-    """The lock file of ROS domain `domain` for this user (under the temporary directory)."""
+    """Return the lock file of ROS domain `domain` for this user (in the temporary directory)."""
     return Path(tempfile.gettempdir()) / f'phobos_elevator_ros-{os.getuid()}' / \
         f'domain-{domain}.lock'
 
@@ -30,8 +30,11 @@ def _domain() -> str | None:
 
 
 def acquire() -> int | None:
-    """Take this domain's lock; return its file descriptor (None when the domain is not a
-    number, which rclpy refuses on its own), or raise GraphConflictError naming its holder."""
+    """Take this domain's lock; return its file descriptor.
+
+    None when the domain is not a number (which rclpy refuses on its own); raises
+    GraphConflictError naming its holder.
+    """
     domain = _domain()
     if domain is None:
         return None
@@ -55,7 +58,7 @@ def acquire() -> int | None:
 
 @contextlib.contextmanager
 def held():
-    """This domain's lock for the duration of a `with` block."""
+    """Yield this domain's lock for the duration of a `with` block."""
     fd = acquire()
     try:
         yield
@@ -65,7 +68,7 @@ def held():
 
 
 def hold_for_process() -> None:
-    """This domain's lock until the process exits."""
+    """Hold this domain's lock until the process exits."""
     fd = acquire()
     if fd is not None:
         _held_by_process.append(fd)

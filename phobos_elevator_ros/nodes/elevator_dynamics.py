@@ -13,36 +13,37 @@ import os
 import sys
 import time
 
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import PoseArray
+from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-from geometry_msgs.msg import PoseArray
-from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Header, String
 from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 import yaml
 
-from .. import cdr
-from .. import conversions as conv
-from .. import interfaces as ifc
-from .. import markers
+from . import diagnostics as diag, domain_lock, lockstep
+from .parameters import declare_scenario
+from .readiness import (
+    check_domain_free,
+    graph_conflict,
+    launcher_name,
+    LONE_DISCOVERY_WINDOW_S,
+    missing_readers,
+)
+from .runner import run
+from .. import cdr, conversions as conv, interfaces as ifc, markers
 from ..core.elevator_model import elevator_model
 from ..core.errors import ElevatorError
-from ..core.reel_command import CommandError, check_points, warm_up
 from ..core.libration import l1_distance_from_phobos, l1_height_above_anchor
+from ..core.reel_command import check_points, CommandError, warm_up
 from ..core.reel_law import SampledLengthLaw
 from ..core.simulation import probe_orbit
-from . import diagnostics as diag
-from . import domain_lock, lockstep
-from .parameters import declare_scenario
-from .readiness import (LONE_DISCOVERY_WINDOW_S, check_domain_free, graph_conflict,
-                        launcher_name, missing_readers)
-from .runner import run
 
 LIVE_PARAMETERS = ('command_timeout_s', 'startup_timeout_s', 'max_reel_speed_mps',
                    'max_reel_accel_mps2', 'diagnostics_rate_hz')
@@ -51,9 +52,11 @@ STARTUP_LOG_PERIOD_S = 5.0
 
 def check_command(command: conv.Trajectory, joint: str, t_ns: int | None, scenario,
                   law) -> list:
-    """The points (t, l, l', l'') of a valid reel command for the period starting at t_ns (any
-    stamp when t_ns is None, as in free run), where `law` is the reeled segment's law in force
-    (its length and rate at the first point must continue); else CommandError (a ValueError)."""
+    """Return the points (t, l, l', l'') of a valid reel command for the period starting at t_ns.
+
+    Any stamp when t_ns is None, as in free run. `law` is the reeled segment's law in force (its
+    length and rate at the first point must continue); else CommandError (a ValueError).
+    """
     if list(command.joint_names) != [joint]:
         raise CommandError(f'joint_names {list(command.joint_names)}: expected [{joint!r}]')
     if not command.points:
@@ -88,9 +91,12 @@ def check_command(command: conv.Trajectory, joint: str, t_ns: int | None, scenar
 
 
 class ElevatorDynamics(Node):
-    """Integrates the elevator (rigid or lumped tether); publishes /clock, the joint states,
-    positions, the tether's shape (lumped), the scene's markers and diagnostics. The stepping
-    protocol is `lockstep.Stepping`: messages in are its events, its actions are done here."""
+    """Integrates the elevator (rigid or lumped tether).
+
+    Publishes /clock, the joint states, positions, the tether's shape (lumped), the scene's markers
+    and diagnostics. The stepping protocol is `lockstep.Stepping`: messages in are its events, its
+    actions are done here.
+    """
 
     def __init__(self, **kwargs):
         super().__init__(ifc.DYNAMICS_NODE, **kwargs)
@@ -162,7 +168,7 @@ class ElevatorDynamics(Node):
 
     # -- callbacks: messages and timers in, the protocol's actions out --------------------
     def sim_time_callback(self, params) -> SetParametersResult:
-        """This node owns /clock and runs on wall time: it must not follow /clock itself."""
+        """Refuse use_sim_time: this node owns /clock and runs on wall time, not on /clock."""
         for p in params:
             if p.name == 'use_sim_time' and p.value is True:
                 return SetParametersResult(successful=False, reason=(
@@ -198,8 +204,11 @@ class ElevatorDynamics(Node):
         self._do(self.stepping.start())   # what arrived before the start counts now
 
     def _missing_readers(self) -> str | None:
-        """What the start waits for: the recorder reading and matched on every topic this node
-        publishes; the graph's own nodes and `wait_for_subscribers` more reading the states."""
+        """Return what the start waits for.
+
+        The recorder reading and matched on every topic this node publishes; the graph's own nodes
+        and `wait_for_subscribers` more reading the states.
+        """
         recorder = self.get_parameter('recorder_node').value
         required = [recorder] if recorder else []
         readers = [n for n in self.get_parameter('reader_nodes').value.split(',') if n]
@@ -216,8 +225,10 @@ class ElevatorDynamics(Node):
         return None
 
     def _conflict(self, what: str):
-        """Another elevator graph on this domain: end the run (its bag holds this run only
-        up to here)."""
+        """Another elevator graph on this domain.
+
+        End the run (its bag holds this run only up to here).
+        """
         self.finish('graph_conflict', 'ERROR', f'another elevator graph is on ROS domain '
                     f'{os.environ.get("ROS_DOMAIN_ID", "0")} ({what}); run each graph in its '
                     'own ROS_DOMAIN_ID')
@@ -265,7 +276,7 @@ class ElevatorDynamics(Node):
         self._do(self.stepping.free_run_tick())
 
     def interrupt(self):
-        """Stopped from outside (a signal): end the run here, with its counts and extremes."""
+        """End the run here when stopped from outside (a signal), with its counts and extremes."""
         self.finish('interrupted', 'WARN',
                     f'stopped by a signal at t = {self.stepping.t_ns / 1e9:.3f} s')
 
@@ -345,8 +356,11 @@ class ElevatorDynamics(Node):
             self.exit_status = int(action.reason in ifc.FAILED_TERMINATIONS)
 
     def wind_down(self, timeout_s: float = 5.0):
-        """Before a lone node exits: wait (at most `timeout_s` each) until every matched
-        reliable reader has acknowledged what this node published, the termination last."""
+        """Before a lone node exits.
+
+        Wait (at most `timeout_s` each) until every matched reliable reader has acknowledged what
+        this node published, the termination last.
+        """
         for pub in (self.state_pub, self.clock_pub, self.diag_pub, self.term_pub):
             pub.wait_for_all_acked(Duration(seconds=timeout_s))
 
@@ -388,10 +402,12 @@ class ElevatorDynamics(Node):
 
 
 def _domain_free():
-    """Before a lone node starts: take the domain's lock (domain_lock) and watch the domain for
-    LONE_DISCOVERY_WINDOW_S (as `launch` does); refuse with GraphConflictError if another
-    elevator graph runs there. A node of a launched graph (its parameters name the graph's
-    recorder) leaves that to the launcher."""
+    """Before a lone node starts.
+
+    Take the domain's lock (domain_lock) and watch the domain for LONE_DISCOVERY_WINDOW_S (as
+    `launch` does); refuse with GraphConflictError if another elevator graph runs there. A node of
+    a launched graph (its parameters name the graph's recorder) leaves that to the launcher.
+    """
     node = Node(launcher_name())
     try:
         if not node.declare_parameter('recorder_node', '').value:

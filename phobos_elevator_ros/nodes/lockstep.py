@@ -65,8 +65,10 @@ class Finish:
 
 
 class Stepping:
-    """The protocol's state: the instant t_ns the run is at, what has arrived for it, and the
-    flags that end the run (manoeuvre complete, probe outcome known)."""
+    """The protocol's state: the instant t_ns the run is at, what has arrived for it.
+
+    And the flags that end the run (manoeuvre complete, probe outcome known).
+    """
 
     def __init__(self, control_ns: int, telemetry_ns: int, release_configured: bool,
                  lockstep: bool, clock: Callable[[], float]):
@@ -93,8 +95,10 @@ class Stepping:
 
     # -- events -------------------------------------------------------------------------
     def start(self) -> list:
-        """The graph is ready and the state at t = 0 is out; anything that came before counts
-        now."""
+        """Start the run: the graph is ready and the state at t = 0 is out.
+
+        Anything that came before counts now.
+        """
         if self.phase is not Phase.STARTING:
             return []
         self.phase = Phase.RUNNING
@@ -102,13 +106,16 @@ class Stepping:
         return self._step()
 
     def command(self, stamp_ns: int, check: Callable) -> list:
-        """A reel command stamped stamp_ns. `check(expected_ns, held)` returns its points or
-        raises ValueError with the reason; it refuses a stamp other than expected_ns (None: any
-        stamp) and checks continuity with `held` (points; None: the law in force).
+        """Take a reel command stamped stamp_ns.
+
+        `check(expected_ns, held)` returns its points or raises ValueError with the reason; it
+        refuses a stamp other than expected_ns (None: any stamp) and checks continuity with `held`
+        (points; None: the law in force).
 
         Lockstep: a command stamped before t_ns is stale; a refused one for t_ns leaves the
         last valid command in force, held at its end. Free run: the newest valid command is the
-        law from the next telemetry period on."""
+        law from the next telemetry period on.
+        """
         if self.phase is Phase.FINISHED:
             return []
         if not self.lockstep:
@@ -135,28 +142,31 @@ class Stepping:
         return self._step()
 
     def separation(self, stamp_ns: int, release: bool) -> list:
-        """The separation node's verdict for stamp_ns (release or stay attached)."""
+        """Take the separation node's verdict for stamp_ns (release or stay attached)."""
         self.verdicts[stamp_ns] = release
         return self._step()
 
     def probe(self, stamp_ns: int) -> list:
-        """The probe propagator's odometry stamped stamp_ns."""
+        """Take the probe propagator's odometry stamped stamp_ns."""
         self.probe_stamp = max(self.probe_stamp, stamp_ns)
         return self._step()
 
     def probe_outcome(self) -> list:
-        """The probe's flight has ended: the run no longer waits for its odometry."""
+        """End the wait for the probe, whose flight has ended: no more odometry is due."""
         self.probe_done = True
         return self._step()
 
     def maneuver_complete(self, done: bool) -> list:
-        """The controller's report; once True it stays so."""
+        """Take the controller's report; once True it stays so."""
         self.complete = self.complete or done
         return self._step()
 
     def reached(self, t_ns: int) -> list:
-        """An `Advance` is done and the run is at its stop time t_ns; at a control instant the
-        wait for the next answers starts (free run: only completion is looked at)."""
+        """Mark an `Advance` done: the run is at its stop time t_ns.
+
+        At a control instant the wait for the next answers starts (free run: only completion is
+        looked at).
+        """
         self.t_ns = t_ns
         if not self.running or t_ns % self.control_ns:
             return []
@@ -166,8 +176,11 @@ class Stepping:
         return [self._finish('completed', 'OK', 'manoeuvre complete')] if self._done() else []
 
     def tick(self, timeout_s: float) -> list:
-        """The watchdog (lockstep): the run ends when no progress came within timeout_s of wall
-        time; a probe propagator that is behind gets /clock again."""
+        """Run the watchdog (lockstep).
+
+        The run ends when no progress came within timeout_s of wall time; a probe propagator
+        that is behind gets /clock again.
+        """
         if not self.running or not self.lockstep:
             return []
         idle = self.clock() - self.last_progress
@@ -182,8 +195,10 @@ class Stepping:
         return actions
 
     def free_run_tick(self) -> list:
-        """Free run's wall timer: one telemetry period, with the newest valid command; a
-        release requested by then takes effect at a control instant."""
+        """Free run's wall timer: one telemetry period, with the newest valid command.
+
+        A release requested by then takes effect at a control instant.
+        """
         if not self.running:
             return []
         actions = []
@@ -192,8 +207,11 @@ class Stepping:
         return [*actions, Advance(self.last_points, self.t_ns + self.telemetry_ns)]
 
     def stop(self, reason: str, level: str, message: str, t_ns: int | None = None) -> list:
-        """The run ends from outside the protocol (start-up timeout, another graph, a signal,
-        the integration), at t_ns when given; only the first end counts."""
+        """End the run from outside the protocol, at t_ns when given.
+
+        The causes: start-up timeout, another graph, a signal, the integration. Only the first
+        end counts.
+        """
         if self.phase is Phase.FINISHED:
             return []
         if t_ns is not None:
@@ -202,7 +220,7 @@ class Stepping:
 
     # -- state --------------------------------------------------------------------------
     def waiting_for(self) -> str | None:
-        """What the lockstep run waits for at t_ns, None when it has everything."""
+        """Return what the lockstep run waits for at t_ns, None when it has everything."""
         if self.pending is None:
             return 'reel command'
         if self.release_configured and self.attached and self.t_ns not in self.verdicts:
@@ -215,15 +233,20 @@ class Stepping:
         return not self.attached and not self.probe_done and self.probe_stamp < self.t_ns
 
     def _done(self) -> bool:
-        """The controller reported the manoeuvre complete (it then sends no command for the
-        instant that ends it) and any probe's outcome is known."""
+        """Tell whether the controller reported the manoeuvre complete and any probe landed.
+
+        The controller sends no command for the instant that ends the manoeuvre; a probe's
+        outcome must be known.
+        """
         probe_expected = self.release_configured or not self.attached
         return self.complete and (not probe_expected or self.probe_done)
 
     def _release_requested(self) -> bool:
-        """The separation node's verdict for t_ns; without a configured release length it
-        answers only a manual /separation/release, at whatever instant it saw. Verdicts up to
-        t_ns are used up."""
+        """Return the separation node's verdict for t_ns.
+
+        Without a configured release length it answers only a manual /separation/release, at
+        whatever instant it saw. Verdicts up to t_ns are used up.
+        """
         if self.release_configured:
             release = self.verdicts.get(self.t_ns, False)
         else:

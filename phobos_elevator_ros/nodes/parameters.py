@@ -7,8 +7,12 @@ them) and keeps a validated `Scenario`. A set that the scenario's rules refuse i
 
 import math
 
-from rcl_interfaces.msg import (FloatingPointRange, ParameterDescriptor, ParameterType,
-                                SetParametersResult)
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    ParameterDescriptor,
+    ParameterType,
+    SetParametersResult,
+)
 from rclpy.parameter import Parameter
 
 from ..core import scenario as core_scenario
@@ -52,8 +56,10 @@ def declare_scenario(node, live=()) -> core_scenario.Scenario:
 
 
 def _as_doubles(params) -> list:
-    """A whole number set for a floating-point parameter (`ros2 param set ... 12`) stays a
-    double, so the parameter keeps its type."""
+    """Keep a whole number set for a floating-point parameter a double.
+
+    So `ros2 param set ... 12` leaves the parameter its type.
+    """
     return [Parameter(p.name, Parameter.Type.DOUBLE, float(p.value))
             if p.type_ == Parameter.Type.INTEGER and p.name in core_scenario.SPECS and
             core_scenario.SPECS[p.name].kind is float else p for p in params]

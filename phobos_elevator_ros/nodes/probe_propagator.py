@@ -1,5 +1,7 @@
-"""The free-flight probe propagator: flies the released end-mass with the core and publishes
-its odometry as sim time advances, its path, and the outcome (latched), then stops.
+"""The free-flight probe propagator.
+
+Flies the released end-mass with the core and publishes its odometry as sim time advances, its
+path, and the outcome (latched), then stops.
 
 The release state arrives on /elevator/release_state (latched Odometry in phobos_fixed at the
 release instant); the flight itself is computed by the core in one go, then played out on the
@@ -9,20 +11,19 @@ sim clock: /probe/odometry (pose in mars_inertial, twist in the parallel `probe`
 
 import sys
 
-import numpy as np
-from rclpy.node import Node
 from diagnostic_msgs.msg import DiagnosticStatus
 from nav_msgs.msg import Odometry, Path
+import numpy as np
+from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
 
-from .. import conversions as conv
-from .. import interfaces as ifc
-from ..core.probe_propagator import ProbeOptions, propagate
-from ..core.simulation import flight_state, probe_options, probe_orbit
 from . import diagnostics as diag
 from .parameters import declare_scenario
-from .readiness import HeldPublisher, graph_readers
+from .readiness import graph_readers, HeldPublisher
 from .runner import run
+from .. import conversions as conv, interfaces as ifc
+from ..core.probe_propagator import ProbeOptions, propagate
+from ..core.simulation import flight_state, probe_options, probe_orbit
 
 PATH_POSES = 1000
 
@@ -63,8 +64,11 @@ class ProbePropagator(Node):
                                self.flight.time_of_flight))
 
     def clock_callback(self, msg: ClockMsg):
-        """Every /clock tick after the release: the probe's state at that instant (the
-        dynamics node, in lockstep, waits for it before its next period)."""
+        """Every /clock tick after the release.
+
+        The probe's state at that instant (the dynamics node, in lockstep, waits for it before its
+        next period).
+        """
         if self.flight is None or self.done:
             return
         now_ns = conv.to_ns(msg.clock)

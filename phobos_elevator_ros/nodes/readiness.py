@@ -20,8 +20,9 @@ from ..core.errors import ConfigurationError
 
 HOLD_RETRY_S = 0.01
 DISCOVERY_WINDOW_S = 2.0    # wall time a graph's start watches the domain for another graph
-LONE_DISCOVERY_WINDOW_S = 5.0   # the same for a lone elevator_dynamics: a fresh process has
-                                # been seen to need more than 2 s to discover a running graph
+# the same for a lone elevator_dynamics: a fresh process has been seen to need more than 2 s
+# to discover a running graph
+LONE_DISCOVERY_WINDOW_S = 5.0
 # With localhost discovery, Fast DDS announces a new participant to the first four participant
 # ids of the host; the others find it, or it them, at their periodic announcement (every 3 s):
 # measured here, a running graph showed up 0.1 to 3.9 s after a watcher started. So the watch
@@ -31,9 +32,12 @@ MAX_DISCOVERY_WINDOW_S = 15.0
 
 
 def _can_match(offered, requested) -> bool:
-    """Whether a reader asking `requested` can match a writer offering `offered`, by the two
-    policies the graph sets (a reliable reader needs a reliable writer, a transient-local one
-    a transient-local writer); the graph leaves deadline and liveliness at their defaults."""
+    """Whether a reader asking `requested` can match a writer offering `offered`.
+
+    By the two policies the graph sets (a reliable reader needs a reliable writer, a
+    transient-local one a transient-local writer); the graph leaves deadline and liveliness at
+    their defaults.
+    """
     if requested.reliability == ReliabilityPolicy.RELIABLE and \
             offered.reliability != ReliabilityPolicy.RELIABLE:
         return False
@@ -64,8 +68,11 @@ class GraphConflictError(ConfigurationError):
 
 
 def launcher_name() -> str:
-    """A node name for what starts a graph: the prefix, its start (ms since the epoch) and pid,
-    so that of two started together the later one knows to give way."""
+    """Return a node name for what starts a graph.
+
+    The prefix, its start (ms since the epoch) and pid, so that of two started together the later
+    one knows to give way.
+    """
     return f'{ifc.LAUNCHER_PREFIX}{time.time_ns() // 1_000_000}_{os.getpid()}'
 
 
@@ -75,7 +82,7 @@ def _rank(name: str) -> tuple[int, int]:
 
 
 def earlier_launcher(node) -> str | None:
-    """A launcher on the domain that started before `node` (named by launcher_name)."""
+    """Return a launcher on the domain that started before `node` (named by launcher_name)."""
     me = _rank(node.get_name())
     for name, _ in node.get_node_names_and_namespaces():
         if name.startswith(ifc.LAUNCHER_PREFIX) and name != node.get_name():
@@ -88,11 +95,13 @@ def earlier_launcher(node) -> str | None:
 
 
 def check_domain_free(node, window_s: float, stop=()) -> None:
-    """Watch the domain's graph from `node` (named by launcher_name, not yet spinning elsewhere)
-    for at least `window_s` of wall time and until the nodes it sees have not changed for
-    DISCOVERY_SETTLE_S (at most MAX_DISCOVERY_WINDOW_S), the time discovery takes to show what
-    already runs; raise GraphConflictError if another elevator graph, or an earlier launcher,
-    shows itself."""
+    """Watch the domain's graph from `node`; raise GraphConflictError if another graph shows.
+
+    `node` is named by launcher_name and not yet spinning elsewhere. The watch lasts at least
+    `window_s` of wall time and until the nodes it sees have not changed for DISCOVERY_SETTLE_S
+    (at most MAX_DISCOVERY_WINDOW_S), the time discovery takes to show what already runs; an
+    earlier launcher counts as another graph.
+    """
     from .runner import make_executor
     executor = make_executor(context=node.context)
     executor.add_node(node)
@@ -121,9 +130,11 @@ def check_domain_free(node, window_s: float, stop=()) -> None:
 
 
 def graph_conflict(node, own: int = 1) -> str | None:
-    """What shows another elevator graph on this domain (more /clock or joint-state publishers,
-    or phobos_elevator_dynamics nodes, than the `own` graph has: 1 for a node of a graph, 0 for a
-    watcher before its graph starts)."""
+    """Return what shows another elevator graph on this domain, if anything.
+
+    More /clock or joint-state publishers, or phobos_elevator_dynamics nodes, than the `own`
+    graph has: 1 for a node of a graph, 0 for a watcher before its graph starts.
+    """
     for topic in (ifc.CLOCK, ifc.JOINT_STATES):
         count = node.count_publishers(topic)
         if count > own:
@@ -135,16 +146,22 @@ def graph_conflict(node, own: int = 1) -> str | None:
 
 
 def graph_readers(node) -> list[str]:
-    """The nodes a graph publisher must reach before it sends: the dynamics node and, in a
-    recorded graph, the recorder (parameter `recorder_node`, declared here)."""
+    """Return the nodes a graph publisher must reach before it sends.
+
+    The dynamics node and, in a recorded graph, the recorder (parameter `recorder_node`, declared
+    here).
+    """
     recorder = node.declare_parameter('recorder_node', '').value
     return [ifc.DYNAMICS_NODE] + ([recorder] if recorder else [])
 
 
 class HeldPublisher:
-    """A publisher whose messages wait, in order, until `missing_readers` is None (checked on
-    each publish and every HOLD_RETRY_S of wall time), then go out as they come. After
-    `give_up_s` of waiting it logs what was missing and sends anyway."""
+    """A publisher whose messages wait, in order.
+
+    Until `missing_readers` is None (checked on each publish and every HOLD_RETRY_S of wall time),
+    then go out as they come. After `give_up_s` of waiting it logs what was missing and sends
+    anyway.
+    """
 
     def __init__(self, node, msg_type, topic: str, qos, required=(), give_up_s: float = 60.0):
         self.node = node

@@ -29,16 +29,15 @@ import signal
 import sys
 import time
 
-import rclpy
-import rclpy.signals
-from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException
-from rclpy.node import Node
-from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy)
-
 from phobos_elevator_ros import interfaces
 from phobos_elevator_ros.bag.writer import CHUNK_SIZE, RecordingError, Rosbag2McapWriter
 from phobos_elevator_ros.nodes.runner import BAD_INPUT, make_executor, refused
+import rclpy
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+import rclpy.signals
 
 EXCLUDED_TOPICS = frozenset({'/rosout', '/parameter_events'})
 DISCOVERY_PERIOD_S = 0.1
@@ -48,7 +47,7 @@ MIN_FREE_BYTES = CHUNK_SIZE + 256 * 1024
 
 
 def message_class(type_name: str):
-    """The Python class of `pkg/msg/Type`."""
+    """Return the Python class of `pkg/msg/Type`."""
     pkg, ns, name = type_name.split('/')
     return getattr(importlib.import_module(f'{pkg}.{ns}'), name)
 
@@ -60,7 +59,7 @@ def type_name_of(msg_type) -> str:
 
 
 def adapted_qos(offers) -> QoSProfile:
-    """A subscription QoS compatible with every offered profile (rosbag2's rule)."""
+    """Return a subscription QoS compatible with every offered profile (rosbag2's rule)."""
     offers = list(offers)
     reliable = bool(offers) and all(
         q.reliability == ReliabilityPolicy.RELIABLE for q in offers)
@@ -233,15 +232,18 @@ class BagRecorder(Node):
 
 
 def main(args=None, topics=None):
-    """Entry point: record until SIGINT/SIGTERM, then close the bag. The graph's own topics
-    (`graph.known_topics`) are subscribed at start, so that a short-lived stream (a probe's
-    flight can take 0.1 s of wall time) is not lost to discovery; any other is discovered.
+    """Entry point: record until SIGINT/SIGTERM, then close the bag.
+
+    The graph's own topics (`graph.known_topics`) are subscribed at start, so that a short-lived
+    stream (a probe's flight can take 0.1 s of wall time) is not lost to discovery; any other is
+    discovered.
 
     rclpy's own signal handlers are not installed (they would shut the context down under a
     running callback); the first SIGINT/SIGTERM ends the spin loop, the messages already
     delivered are taken, the bag closed and logged, then rclpy shut down. Exit status 0, 1 if
     recording failed, 2 if the recorder could not start (one line: a bag_path that is not a new
-    or empty directory, a bad parameter)."""
+    or empty directory, a bad parameter).
+    """
     from phobos_elevator_ros.graph import known_topics
     stop = []
     previous = {sig: signal.signal(sig, lambda signum, frame: stop.append(signum))

@@ -22,7 +22,6 @@ from rclpy.signals import SignalHandlerOptions
 
 from ..core.errors import ElevatorError
 
-
 DISCOVERY_RANGE = 'ROS_AUTOMATIC_DISCOVERY_RANGE'
 INTERRUPT_DRAIN_S = 0.3
 # what refuses a node's start: a value outside its range (rclpy's descriptors, e.g. a
@@ -31,8 +30,10 @@ BAD_INPUT = (ParameterException, ElevatorError)
 
 
 def restrict_discovery(value: str | None = None) -> None:
-    """Discovery on this host only, unless the environment (or `value`) says otherwise:
-    ROS 2's default range is the whole subnet, whose participants could drive the reel."""
+    """Discovery on this host only, unless the environment (or `value`) says otherwise.
+
+    ROS 2's default range is the whole subnet, whose participants could drive the reel.
+    """
     if value is None:
         os.environ.setdefault(DISCOVERY_RANGE, 'LOCALHOST')
     else:
@@ -46,13 +47,14 @@ def refused(name: str, exc: Exception) -> int:
 
 
 def make_executor(context=None):
-    """The executor every node of the graph spins on."""
+    """Return the executor every node of the graph spins on."""
     return EventsExecutor(context=context)
 
 
 def run(node_class, args=None, until=None, before=None) -> int:
-    """Spin a `node_class()` until SIGINT/SIGTERM, or until `until(node)` holds; `before()`
-    runs first, once rclpy is up.
+    """Spin a `node_class()` until SIGINT/SIGTERM, or until `until(node)` holds.
+
+    `before()` runs first, once rclpy is up.
 
     A bad parameter at start-up is one line on stderr and exit status 2; a node may end with
     its own `exit_status`. Stopped by a signal, a node with an `interrupt()` method is asked to

@@ -1,5 +1,6 @@
-"""The separation node: watches the state and decides, at every control instant, whether the
-end-mass stays attached or is released; then it spawns the probe propagator.
+"""The separation node: watches the state and decides, at every control instant.
+
+Whether the end-mass stays attached or is released; then it spawns the probe propagator.
 
 It answers each state at a control instant t_k with a std_msgs/Header on /separation/status
 stamped t_k, frame_id `attached` or `release`; in lockstep the dynamics node waits for it, so
@@ -12,27 +13,27 @@ process (`spawn: process`, started with the same parameters file).
 import subprocess
 import sys
 
-import rclpy
-import rclpy.parameter
 from rclpy.node import Node
+import rclpy.parameter
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
 from std_srvs.srv import Trigger
 
-from .. import conversions as conv
-from .. import interfaces as ifc
+from .parameters import declare_scenario
+from .probe_propagator import ProbePropagator
+from .readiness import graph_readers, HeldPublisher
+from .runner import run
+from .. import conversions as conv, interfaces as ifc
 from ..core.probe_propagator import ProbeOptions, propagate, rest_release_state
 from ..core.simulation import probe_options, probe_orbit
-from .parameters import declare_scenario
-from .readiness import HeldPublisher, graph_readers
-from .runner import run
-from .probe_propagator import ProbePropagator
 
 
 def warm_up_flight(s) -> None:
-    """Compile (or load from Numba's cache) the probe's flight kernels before the run starts:
-    compiled at the release, they would stall the lockstep run for seconds after a fresh
-    install. One second of flight from a rest release at the station."""
+    """Compile (or load from Numba's cache) the probe's flight kernels before the run starts.
+
+    Compiled at the release, they would stall the lockstep run for seconds after a fresh install.
+    One second of flight from a rest release at the station.
+    """
     orbit = probe_orbit(s)
     z = rest_release_state(orbit, 0.0, s.anchor_radius_m, s.l1_m + s.reel_start_m)
     propagate(orbit, z, ProbeOptions(**{**probe_options(s).__dict__, 'max_time': 1.0}))
