@@ -93,8 +93,11 @@ def _stamp_ns(msg) -> int:
 
 
 def _node_table(sc, shape: dict, elements: dict) -> dict | None:
-    """A lumped run's node table (core.lumped_simulation.NODE_COLUMNS) from its recorded
-    shape; `arc_m` is the stretched arc here (the bag holds the elements' stretched lengths)."""
+    """Return a lumped run's node table (core.lumped_simulation.NODE_COLUMNS).
+
+    Built from its recorded shape; `arc_m` is the stretched arc here (the bag holds the elements'
+    stretched lengths).
+    """
     rows = []
     for ns in sorted(set(shape) & set(elements)):
         lengths, tensions = elements[ns]
@@ -107,8 +110,10 @@ def _node_table(sc, shape: dict, elements: dict) -> dict | None:
 
 
 def _extremes(values: dict) -> RunLog | None:
-    """The run's slack count, evaluations and extremes inside the integrator's steps, as the
-    dynamics node reports them (termination, else its latest diagnostics), in a RunLog."""
+    """Return the run's slack count, evaluations and extremes inside the integrator's steps.
+
+    As the dynamics node reports them (termination, else its latest diagnostics), in a RunLog.
+    """
     try:
         log = RunLog(slack_events=int(values['slack_events']), nfev=int(values['rhs_evals']))
         for i in (0, 1):
@@ -123,8 +128,10 @@ def _extremes(values: dict) -> RunLog | None:
 
 
 def lumped_block(values: dict, chain_events: list, t_end: float) -> dict:
-    """summary.json's `lumped` block of a recorded run, from the dynamics node's termination
-    (or latest diagnostics) and its slack and snap events."""
+    """summary.json's `lumped` block of a recorded run.
+
+    From the dynamics node's termination (or latest diagnostics) and its slack and snap events.
+    """
     codes = {name: code for code, (_, _, name) in CHAIN_EVENTS.items()}
     events = [(codes[e['event']], float(e['t_s']), int(e['segment']), float(e['tension_N']))
               for e in chain_events if e.get('event') in codes]
@@ -154,8 +161,11 @@ def count_slack(series) -> int:
 
 
 def bag_summary(bag_dir) -> dict:
-    """summary.json's mapping computed from a bag: extremes over the recorded samples and over
-    what the dynamics node found between them (its termination or latest diagnostics)."""
+    """summary.json's mapping computed from a bag.
+
+    Extremes over the recorded samples and over what the dynamics node found between them (its
+    termination or latest diagnostics).
+    """
     run = read_run(bag_dir)
     sc, series, term = run['scenario'], run['series'], run['termination'] or {}
     reason = term.get('reason', 'interrupted')

@@ -1,7 +1,9 @@
-"""Serialized ROS 2 messages written directly: little-endian plain CDR, as rmw_fastrtps sends
-them and rosbag2 stores them (a 4-byte encapsulation header `00 01 00 00`, then every value
-aligned to its own size, counted from the end of the header; strings are a uint32 length
-including the NUL, the bytes and the NUL; sequences a uint32 count then the elements).
+"""Serialized ROS 2 messages written directly.
+
+little-endian plain CDR, as rmw_fastrtps sends them and rosbag2 stores them (a 4-byte encapsulation
+header `00 01 00 00`, then every value aligned to its own size, counted from the end of the header;
+strings are a uint32 length including the NUL, the bytes and the NUL; sequences a uint32 count then
+the elements).
 
 For a message published at every sample whose nested fields make rclpy's conversion the cost
 (`markers.Scene`): `rclpy` publishes bytes as they are, and its readers decode them as usual.
@@ -17,14 +19,17 @@ _U32 = struct.Struct('<I').pack
 
 
 def string(text: str) -> bytes:
-    """A CDR string: length with the NUL, UTF-8 bytes, NUL (unaligned: the writer aligns)."""
+    """Return a CDR string: length with the NUL, UTF-8 bytes, NUL (unaligned: writers align)."""
     data = text.encode()
     return _U32(len(data) + 1) + data + b'\x00'
 
 
 class Writer(bytearray):
-    """One message being serialized: the encapsulation header, then what is put (`put` is
-    bytearray's own extend, called at C speed)."""
+    """One message being serialized.
+
+    The encapsulation header, then what is put (`put` is bytearray's own extend, called at C
+    speed).
+    """
 
     def __init__(self):
         super().__init__(HEADER)
@@ -59,7 +64,7 @@ def stamp(ns: int) -> bytes:
 
 
 def strings(items) -> bytes:
-    """A string[] for a start at a multiple of 4 (its elements need no more)."""
+    """Return a string[] for a start at a multiple of 4 (its elements need no more)."""
     w = Writer()
     w.u32(len(items))
     for item in items:
@@ -75,8 +80,11 @@ def header(w: Writer, stamp_ns: int, frame: bytes) -> None:
 
 
 def doubles(w: Writer, values) -> None:
-    """A float64[] from a float array, or a tuple of floats (packed without NumPy's cost of a
-    call, which a handful of values does not repay)."""
+    """Return a float64[] from a float array.
+
+    Or a tuple of floats (packed without NumPy's cost of a call, which a handful of values does not
+    repay).
+    """
     if isinstance(values, tuple):
         data = struct.pack(f'<{len(values)}d', *values)
     else:
@@ -119,8 +127,11 @@ def pose_array(stamp_ns: int, frame: bytes, points) -> bytes:
 
 
 def joint_trajectory(stamp_ns: int, frame: bytes, names: bytes, points) -> bytes:
-    """trajectory_msgs/JointTrajectory; `names` from `strings`, `points` tuples (positions,
-    velocities, accelerations, effort, time_from_start in ns)."""
+    """trajectory_msgs/JointTrajectory.
+
+    `names` from `strings`, `points` tuples (positions, velocities, accelerations, effort,
+    time_from_start in ns).
+    """
     w = Writer()
     header(w, stamp_ns, frame)
     w.align(4)
@@ -138,8 +149,10 @@ _BYTE_ORDERS = {b'\x00\x01': '<iI', b'\x00\x00': '>iI'}
 
 
 def header_stamp_ns(data: bytes) -> int | None:
-    """The header stamp (ns) of a serialized message that starts with a std_msgs/Header, read
-    where plain CDR puts it in either byte order; None for another encoding."""
+    """Return the header stamp (ns) of a serialized message that starts with a std_msgs/Header.
+
+    Read where plain CDR puts it in either byte order; None for another encoding.
+    """
     layout = _BYTE_ORDERS.get(bytes(data[:2]))
     if layout is None:
         return None
@@ -168,7 +181,7 @@ class Reader:
         return self._take('I', 4, 4)[0]
 
     def stamp_ns(self) -> int:
-        """A builtin_interfaces Time or Duration, in ns."""
+        """Return a builtin_interfaces Time or Duration, in ns."""
         sec, nanosec = self._take('iI', 8, 4)
         return sec * 1_000_000_000 + nanosec
 

@@ -18,7 +18,15 @@ for _sig in (signal.SIGINT, signal.SIGTERM):
 
 from phobos_elevator_ros import __version__  # noqa: E402
 from phobos_elevator_ros.commands import (  # noqa: E402
-    launch, plot, recover, replay, scenarios, simulate, summarize, sweep)
+    launch,
+    plot,
+    recover,
+    replay,
+    scenarios,
+    simulate,
+    summarize,
+    sweep,
+)
 from phobos_elevator_ros.core.errors import ElevatorError  # noqa: E402
 
 # Sub-command modules, each exposing register(subparsers).

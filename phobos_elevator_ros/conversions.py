@@ -14,8 +14,7 @@ from nav_msgs.msg import Odometry, Path
 from rclpy.serialization import deserialize_message
 from trajectory_msgs.msg import JointTrajectory
 
-from . import cdr
-from . import interfaces as ifc
+from . import cdr, interfaces as ifc
 
 
 def to_time(ns: int) -> Time:
@@ -37,10 +36,10 @@ _JOINTS_DETACHED = cdr.strings((ifc.TETHER1_ANGLE, ifc.TETHER1_LENGTH))
 
 
 def joint_state(stamp_ns: int, y, lengths, tensions, attached: bool = True) -> bytes:
-    """Angles, rates, lengths, length rates and tensions as /elevator/joint_states (serialized
-    JointState, frame phobos_fixed).
+    """Angles, rates, lengths, length rates and tensions as /elevator/joint_states.
 
-    `lengths` = ((l1, l1'), (l2, l2')); after a release only segment 1's joints remain.
+    A serialized JointState, frame phobos_fixed. `lengths` = ((l1, l1'), (l2, l2')); after a
+    release only segment 1's joints remain.
     """
     (l1, l1d), (l2, l2d) = lengths
     t1, t2 = tensions
@@ -52,8 +51,7 @@ def joint_state(stamp_ns: int, y, lengths, tensions, attached: bool = True) -> b
 
 
 def positions(stamp_ns: int, points) -> bytes:
-    """Points (x, y, z) in the Phobos-fixed frame as a serialized PoseArray (orientation:
-    identity)."""
+    """Points (x, y, z) in the Phobos-fixed frame as a serialized PoseArray (identity poses)."""
     return cdr.pose_array(stamp_ns, _FRAME, points)
 
 
@@ -64,9 +62,11 @@ def _element_names(n: int, split: int) -> bytes:
 
 
 def tether_elements(stamp_ns: int, sample) -> bytes:
-    """The tether's elements from the anchor down as a serialized JointState:
-    `tether<segment>_element<k>` (k from 0 at the segment's top), position = stretched length
-    (m), effort = tension (N)."""
+    """Return the tether's elements from the anchor down as a serialized JointState.
+
+    `tether<segment>_element<k>` (k from 0 at the segment's top), position = stretched length (m),
+    effort = tension (N).
+    """
     names = _element_names(len(sample.element_tensions), sample.first_of_segment2)
     return cdr.joint_state(stamp_ns, _FRAME, names, sample.element_lengths, (),
                            sample.element_tensions)
@@ -78,11 +78,13 @@ def _joint_names(joint: str) -> bytes:
 
 
 def reel_command_cdr(stamp_ns: int, joint: str, points) -> bytes:
-    """Points (t, l, l', l'') with absolute sim times (s) as a serialized JointTrajectory from
-    stamp (time_from_start = t - stamp, at least 0)."""
+    """Points (t, l, l', l'') with absolute sim times (s) as a serialized JointTrajectory.
+
+    Stamped `stamp`; time_from_start = t - stamp, at least 0.
+    """
     return cdr.joint_trajectory(stamp_ns, _EMPTY, _joint_names(joint), [
         ((float(l),), (float(v),), (float(a),), (), max(0, round(t * 1e9) - stamp_ns))
-        for t, l, v, a in points])
+        for t, l, v, a in points])  # noqa: E741 (l: a length, the paper's symbol)
 
 
 def reel_command(stamp_ns: int, joint: str, points) -> JointTrajectory:
@@ -91,8 +93,11 @@ def reel_command(stamp_ns: int, joint: str, points) -> JointTrajectory:
 
 
 class Trajectory(NamedTuple):
-    """A received JointTrajectory: header stamp (ns), joint names, and per point its
-    (positions, velocities, accelerations, time_from_start in ns)."""
+    """A received JointTrajectory.
+
+    Header stamp (ns), joint names, and per point its (positions, velocities, accelerations,
+    time_from_start in ns).
+    """
 
     stamp_ns: int
     joint_names: tuple
@@ -100,8 +105,10 @@ class Trajectory(NamedTuple):
 
 
 def trajectory(data: bytes) -> Trajectory:
-    """A serialized JointTrajectory, read by hand from plain CDR (a third of rclpy's cost),
-    decoded by rclpy in any other encoding."""
+    """Return a serialized JointTrajectory, read by hand from plain CDR (a third of rclpy's cost).
+
+    Decoded by rclpy in any other encoding.
+    """
     try:
         r = cdr.Reader(data)
     except ValueError:
@@ -128,7 +135,7 @@ def command_points(command: Trajectory) -> list:
 
 
 def odometry(stamp_ns: int, frame: str, child: str, x, y, vx, vy) -> Odometry:
-    """A planar state as Odometry: pose in `frame`, twist in `child` (axes parallel)."""
+    """Return a planar state as Odometry: pose in `frame`, twist in `child` (axes parallel)."""
     msg = Odometry()
     msg.header.stamp = to_time(stamp_ns)
     msg.header.frame_id = frame

@@ -27,22 +27,21 @@ from pathlib import Path
 import signal
 import subprocess
 import sys
+import threading
 import time
 
-import threading
-
+from diagnostic_msgs.msg import DiagnosticStatus
 import rclpy
-import rclpy.signals
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from diagnostic_msgs.msg import DiagnosticStatus
+import rclpy.signals
 import yaml
 
 from . import interfaces as ifc
 from .core.scenario import Scenario
 from .nodes import domain_lock
-from .nodes.readiness import DISCOVERY_WINDOW_S, check_domain_free, launcher_name
+from .nodes.readiness import check_domain_free, DISCOVERY_WINDOW_S, launcher_name
 from .nodes.runner import make_executor
 
 # each node's process: `python -m MODULE` (the module of its lib/phobos_elevator_ros executable)
@@ -93,8 +92,10 @@ class StopRequest:
 
 
 class _Monitor(Node):
-    """The launcher's own node: waits for the dynamics node's termination status. Its name
-    (readiness.launcher_name) orders it among launchers started together."""
+    """The launcher's own node: waits for the dynamics node's termination status.
+
+    Its name (readiness.launcher_name) orders it among launchers started together.
+    """
 
     def __init__(self, **kwargs):
         super().__init__(launcher_name(), **kwargs)
@@ -106,7 +107,7 @@ class _Monitor(Node):
 
 
 def known_topics() -> dict:
-    """The graph's topics and their QoS, subscribed by the recorder from its start."""
+    """Return the graph's topics and their QoS, subscribed by the recorder from its start."""
     from diagnostic_msgs.msg import DiagnosticArray
     from geometry_msgs.msg import PoseArray
     from nav_msgs.msg import Odometry, Path as PathMsg
@@ -118,8 +119,8 @@ def known_topics() -> dict:
     return {ifc.CLOCK: (Clock, ifc.CLOCK_QOS), ifc.JOINT_STATES: (JointState, ifc.RELIABLE),
             ifc.POSITIONS: (PoseArray, ifc.RELIABLE), ifc.TETHER_NODES: (PoseArray, ifc.RELIABLE),
             ifc.TETHER_ELEMENTS: (JointState, ifc.RELIABLE),
-            ifc.MARKERS: (MarkerArray, ifc.RELIABLE), ifc.DIAGNOSTICS: (DiagnosticArray,
-                                                                       ifc.RELIABLE),
+            ifc.MARKERS: (MarkerArray, ifc.RELIABLE),
+            ifc.DIAGNOSTICS: (DiagnosticArray, ifc.RELIABLE),
             ifc.REEL_COMMAND: (JointTrajectory, ifc.RELIABLE),
             ifc.SEPARATION_STATUS: (Header, ifc.RELIABLE),
             ifc.MANEUVER_COMPLETE: (Bool, ifc.LATCHED), ifc.TERMINATION: (DiagnosticStatus,
@@ -140,10 +141,12 @@ def node_names(s: Scenario, controller: bool) -> list[str]:
 
 def parameters_document(s: Scenario, bag: Path, names, params_file: Path,
                         processes: bool, extra_subscribers: int = 0) -> dict:
-    """The ROS 2 parameters YAML of the whole graph: the scenario for every node plus the
-    node-specific settings. The dynamics node starts once the recorder and the graph's own
-    readers of the joint states are matched, and `extra_subscribers` more readers besides
-    them (an external controller, with launch --no-controller, is one more)."""
+    """Return the ROS 2 parameters YAML of the whole graph.
+
+    The scenario for every node plus the node-specific settings. The dynamics node starts once the
+    recorder and the graph's own readers of the joint states are matched, and `extra_subscribers`
+    more readers besides them (an external controller, with launch --no-controller, is one more).
+    """
     readers = [n for n in (ifc.CONTROLLER_NODE, ifc.SEPARATION_NODE) if n in names]
     extra = extra_subscribers + (ifc.CONTROLLER_NODE not in names)
     doc = {'/**': {'ros__parameters': {**s.as_parameters(), 'use_sim_time': True,
@@ -268,9 +271,10 @@ def _drain(executor, seconds):
 
 
 def _parent_death_signal():
-    """A preexec_fn asking the kernel to SIGTERM the child when the launcher dies (Linux).
+    """Return a preexec_fn asking the kernel to SIGTERM the child when the launcher dies (Linux).
 
-    prctl is looked up here, in the parent: the forked child only calls it."""
+    prctl is looked up here, in the parent: the forked child only calls it.
+    """
     try:
         prctl = ctypes.CDLL(None, use_errno=True).prctl
     except (OSError, AttributeError):
@@ -331,8 +335,11 @@ def _signal_group(pgid, sig) -> bool:
 
 
 def _stop(proc, timeout=10.0):
-    """SIGINT to the child's process group, SIGKILL after `timeout`; then whatever is left of
-    its group (children it spawned) is given 2 s more before SIGKILL. Returns the exit status."""
+    """SIGINT to the child's process group, SIGKILL after `timeout`.
+
+    Then whatever is left of its group (children it spawned) is given 2 s more before SIGKILL.
+    Returns the exit status.
+    """
     if proc.poll() is None:
         _signal_group(proc.pid, signal.SIGINT)
         try:

@@ -3,7 +3,7 @@
 Units follow REP 103: metres, seconds, radians, newtons. Every stamp is sim time.
 """
 
-from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy)
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 # topics
 CLOCK = '/clock'

@@ -1,5 +1,6 @@
-"""The elevator's scene as `visualization_msgs/MarkerArray`, all in `phobos_fixed`, for RViz
-and Foxglove (fixed frame `phobos_fixed`, no TF tree needed).
+"""The elevator's scene as `visualization_msgs/MarkerArray`, all in `phobos_fixed`.
+
+For RViz and Foxglove (fixed frame `phobos_fixed`, no TF tree needed).
 
 Markers (namespace, id), every one re-sent with each sample so that a bag opened at any
 instant shows the whole scene:
@@ -22,8 +23,7 @@ import struct
 import numpy as np
 from visualization_msgs.msg import Marker
 
-from . import cdr
-from . import interfaces as ifc
+from . import cdr, interfaces as ifc
 from .core import constants
 
 # the colour ramp of tension / breaking load, in the square root of it (low loads, the usual
@@ -61,8 +61,10 @@ def _head_piece(ns: str, marker_id: int, kind: int) -> bytes:
 
 
 def _empty_piece(fields: str) -> bytes:
-    """Empty strings ('s'), zero stamps ('t'), empty sequences ('q') and False ('b') in
-    order, serialized for a start at a multiple of 4 (none needs more)."""
+    """Empty strings ('s'), zero stamps ('t'), empty sequences ('q') and False ('b') in order.
+
+    Serialized for a start at a multiple of 4 (none needs more).
+    """
     w = cdr.Writer()
     for f in fields:
         if f == 's':
@@ -92,8 +94,11 @@ ADD, DELETE = Marker.ADD, Marker.DELETE
 
 
 class _Marker:
-    """One marker's changing fields; the fixed ones (frame, ns, id, type) are in `head`,
-    serialized. `points` and `colors` are serialized too (float64 xyz, float32 rgba)."""
+    """One marker's changing fields.
+
+    The fixed ones (frame, ns, id, type) are in `head`, serialized. `points` and `colors` are
+    serialized too (float64 xyz, float32 rgba).
+    """
 
     __slots__ = ('head', 'action', 'position', 'scale', 'color', 'points', 'n_points',
                  'colors', 'n_colors', 'text')
@@ -119,10 +124,12 @@ class _Marker:
         self.n_colors = len(self.colors) // 16
 
     def write(self, w: cdr.Writer, stamp: bytes) -> None:
-        """Serialize the marker in the field order of visualization_msgs/Marker. From a start
-        at a multiple of 4 only the pose (8-byte values) and the end of the text need a
-        computed pad: the 105 bytes from the pose to frame_locked end 3 bytes short of a
-        multiple of 4, after which the points start at a multiple of 8."""
+        """Serialize the marker in the field order of visualization_msgs/Marker.
+
+        From a start at a multiple of 4 only the pose (8-byte values) and the end of the text need
+        a computed pad: the 105 bytes from the pose to frame_locked end 3 bytes short of a multiple
+        of 4, after which the points start at a multiple of 8.
+        """
         w.align(4)
         head = stamp + self.head + _ACTION(self.action)
         text = self.text
@@ -154,14 +161,16 @@ class Scene:
         self.probe_path = bytearray()
 
     def add_probe_point(self, p) -> None:
-        """A point (x, y, z) of the probe's path, in phobos_fixed."""
+        """Add a point (x, y, z) to the probe's path, in phobos_fixed."""
         self.probe_path += _POINT(*p)
         if len(self.probe_path) > 24 * PROBE_PATH_POINTS:
             del self.probe_path[:24]
 
     def update(self, stamp_ns: int, sample, mars_distance: float) -> bytes:
-        """The scene at one sample (`core.elevator_model.Sample`), Mars at mars_distance (m)
-        from Phobos's centre along -x, as a serialized MarkerArray."""
+        """Update the scene to one sample (`core.elevator_model.Sample`).
+
+        Mars at mars_distance (m) from Phobos's centre along -x, as a serialized MarkerArray.
+        """
         pts = sample.points
         span = max(float(np.abs(pts[:, :2]).max()), 1e4)
         size = max(0.01 * span, 2e3)               # sphere diameter, m

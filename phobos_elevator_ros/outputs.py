@@ -1,5 +1,7 @@
-"""Output folders of the commands: checked before anything runs, written through a working folder
-of the run's own, moved into place when complete; and what every output records of its making.
+"""Output folders of the commands.
+
+Checked before anything runs, written through a working folder of the run's own, moved into place
+when complete; and what every output records of its making.
 
 `check_output_path` is the one check of an output path (`launch --bag`, `simulate`/`sweep`/`plot
 --out`). `OutputFolder` is the writing of `simulate` and `sweep`:
@@ -142,7 +144,7 @@ class OutputFolder:
                 if error.errno not in (errno.EEXIST, errno.ENOTEMPTY):
                     raise
                 raise OutputError(self.option, str(self.out), 'was created by another program '
-                                  f'during the run; this run\'s outputs are in {self.work}'
+                                  f"during the run; this run's outputs are in {self.work}"
                                   ) from None
             return
         written = {entry.name for entry in os.scandir(self.work)}
@@ -164,8 +166,10 @@ class OutputFolder:
 
 
 def git_revision() -> str | None:
-    """`git rev-parse HEAD` of the source checkout this package runs from, else None (an
-    installed package, no git, not a checkout)."""
+    """`git rev-parse HEAD` of the source checkout this package runs from.
+
+    Else None (an installed package, no git, not a checkout).
+    """
     source = Path(__file__).resolve().parent.parent
     try:
         done = subprocess.run(['git', '-C', str(source), 'rev-parse', '--show-toplevel', 'HEAD'],
@@ -179,6 +183,6 @@ def git_revision() -> str | None:
 
 
 def provenance(parameters: dict, overrides: dict) -> dict:
-    """What made an output: the resolved parameters, the --set overrides, version and revision."""
+    """Return what made an output: resolved parameters, --set overrides, version and revision."""
     return {'parameters': dict(parameters), 'overrides': dict(overrides),
             'package_version': __version__, 'git_revision': git_revision()}

@@ -9,10 +9,10 @@ Axes are in SI units except time (s, h or d, chosen from the run's duration), te
 
 from pathlib import Path
 
-import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle
+import numpy as np
 
 from .core import constants
 
@@ -24,7 +24,7 @@ TIME_UNITS = (('s', 1.0, 2 * 3600.0), ('h', 3600.0, 72 * 3600.0), ('d', 86400.0,
 
 
 def time_unit(duration_s: float) -> tuple[str, float]:
-    """The unit ('s', 'h' or 'd') and its length in seconds for a run lasting duration_s."""
+    """Return the unit ('s', 'h' or 'd') and its length in seconds for a run lasting duration_s."""
     return next((name, scale) for name, scale, longest in TIME_UNITS if duration_s <= longest)
 
 
@@ -89,8 +89,10 @@ def figure_tensions(series: dict, scenario_name: str) -> Figure:
 
 
 def figure_lengths(series: dict, scenario_name: str) -> Figure:
-    """Tether lengths l1, l2 (km, top) and reel rates (m/s, bottom) against time: the reel law
-    behind Figs. 3-6 (eqs. 44-46)."""
+    """Tether lengths l1, l2 (km, top) and reel rates (m/s, bottom) against time.
+
+    The reel law behind Figs. 3-6 (eqs. 44-46).
+    """
     fig, (ax1, ax2), t, _ = _time_figure(series, 2, f'{scenario_name}: tether lengths and rates')
     for i in (1, 2):
         ax1.plot(t, np.asarray(series[f'l{i}_m']) / 1e3, label=f'$l_{i}$')
@@ -113,7 +115,7 @@ def figure_probe_trajectories(flights, mars_radius_m: float, phobos_orbit_radius
     fig, (ax_in, ax_rot) = _new_figure(1, title, size=PROBE_SIZE, sharex=False, cols=2)[:2]
     k = 1e-6   # m -> 10^3 km
     for i, (label, flight) in enumerate(flights):
-        style = dict(color=f'C{i}', lw=1.0)
+        style = {'color': f'C{i}', 'lw': 1.0}
         ax_in.plot(flight.inertial[:, 0] * k, flight.inertial[:, 1] * k,
                    label=f'{label} ({flight.outcome})', **style)
         ax_rot.plot((flight.rotating[:, 0] - mars_x_m) * k, flight.rotating[:, 1] * k, **style)
@@ -158,8 +160,11 @@ def plot_probe_trajectories(flights, path, mars_radius_m: float, phobos_orbit_ra
 
 
 def figure_tether_shape(nodes: dict, scenario_name: str, count: int = 6) -> Figure:
-    """The lumped tether's nodes at `count` instants, relative to the anchor: in the orbit plane
-    (left, y against the distance towards Mars -x) and out of it (right, z against -x)."""
+    """Return the lumped tether's nodes at `count` instants, relative to the anchor.
+
+    In the orbit plane (left, y against the distance towards Mars -x) and out of it (right, z
+    against -x).
+    """
     fig, axes = _new_figure(1, f'{scenario_name}: tether shape', sharex=False, cols=2)
     t = np.asarray(nodes['t_s'])
     instants = np.unique(t)
@@ -203,8 +208,10 @@ def plot_tether_tension(nodes: dict, path, scenario_name: str) -> Path:
 
 
 def write_figures(result, out_dir) -> list[Path]:
-    """Write angles.png, tensions.png, lengths.png (and probe.png after a release, and for a
-    lumped tether tether_shape.png and tether_tension.png) to out_dir.
+    """Write angles.png, tensions.png.
+
+    lengths.png (and probe.png after a release, and for a lumped tether tether_shape.png and
+    tether_tension.png) to out_dir.
 
     `result` needs series, envelope, summary and probe (a SimulationResult); the geometry of the
     probe plot comes from result.scenario when present, else from the constants' defaults.
@@ -234,9 +241,12 @@ def write_figures(result, out_dir) -> list[Path]:
 
 
 def figure_retrieval_comparison(runs: dict) -> Figure:
-    """Retrievals side by side, {label: series}: |th2| against l2 (left, l2 shrinking to the
-    right) and T2 against time (right), e.g. the paper's constant-speed law (hovering-descent)
-    and the libration_damping law (hovering-retrieval-controlled)."""
+    """Plot retrievals side by side, {label: series}.
+
+    |th2| against l2 (left, l2 shrinking to the right) and T2 against time (right), e.g. the
+    paper's constant-speed law (hovering-descent) and the libration_damping law
+    (hovering-retrieval-controlled).
+    """
     fig, (swing, tension) = _new_figure(1, 'End-mass retrieval: constant speed vs feedback',
                                         size=(13.0, 5.5), sharex=False, cols=2)
     longest = max(float(series['t_s'][-1]) for series in runs.values())

@@ -25,14 +25,13 @@ takes ``bytes`` and hands them to ``publish_raw`` -- no decode/encode round trip
 """
 
 import importlib
+from pathlib import Path, PurePath
 import sys
 import time
-from pathlib import Path, PurePath
 from typing import Dict, Iterable, Iterator, List, Optional, Tuple
 
-import yaml
-
 from phobos_elevator_ros.core.errors import ConfigurationError
+import yaml
 
 CLOCK_TOPIC = '/clock'
 _STEP_S = 0.005           # longest single sleep while waiting for the next message
@@ -44,7 +43,7 @@ def _bad_bag(path, reason: str) -> ConfigurationError:
 
 
 def bag_files(bag) -> List[Path]:
-    """The MCAP files of a bag directory (as its metadata.yaml lists them) or a single .mcap."""
+    """Return the MCAP files of a bag directory (as metadata.yaml lists them) or a single .mcap."""
     bag = Path(bag)
     if bag.is_file():
         if bag.suffix != '.mcap':
@@ -80,7 +79,7 @@ def _enum_from(enum_cls, value, default):
 
 
 def qos_from_offers(offers_yaml):
-    """The publisher QoSProfile for a channel's ``offered_qos_profiles`` (YAML text or list)."""
+    """Return the publisher QoSProfile for a channel's ``offered_qos_profiles`` (YAML or list)."""
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
     offers = yaml.safe_load(offers_yaml) if isinstance(offers_yaml, str) else offers_yaml
     offers = [o for o in (offers or []) if isinstance(o, dict)]
@@ -106,7 +105,7 @@ def qos_from_offers(offers_yaml):
 
 
 def clock_qos():
-    """rclcpp's ClockQoS (as rosbag2's player publishes /clock): best effort, keep last 1."""
+    """Rclcpp's ClockQoS (as rosbag2's player publishes /clock): best effort, keep last 1."""
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                       reliability=ReliabilityPolicy.BEST_EFFORT,
@@ -114,7 +113,7 @@ def clock_qos():
 
 
 def message_class(type_name: str):
-    """The Python message class of ``pkg/msg/Type`` (or ``pkg/Type``)."""
+    """Return the Python message class of ``pkg/msg/Type`` (or ``pkg/Type``)."""
     parts = type_name.split('/')
     if len(parts) == 2:
         parts = [parts[0], 'msg', parts[1]]

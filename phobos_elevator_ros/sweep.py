@@ -20,7 +20,7 @@ collected with `as_completed`), or an existing Dask distributed cluster (`distri
 `client.map` + `distributed.as_completed`) when `scheduler` is given.
 """
 
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import as_completed, ProcessPoolExecutor
 import csv
 from dataclasses import dataclass, field
 import itertools
@@ -124,7 +124,7 @@ def parse_vary(text: str) -> Vary:
 
 
 def check_run_count(varied) -> int:
-    """The number of combinations, from the counts; refused above MAX_RUNS."""
+    """Return the number of combinations, from the counts; refused above MAX_RUNS."""
     total = math.prod(len(v.values) for v in varied)
     if total > MAX_RUNS:
         counts = ' x '.join(f'{v.name} {len(v.values)}' for v in varied)
@@ -134,13 +134,13 @@ def check_run_count(varied) -> int:
 
 
 def combinations(varied) -> list[dict]:
-    """The cartesian product of the varied values, as override mappings."""
+    """Return the cartesian product of the varied values, as override mappings."""
     names = [v.name for v in varied]
     return [dict(zip(names, values)) for values in itertools.product(*(v.values for v in varied))]
 
 
 def summary_row(summary: dict) -> dict:
-    """The key figures of a run's summary, as SUMMARY_COLUMNS (probe ones None without probe)."""
+    """Return a run's key summary figures as SUMMARY_COLUMNS (the probe's None if no probe)."""
     probe = summary.get('probe') or {}
     control = summary.get('reel_control') or {}
     return {
@@ -201,13 +201,15 @@ def _run_batch(batch) -> list:
 
 
 def scenario_parameters(name_or_path: str) -> dict:
-    """The parameters of a built-in scenario or a scenario file (ConfigurationError if none)."""
+    """Return the parameters of a built-in scenario or scenario file (else ConfigurationError)."""
     return scenario_mod.read_parameters(name_or_path)
 
 
 def check_fixed(fixed: dict, varied) -> dict:
-    """Each --set value checked on its own (names, types, ranges); a parameter cannot be both
-    set and varied, nor varied twice."""
+    """Each --set value checked on its own (names, types, ranges).
+
+    A parameter cannot be both set and varied, nor varied twice.
+    """
     names = [v.name for v in varied]
     for name in names:
         if names.count(name) > 1:
@@ -284,7 +286,7 @@ def run_sweep(name_or_path: str, fixed: dict, varied, workers: int | None = None
 
 def _run_dask(address: str, tasks, collect) -> str:
     try:
-        from distributed import Client, as_completed as dask_completed
+        from distributed import as_completed as dask_completed, Client
     except ImportError:
         raise ConfigurationError('--scheduler', address, 'needs the `distributed` package '
                                  '(pip install distributed)') from None
@@ -343,7 +345,7 @@ def _axis(name: str) -> tuple[str, float]:
 
 
 def _groups(result: SweepResult) -> list[tuple[str, list]]:
-    """The rows grouped by the values of the varied parameters other than the first."""
+    """Return the rows grouped by the values of the varied parameters other than the first."""
     others = [v.name for v in result.varied[1:]]
     groups = {}
     for row in result.rows:
@@ -362,7 +364,7 @@ def is_control_sweep(result: SweepResult) -> bool:
 
 
 def meets_control_targets(row: dict) -> bool:
-    """A feedback run that arrived, never went slack and kept CONTROL_TARGETS."""
+    """Tell whether a feedback run arrived, never went slack and kept CONTROL_TARGETS."""
     return (not row['error'] and row['termination_reason'] == 'completed'
             and row['arrival_s'] is not None and row['slack_events'] == 0
             and row['tension2_N_min'] > 0.0
@@ -370,12 +372,16 @@ def meets_control_targets(row: dict) -> bool:
 
 
 def figure_control_sweep(result: SweepResult):
-    """A feedback-law sweep: with two or more varied parameters, the plane of the first two
-    with the runs that meet CONTROL_TARGETS (filled, labelled with the arrival in days) and
-    those that do not (crosses); with one, the arrival time against the final swing amplitude
-    (the trade-off), each run labelled with its value."""
+    """Plot a feedback-law sweep.
+
+    With two or more varied parameters, the plane of the first two with the runs that meet
+    CONTROL_TARGETS (filled, labelled with the arrival in days) and those that do not (crosses);
+    with one, the arrival time against the final swing amplitude (the trade-off), each run labelled
+    with its value.
+    """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
+
     from .plotting import SERIES_SIZE
     fig = Figure(figsize=SERIES_SIZE, layout='constrained')
     FigureCanvasAgg(fig)
@@ -387,8 +393,8 @@ def figure_control_sweep(result: SweepResult):
     if len(names) >= 2:
         fig.suptitle(f'{result.scenario}: arrival (d) of the runs that meet\n'
                      f'{bounds} rad, taut')
-        for ok, style in ((True, dict(color='tab:green', marker='o', label='meets')),
-                          (False, dict(color='tab:red', marker='x', label='misses'))):
+        for ok, style in ((True, {'color': 'tab:green', 'marker': 'o', 'label': 'meets'}),
+                          (False, {'color': 'tab:red', 'marker': 'x', 'label': 'misses'})):
             chosen = [r for r in rows if meets_control_targets(r) == ok]
             ax.scatter([r[names[0]] for r in chosen], [r[names[1]] for r in chosen], s=50,
                        **style)
@@ -414,7 +420,7 @@ def figure_control_sweep(result: SweepResult):
 
 
 def figure_sweep(result: SweepResult):
-    """The sweep's figure against the first varied parameter (a matplotlib Figure, Agg).
+    """Return the sweep's figure against the first varied parameter (a matplotlib Figure, Agg).
 
     Probe runs: the periapsis altitude against the varied value, points by outcome, with the
     surface (0 km) and the entry interface (the picture behind the paper's Fig. 7). Otherwise
@@ -422,6 +428,7 @@ def figure_sweep(result: SweepResult):
     """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
+
     from .plotting import SERIES_SIZE
     first = result.varied[0].name
     label, scale = _axis(first)
@@ -482,8 +489,10 @@ def plot_sweep(result: SweepResult, path) -> Path:
 
 
 def write_files(result: SweepResult, folder: Path) -> None:
-    """sweep.csv, sweep.json (what made the sweep: `outputs.provenance`, the varied values) and
-    sweep.png into `folder`."""
+    """Write sweep.csv, sweep.json and sweep.png into `folder`.
+
+    sweep.json holds what made the sweep: `outputs.provenance`, the varied values.
+    """
     write_csv(result, folder / 'sweep.csv')
     made = {'scenario': result.scenario, 'varied': {v.name: list(v.values) for v in result.varied},
             **provenance(result.parameters, result.overrides)}
@@ -499,7 +508,7 @@ def write_outputs(result: SweepResult, out: Path, force: bool = False) -> Path:
 
 
 def format_table(result: SweepResult, limit: int = 30) -> str:
-    """A short table of the runs (the first `limit`) and a line of totals."""
+    """Return a short table of the runs (the first `limit`) and a line of totals."""
     names = [v.name for v in result.varied]
     probe = is_probe_sweep(result)
     head = names + ['result', 'periapsis_km' if probe else 'T2_max_N', 'wall_s', 'error']
@@ -519,6 +528,6 @@ def format_table(result: SweepResult, limit: int = 30) -> str:
     if len(result.rows) > limit:
         text.append(f'... {len(result.rows) - limit} more rows in sweep.csv')
     busy = sum(r['wall_s'] or 0.0 for r in result.rows)
-    text.append(f'{len(result.rows)} runs, {len(result.failed)} failed, wall {result.wall_s:.1f} s '
-                f'({busy:.1f} s of runs on {result.workers})')
+    text.append(f'{len(result.rows)} runs, {len(result.failed)} failed, '
+                f'wall {result.wall_s:.1f} s ({busy:.1f} s of runs on {result.workers})')
     return '\n'.join(text)

@@ -12,19 +12,22 @@ pointing to `phobos-elevator recover BAG`.
 from pathlib import Path, PurePath
 from typing import Dict, Iterable, Iterator, Optional, Tuple
 
-import yaml
 from mcap.reader import make_reader
 from rosbags.highlevel import AnyReader
+import yaml
 
-from ..core.errors import ConfigurationError
 from .types import typestore
+from ..core.errors import ConfigurationError
 
 MCAP_MAGIC = b'\x89MCAP0\r\n'      # the first and the last 8 bytes of a complete MCAP file
 
 
 def check_closed(bag_dir) -> list:
-    """The bag's storage files in order, as metadata.yaml lists them; ConfigurationError('BAG',
-    ...) for a folder that is not a bag, or a bag that was not closed (its recorder killed)."""
+    """Return the bag's storage files in order, as metadata.yaml lists them.
+
+    ConfigurationError('BAG', ...) for a folder that is not a bag, or a bag that was not closed
+    (its recorder killed).
+    """
     bag_dir = Path(bag_dir)
 
     def refuse(reason):

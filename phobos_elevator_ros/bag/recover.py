@@ -16,10 +16,10 @@ from pathlib import Path
 import shutil
 import struct
 
-import yaml
 from mcap.exceptions import McapError
 from mcap.records import Channel, Chunk, DataEnd, Footer, Message, Schema
-from mcap.stream_reader import StreamReader, breakup_chunk
+from mcap.stream_reader import breakup_chunk, StreamReader
+import yaml
 
 from .writer import RecordingError, Rosbag2McapWriter
 
@@ -31,6 +31,7 @@ _CUT = (McapError, struct.error, ValueError, EOFError, IndexError, KeyError)
 @dataclass
 class Scan:
     """What a sequential read of an MCAP file found."""
+
     schemas: dict = field(default_factory=dict)     # id -> Schema
     channels: dict = field(default_factory=dict)    # id -> Channel
     messages: list = field(default_factory=list)    # Message records, in file order
@@ -82,9 +83,11 @@ def default_output(bag) -> Path:
 
 
 def recover_bag(bag, out=None) -> dict:
-    """Write the messages recoverable from `bag`'s MCAP files into a new bag `out` (default
-    `<bag>-recovered`, must be new or empty). Returns {'out', 'counts' {topic: n}, 'files':
-    [(name, Scan)]}; raises RecordingError if there is nothing to recover."""
+    """Write the messages recoverable from `bag`'s MCAP files into a new bag `out`.
+
+    `out` defaults to `<bag>-recovered` and must be new or empty. Returns {'out', 'counts'
+    {topic: n}, 'files': [(name, Scan)]}; raises RecordingError if there is nothing to recover.
+    """
     bag = Path(bag)
     if not bag.is_dir():
         raise RecordingError(f'{bag}: not a bag folder')

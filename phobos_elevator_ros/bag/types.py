@@ -1,17 +1,18 @@
-"""The bags' message types, from the rosbags type store of ROS 2 Jazzy: the `ros2msg` schema text
-(the definition with its dependencies, as rosbag2 stores it), the RIHS01 type hash and CDR
-decoding. A type the store lacks (a user's own message recorded from the graph) is added from
-its installed `.msg` file, parsed by rosbags, with the types it uses."""
+"""The bags' message types, from the rosbags type store of ROS 2 Jazzy.
+
+The `ros2msg` schema text (the definition with its dependencies, as rosbag2 stores it), the RIHS01
+type hash and CDR decoding. A type the store lacks (a user's own message recorded from the graph)
+is added from its installed `.msg` file, parsed by rosbags, with the types it uses.
+"""
 
 from functools import cache
 import os
 from pathlib import Path
 import sys
 
-from rosbags.typesys import Stores, get_types_from_msg, get_typestore
-from rosbags.typesys.base import Nodetype
-
 from phobos_elevator_ros.core.errors import ElevatorError
+from rosbags.typesys import get_types_from_msg, get_typestore, Stores
+from rosbags.typesys.base import Nodetype
 
 
 class UnknownTypeError(ElevatorError):
@@ -20,7 +21,7 @@ class UnknownTypeError(ElevatorError):
 
 @cache
 def typestore():
-    """The Jazzy type store, extended by `full_name` with what it lacks."""
+    """Return the Jazzy type store, extended by `full_name` with what it lacks."""
     return get_typestore(Stores.ROS2_JAZZY)
 
 
@@ -38,8 +39,7 @@ def full_name(type_name: str) -> str:
 
 def _share_dir(package: str) -> Path:
     if os.environ.get('AMENT_PREFIX_PATH'):
-        from ament_index_python.packages import (PackageNotFoundError,
-                                                 get_package_share_directory)
+        from ament_index_python.packages import get_package_share_directory, PackageNotFoundError
         try:
             return Path(get_package_share_directory(package))
         except PackageNotFoundError:
@@ -70,10 +70,10 @@ def _register(name: str) -> None:
 
 
 def message_definition(type_name: str) -> str:
-    """The `ros2msg` schema text of a type: its definition, then each dependency's."""
+    """Return the `ros2msg` schema text of a type: its definition, then each dependency's."""
     return typestore().generate_msgdef(full_name(type_name), ros_version=2)[0]
 
 
 def type_hash(type_name: str) -> str:
-    """The RIHS01 type description hash of a type."""
+    """Return the RIHS01 type description hash of a type."""
     return typestore().hash_rihs01(full_name(type_name))

@@ -21,15 +21,14 @@ and the bag can still be closed normally: the open chunk is small then). A faili
 """
 
 import os
+from pathlib import Path
 import threading
 import time
-from pathlib import Path
 
-import yaml
 from mcap.writer import CompressionType, Writer
-
 from phobos_elevator_ros.bag import types
 from phobos_elevator_ros.core.errors import ElevatorError
+import yaml
 
 ROS_DISTRO = 'jazzy'
 METADATA_VERSION = 9
@@ -66,7 +65,7 @@ def _policy(value) -> str:
 
 
 def qos_to_dict(qos) -> dict:
-    """A QoS profile (rclpy QoSProfile or mapping) as rosbag2 v9 writes it."""
+    """Return a QoS profile (rclpy QoSProfile or mapping) as rosbag2 v9 writes it."""
     get = qos.get if isinstance(qos, dict) else (lambda key, default=None:
                                                  getattr(qos, key, default))
     return {
@@ -119,7 +118,8 @@ class Rosbag2McapWriter:
                   type_hash: str = '', schema_data: bytes | None = None) -> None:
         """Create the channel of topic name (type `pkg/msg/Type`); a second call is ignored.
 
-        schema_data: the `ros2msg` schema text to store (default: from the type store)."""
+        schema_data: the `ros2msg` schema text to store (default: from the type store).
+        """
         with self._lock:
             self._check_open()
             if name in self._topics:
@@ -167,7 +167,8 @@ class Rosbag2McapWriter:
         """Append one CDR-serialized message of a topic added before.
 
         Raises OSError if the file cannot be written (the writer is then unusable: `abort()`),
-        DiskSpaceError after writing when the free space fell below `min_free_bytes`."""
+        DiskSpaceError after writing when the free space fell below `min_free_bytes`.
+        """
         log_time_ns = int(log_time_ns)
         publish_time_ns = log_time_ns if publish_time_ns is None else int(publish_time_ns)
         with self._lock:
@@ -196,8 +197,10 @@ class Rosbag2McapWriter:
                 raise
 
     def _chunk_written(self):
-        """A complete chunk (and its message indexes) is in the file: remember where it ends,
-        check the free space."""
+        """Remember where the last complete chunk ends and check the free space.
+
+        Called once a chunk (and its message indexes) is in the file.
+        """
         self._good_offset = self._file.tell()
         self._last_flush = time.monotonic()
         if self._min_free_bytes:
@@ -232,9 +235,11 @@ class Rosbag2McapWriter:
         return self._broken
 
     def abort(self) -> int:
-        """After a failed write: close the file and cut it back to the end of its last complete
-        chunk (freeing the space of a partial one); no summary, no metadata.yaml. Returns the
-        file's new size. `phobos-elevator recover` rebuilds a bag from what is left."""
+        """Close the file after a failed write, cut back to the end of its last complete chunk.
+
+        This frees the space of a partial chunk; no summary, no metadata.yaml. Returns the file's
+        new size. `phobos-elevator recover` rebuilds a bag from what is left.
+        """
         with self._lock:
             self._closed = True
             try:
@@ -248,7 +253,7 @@ class Rosbag2McapWriter:
             return self._good_offset
 
     def metadata(self) -> dict:
-        """The bag's metadata (the mapping under `rosbag2_bagfile_information`)."""
+        """Return the bag's metadata: the mapping under `rosbag2_bagfile_information`."""
         start = self._start or 0
         duration = (self._end - self._start) if self._start is not None else 0
         return {
@@ -279,7 +284,8 @@ class Rosbag2McapWriter:
         """Write the `rosbag2` record, the MCAP summary and metadata.yaml; idempotent.
 
         After a failed write (`broken`) it only aborts (see `abort()`); an OSError while closing
-        aborts too and is raised."""
+        aborts too and is raised.
+        """
         if self._broken is not None:
             self.abort()
             return

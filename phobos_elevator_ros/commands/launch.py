@@ -22,11 +22,11 @@ import shutil
 import signal
 import sys
 
+from . import add_scenario_arguments
+from .simulate import format_summary
 from ..core import scenario
 from ..core.errors import ConfigurationError
 from ..outputs import check_output_path
-from . import add_scenario_arguments
-from .simulate import format_summary
 
 # ends of a run that are failures of the run, not events of the physics (slack, swing)
 DISCOVERY_RANGES = ('localhost', 'subnet', 'off', 'system_default')
@@ -62,8 +62,9 @@ def _remove(created) -> None:
 
 
 def last_joint_state_s(bag) -> float | None:
-    """The header stamp (s) of the last joint state recorded in the bag, or None."""
+    """Return the header stamp (s) of the last joint state recorded in the bag, or None."""
     from mcap.reader import make_reader
+
     from .. import interfaces as ifc
     from ..bag.types import typestore
     for path in sorted(Path(bag).glob('*.mcap')):
@@ -77,16 +78,16 @@ def last_joint_state_s(bag) -> float | None:
 
 
 def _termination(bag) -> dict:
-    """The recorded /elevator/termination status's reason and values, or {}."""
-    from ..bag.reader import read_messages
+    """Return the recorded /elevator/termination status's reason and values, or {}."""
     from .. import interfaces as ifc
+    from ..bag.reader import read_messages
     for _, _, _, _, msg in read_messages(bag, [ifc.TERMINATION]):
         return {'reason': msg.message, **{kv.key: kv.value for kv in msg.values}}
     return {}
 
 
 def _end_reason(run) -> str | None:
-    """The termination reason the launcher imposes, or None to keep the bag's."""
+    """Return the termination reason the launcher imposes, or None to keep the bag's."""
     if run.signal is not None:
         return 'interrupted'
     if run.failure:

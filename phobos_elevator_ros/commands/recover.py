@@ -34,7 +34,7 @@ def handle(args) -> int:
 def register(subparsers) -> None:
     parser = subparsers.add_parser(
         'recover', help='rebuild a complete bag from a cut-short one (recorder killed)',
-        description='Read the whole chunks of BAG\'s MCAP file and write them into a new, '
+        description="Read the whole chunks of BAG's MCAP file and write them into a new, "
                     'finalised bag (metadata.yaml, summary, indexes).')
     parser.add_argument('bag', type=Path, metavar='BAG')
     parser.add_argument('--out', type=Path, default=None, metavar='DIR',

@@ -5,8 +5,8 @@ the /clock rules (with ``--clock`` the recorded /clock messages are skipped and 
 published at ``--clock-rate`` Hz from the bag's timeline, best effort keep-last-1).
 """
 
-import sys
 from pathlib import Path
+import sys
 
 
 def handle(args) -> int:

@@ -4,7 +4,7 @@ from ..core import scenario
 
 
 def describe(name: str) -> str:
-    """The first comment line of the scenario file, without its '#'."""
+    """Return the first comment line of the scenario file, without its '#'."""
     path = scenario.resolve(name)
     for line in path.read_text().splitlines():
         if line.startswith('#'):

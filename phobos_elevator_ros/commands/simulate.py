@@ -22,8 +22,8 @@ from tqdm import tqdm
 from . import add_scenario_arguments
 from ..core import scenario
 from ..core.errors import ConfigurationError
-from ..core.simulation import COLUMNS, SimulationResult, run
-from ..outputs import OutputFolder, default_folder, provenance
+from ..core.simulation import COLUMNS, run, SimulationResult
+from ..outputs import default_folder, OutputFolder, provenance
 
 FIG7_RELEASE_LENGTHS_M = (500e3, 1000e3, 1400e3)
 # the probe's flight: time since release, rotating barycentric frame, Mars-centred inertial axes
@@ -40,7 +40,7 @@ OUTPUT_LIMIT_BYTES = 2 * 1024 ** 3        # timeseries.csv plus the run's memory
 
 
 def output_estimate(sc: scenario.Scenario) -> tuple[int, int, int]:
-    """(samples, bytes of timeseries.csv, bytes of memory) of a run: upper bounds."""
+    """Return (samples, bytes of timeseries.csv, bytes of memory) of a run: upper bounds."""
     # the telemetry instants, t = 0, the law's phase boundaries (at most 4) and the end
     samples = int(scenario.planned_duration_s(sc) * sc.telemetry_rate_hz) + 6
     return samples, samples * CSV_ROW_BYTES, samples * MEMORY_BYTES_PER_SAMPLE
@@ -83,7 +83,7 @@ def write_files(result: SimulationResult, folder: Path) -> None:
 
 
 def probe_family(result: SimulationResult) -> list:
-    """The run's probe with rest releases at a few other lengths (paper Fig. 7)."""
+    """Return the run's probe with rest releases at a few other lengths (paper Fig. 7)."""
     from ..core.orbit import MarsPhobosOrbit
     from ..core.probe_propagator import propagate, rest_release_state
     from ..core.simulation import probe_options
@@ -98,7 +98,7 @@ def probe_family(result: SimulationResult) -> list:
 
 
 def format_summary(summary: dict) -> str:
-    """A few human lines of the summary."""
+    """Return a few human lines of the summary."""
     term = summary['termination']
     lines = [
         f"scenario {summary['scenario']} ({summary['configuration']}): {term['reason']} at "
@@ -114,7 +114,7 @@ def format_summary(summary: dict) -> str:
     ]
     if summary['adiabatic']:
         a = summary['adiabatic']
-        lines.append(f"  theta2 envelope vs A(l) (eq. 71): largest relative difference "
+        lines.append(f'  theta2 envelope vs A(l) (eq. 71): largest relative difference '
                      f"{a['max_relative_difference']:.3g}, median "
                      f"{a['median_relative_difference']:.3g} over {a['cycles']} half-cycles")
     if summary['probe']:
@@ -123,7 +123,7 @@ def format_summary(summary: dict) -> str:
                 f"altitude {p['periapsis_altitude_km']:.1f} km")
         if 'shortest_release_to_surface_km' in p:
             line += (f"; shortest release to the surface {p['shortest_release_to_surface_km']:.1f}"
-                     f" km, to the entry interface "
+                     f' km, to the entry interface '
                      f"{p['shortest_release_to_entry_interface_km']:.1f} km")
         lines.append(line)
     control = summary.get('reel_control')

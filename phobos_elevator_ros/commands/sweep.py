@@ -15,11 +15,11 @@ import sys
 
 from tqdm import tqdm
 
+from . import add_scenario_arguments
 from .. import sweep
 from ..core import scenario
 from ..core.errors import ConfigurationError
-from . import add_scenario_arguments
-from ..outputs import OutputFolder, default_folder
+from ..outputs import default_folder, OutputFolder
 
 
 def _workers(text: str) -> int:

@@ -1,5 +1,7 @@
-"""The figures of docs/validation.md: each one measured from runs of the core, set beside its
-reference (the paper's figure, an analytic value or a target) at a stated tolerance.
+"""The figures of docs/validation.md.
+
+Each one measured from runs of the core, set beside its reference (the paper's figure, an analytic
+value or a target) at a stated tolerance.
 
 `figures` holds the data model, `runs` the (cached) runs, `checks` the figures themselves,
 `document` the text around them; `python -m phobos_elevator_ros.validation` (`make

@@ -1,5 +1,7 @@
-"""`python -m phobos_elevator_ros.validation [--out PATH]` (`make validation`): run every check
-and write the validation document (default docs/validation.md)."""
+"""`python -m phobos_elevator_ros.validation [--out PATH]` (`make validation`).
+
+Run every check and write the validation document (default docs/validation.md).
+"""
 
 import argparse
 from pathlib import Path

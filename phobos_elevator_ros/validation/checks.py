@@ -1,5 +1,7 @@
-"""Every figure of docs/validation.md, in the document's order: what is measured, from which
-run, against which reference, at which tolerance (see `figures` for the relations).
+"""Every figure of docs/validation.md, in the document's order.
+
+What is measured, from which run, against which reference, at which tolerance (see `figures` for
+the relations).
 
 Tolerances are the stated precision of the document: where a figure agrees with its
 reference, the tolerance keeps a margin of 1.1 to 10 over the measured difference; bounds and
@@ -12,7 +14,7 @@ import numpy as np
 from scipy.integrate import quad
 
 from . import lumped_checks as lumped, measures, runs, walls
-from .figures import CHECKED, LONG, MACHINE, Figure, days, fixed, listing, percent, sci, sig, text
+from .figures import CHECKED, days, Figure, fixed, listing, LONG, MACHINE, percent, sci, sig, text
 from ..core import adiabatic, scenario, simulation
 from ..core.controlled_run import final_amplitude, swing_window
 from ..core.libration import hill_radius, l1_distance_from_phobos, l1_height_above_anchor
@@ -80,7 +82,7 @@ def _argmax_time(series: dict, key: str) -> float:
 
 
 def _extreme_time(name: str, segment: int, pick) -> float:
-    """The instant of the swing extremum of theta_segment chosen by `pick` (min or max)."""
+    """Return the instant of the swing extremum of theta_segment chosen by `pick` (min or max)."""
     extrema = run(name).log.extrema[segment - 1]
     return pick(extrema, key=lambda e: e[1])[0]
 
@@ -128,6 +130,8 @@ for _i in (1, 2):
         lambda i=_i: runs.fine_tension_maxima('classical-descent', 0.1, 200.0)['sampled']
         [f'tension{i}_N'][0], fixed(3), 'N', reference=2.5, source='paper §4.2',
         relation='max', diff_fmt=fixed(3))
+
+
 def _kink(name: str) -> float:
     s = scenario.load(name)
     return s.theta1_rad - s.theta2_rad
@@ -154,8 +158,10 @@ def _length_at_tension(name: str, key: str, level: float) -> float:
 
 
 def _pull_at(name: str, l2: float) -> float:
-    """Net pull on a mass at rest l2 below the station of scenario `name` (circular problem:
-    net_pull reads no eccentricity), m/s^2."""
+    """Net pull on a mass at rest l2 below the station of scenario `name`, m/s^2.
+
+    Circular problem: net_pull reads no eccentricity.
+    """
     s = scenario.load(name)
     return net_pull(s.orbit, station_position(s), l2)
 
@@ -189,8 +195,8 @@ for _i in (1, 2):
     add(f'ha.th{_i}_last', f'th{_i}, half peak-to-peak over the last 2 days',
         lambda i=_i: _half_range('hovering-ascent', i, True), sig(3), 'rad')
     add(f'ha.th{_i}_damped', f'th{_i}: last 2 days over the first 2',
-        lambda i=_i: _half_range('hovering-ascent', i, True) / _half_range('hovering-ascent',
-                                                                            i, False),
+        lambda i=_i: (_half_range('hovering-ascent', i, True)
+                      / _half_range('hovering-ascent', i, False)),
         sig(2), reference=0.2, source='damped five-fold', relation='max')
 add('ha.a71_end', 'A(1500 km) of eq. (71), C from th2 = -0.1 at l0 = 10 m',
     lambda: summary('hovering-ascent')['adiabatic']['final_adiabatic_amplitude_rad'], sci(2),
@@ -262,7 +268,7 @@ def _last_push() -> float:
     return float(series['t_s'][series['tension2_N'] < 0.0][-1])
 
 
-add('slack.asked', 'the paper\'s ramp at t = 0: pi V / (2 t_v)',
+add('slack.asked', "the paper's ramp at t = 0: pi V / (2 t_v)",
     lambda: math.pi * _ascent().reel_speed_mps / (2.0 * _ascent().ramp_time_s) * 1e3,
     fixed(2), 'mm/s^2', reference=lambda: 1e3 * _pull_at('hovering-ascent', 10.0),
     source='net pull at 10 m', relation='min', diff_fmt=fixed(2))
@@ -279,8 +285,10 @@ add('slack.events', 'slack events of the run', lambda: summary('hovering-ascent'
 
 
 def shortest_taut_ramp() -> float:
-    """The shortest ramp t_v (to 1 s) with which the hovering ascent's segment 2 stays taut at
-    the start (the ascent shortened to 20 km: the start is what matters), s."""
+    """Return the shortest ramp t_v (to 1 s) keeping the hovering ascent's segment 2 taut, s.
+
+    Taut at the start; the ascent is shortened to 20 km, since the start is what matters.
+    """
     def taut(ramp):
         return run('hovering-ascent', ramp_time_s=float(ramp),
                    reel_target_m=20e3).summary['slack_events'] == 0
@@ -298,7 +306,7 @@ add('slack.shortest_ramp', 'shortest t_v that keeps segment 2 taut', shortest_ta
 add('own.jacobi', 'Jacobi integral, 10 orbits: drift / |H|',
     lambda: measures.jacobi_drift()['relative'], sci(1), reference=1e-12,
     source='round-off', relation='max', diff_fmt=sci(1))
-add('own.jacobi_swing', 'the same drift / the swing\'s own energy',
+add('own.jacobi_swing', "the same drift / the swing's own energy",
     lambda: measures.jacobi_drift()['of_swing'], sci(1), reference=1e-8, relation='max',
     source='round-off', diff_fmt=sci(1))
 add('own.jacobi_range', 'range of th1 over the run', lambda: measures.jacobi_drift()
@@ -308,11 +316,11 @@ for _c in ('classical', 'hovering'):
     add(f'own.work_{_c}', f'{_c}: largest residual of H - H0 + work / total work',
         lambda c=_c: measures.reel_work_residual(c)['residual'], sci(1), reference=1e-8,
         source='round-off', relation='max', diff_fmt=sci(1))
-    add(f'own.work_{_c}_J', f'{_c}: the reel\'s work', lambda c=_c: measures.reel_work_residual(c)
+    add(f'own.work_{_c}_J', f"{_c}: the reel's work", lambda c=_c: measures.reel_work_residual(c)
         ['work_J'], fixed(0), 'J', reference=1e3, source='real work', relation='min',
         diff_fmt=fixed(0))
 for _key, _label, _tol in (('angle', 'th1, th2: largest difference', 5e-7),
-                           ('rate', 'th1\', th2\': largest difference / largest |rate|', 1e-6),
+                           ('rate', "th1', th2': largest difference / largest |rate|", 1e-6),
                            ('tension', 'T1, T2: largest difference / largest |T|', 2e-7)):
     add(f'own.second_{_key}', _label, lambda k=_key: measures.second_formulation_errors()[k],
         sci(1), 'rad' if _key == 'angle' else '', reference=0.0, source='same physics',
@@ -339,7 +347,7 @@ for _key, (_start, _target) in (('deploy', (20e3, 300e3)), ('retrieve', (300e3, 
     add(f'own.adiabatic_{_key}_heavy', 'the same spread with a 1e8 kg station',
         lambda a=_start, b=_target: measures.adiabatic_invariant(a, b, 1e8)['spread'],
         percent(1))
-add('own.adiabatic_epsilon', 'V / (l omega) at the window\'s short end',
+add('own.adiabatic_epsilon', "V / (l omega) at the window's short end",
     lambda: measures.adiabatic_invariant(20e3, 300e3)['epsilon'], percent(1))
 add('own.adiabatic_short', 'that end: l2', lambda: measures.adiabatic_invariant(20e3, 300e3)
     ['shortest_m'] / 1e3, fixed(0), 'km')
@@ -356,12 +364,12 @@ for _km in (600, 1000, 1300):
 add('own.reel_end', 'four built-in laws: |l(t_f) - target|',
     lambda: measures.reel_law_errors()['end'], fixed(0), 'm', reference=0.0, source='exact',
     relation='equal')
-add('own.reel_jump', 'largest change of l\' across a phase boundary (+-1e-7 s)',
+add('own.reel_jump', "largest change of l' across a phase boundary (+-1e-7 s)",
     lambda: measures.reel_law_errors()['jump_v'], sci(1), 'm/s', reference=1e-6,
     source='continuous', relation='max', diff_fmt=sci(1))
-add('own.station_mode', 'station\'s own swing on its 10 km segment, eq. (64) about the anchor',
+add('own.station_mode', "station's own swing on its 10 km segment, eq. (64) about the anchor",
     lambda: measures.station_swing_frequency() / measures.CIRCULAR.mean_motion, fixed(2), 'n')
-add('own.resonance', 'l2 where the end segment\'s frequency equals it',
+add('own.resonance', "l2 where the end segment's frequency equals it",
     lambda: measures.resonant_length() / 1e3, fixed(1), 'km')
 
 # == wall times (machine figures) and the integrator's extremes ==================================
@@ -390,7 +398,7 @@ def _sampling_gaps() -> list:
 
 add('sampling.gap', 'classical runs: integrator maximum - largest 0.1 s sample, largest',
     lambda: max(_sampling_gaps()), sci(1), 'N')
-add('sampling.never_above', 'the same, smallest (no sample above the integrator\'s extreme)',
+add('sampling.never_above', "the same, smallest (no sample above the integrator's extreme)",
     lambda: min(_sampling_gaps()), sci(1), 'N', reference=0.0, source='extreme',
     relation='min', diff_fmt=sci(1))
 
@@ -408,8 +416,10 @@ def t2_min(name, **overrides) -> float:
 
 
 def meets_bounds(name=RETRIEVAL, **overrides) -> bool:
-    """The retrieval targets: at l0 within 3 days, |th2| <= 0.15 rad, final swing < 0.05
-    rad, segment 2 taut."""
+    """Check the retrieval targets.
+
+    At l0 within 3 days, |th2| <= 0.15 rad, final swing < 0.05 rad, segment 2 taut.
+    """
     su = summary(name, **overrides)
     c = su['reel_control']
     return (su['termination']['reason'] == 'completed' and c['arrival_s'] is not None
@@ -431,7 +441,7 @@ def _ramp_accel(name) -> float:
 
 add('fb.arrival', 'arrival at l0', lambda: control(RETRIEVAL)['arrival_s'], seconds,
     reference=BOUNDS['arrival'], source='target', relation='max', diff_fmt=days(2))
-add('fb.end', 'end of the run (after the hour\'s hold)', lambda: summary(RETRIEVAL)['t_end_s'],
+add('fb.end', "end of the run (after the hour's hold)", lambda: summary(RETRIEVAL)['t_end_s'],
     fixed(0), 's')
 add('fb.swing', 'largest |th2|', lambda: control(RETRIEVAL)['max_abs_theta_rad'], fixed(3),
     'rad', reference=BOUNDS['swing'], source='target', relation='max', diff_fmt=fixed(3))
@@ -446,16 +456,18 @@ add('fb.t2_static', 'm2 x net pull at 10 m',
     lambda: scenario.load(RETRIEVAL).m2_kg * _pull_at(RETRIEVAL, 10.0), fixed(4), 'N')
 add('fb.slack', 'slack events', lambda: summary(RETRIEVAL)['slack_events'], fixed(0),
     reference=0, source='target', relation='equal')
-add('fb.rate', 'largest |l2\'|', lambda: _reel_rates(RETRIEVAL)[0], fixed(2), 'm/s',
+add('fb.rate', "largest |l2'|", lambda: _reel_rates(RETRIEVAL)[0], fixed(2), 'm/s',
     reference=lambda: scenario.load(RETRIEVAL).max_reel_speed_mps, source='max_reel_speed_mps',
     relation='max', diff_fmt=fixed(2))
-add('fb.accel', 'largest |l2\'\'|', lambda: _reel_rates(RETRIEVAL)[1], fixed(4), 'm/s^2',
+add('fb.accel', "largest |l2''|", lambda: _reel_rates(RETRIEVAL)[1], fixed(4), 'm/s^2',
     reference=lambda: _ramp_accel(RETRIEVAL) * (1.0 + 1e-9), source='pi V / (2 t_v)',
     relation='max', diff_fmt=sci(1))
 add('fb.th1_min', 'th1 during the retrieval, smallest', lambda: summary(RETRIEVAL)['theta1_rad']
     ['min'], fixed(2), 'rad')
 add('fb.th1_max', 'th1 during the retrieval, largest', lambda: summary(RETRIEVAL)['theta1_rad']
     ['max'], fixed(2), 'rad')
+
+
 def _length_at_swing(name: str, level: float) -> float:
     """l2 where |th2| first reaches `level` (from the samples), m."""
     s = run(name).series
@@ -513,7 +525,7 @@ add('taut.slack', 'slack events', lambda: summary(TAUT)['slack_events'], fixed(0
 add('taut.t2_min', 'smallest T2', lambda: t2_min(TAUT), fixed(4), 'N', reference=0.0,
     source='taut', relation='min', diff_fmt=fixed(4))
 add('taut.arrival', 'arrival at 1500 km', lambda: control(TAUT)['arrival_s'], seconds)
-add('taut.final', 'final swing over the day\'s hold', lambda: control(TAUT)['final_amplitude_rad'],
+add('taut.final', "final swing over the day's hold", lambda: control(TAUT)['final_amplitude_rad'],
     fixed(4), 'rad', reference=0.02, source='target', relation='max', diff_fmt=fixed(4))
 add('taut.final_undamped', 'the same, kappa = 0', lambda: control(TAUT, damping_gain=0.0)
     ['final_amplitude_rad'], fixed(4), 'rad')
@@ -531,9 +543,13 @@ def _end_segment_omega() -> float:
 
 add('taut.omega', 'end segment at 1500 km: omega / n',
     lambda: _end_segment_omega() / scenario.load(TAUT).orbit.mean_motion, fixed(2), 'n')
+
+
 def _forced_swing() -> float:
-    """2 e n^2 / (omega^2 - n^2): the response of the end segment to the eccentricity's
-    forcing at the orbital frequency, rad."""
+    """2 e n^2 / (omega^2 - n^2).
+
+    The response of the end segment to the eccentricity's forcing at the orbital frequency, rad.
+    """
     s = scenario.load(TAUT)
     n2, w = s.orbit.mean_motion ** 2, _end_segment_omega()
     return 2.0 * s.eccentricity * n2 / (w * w - n2)
@@ -545,7 +561,7 @@ SHAPED = 'classical-ascent-shaped'
 
 
 def three_phase_residual(**overrides) -> float:
-    """Final swing of a three-phase classical ascent, measured as the feedback runs' is."""
+    """Return the final swing of a three-phase classical ascent, measured as the feedback runs'."""
     result = run('classical-ascent', **overrides)
     return final_amplitude(result.series['t_s'], result.series['theta1_rad'],
                            result.log.extrema[0], swing_window(result.scenario))
@@ -629,13 +645,16 @@ add('gain.mid_heavy_swing', 'the same, m1 = 1000 kg: largest |th2|',
 
 
 def shortest_retrieval(lean: float) -> float:
-    """The retrieval time from 250 km to 10 m if the nominal speed were the whole lean cap
-    th_L P(l) / (2 n), at most 10 m/s: the integral of dl / min(10, th_L P(l) / (2 n)), s."""
+    """Return the retrieval time from 250 km to 10 m at the whole lean cap, at most 10 m/s, s.
+
+    The nominal speed taken as the lean cap th_L P(l) / (2 n): the integral of
+    dl / min(10, th_L P(l) / (2 n)).
+    """
     s = scenario.load(RETRIEVAL)
     b, n = station_position(s), s.orbit.mean_motion
     cap = s.max_reel_speed_mps
 
-    def pace(l):
+    def pace(l):  # noqa: E741 (l: a length, the paper's symbol)
         return 1.0 / min(cap, lean * adiabatic.restoring_pull(s.orbit, b, l) / (2.0 * n))
     return quad(pace, s.reel_target_m, s.reel_start_m, limit=200)[0]
 
@@ -657,7 +676,7 @@ for _v in SPEEDS:
 
 add('trade.slack_segment', 'three-phase ascent at V = 2.5 m/s: the segment that goes slack',
     lambda: run('classical-ascent', reel_speed_mps=2.5).log.events[0].segment, fixed(0),
-    reference=1, source='the climber\'s own', relation='equal')
+    reference=1, source="the climber's own", relation='equal')
 
 
 def _three_phase_outcome(speed: float) -> str:
@@ -746,6 +765,8 @@ for _name, _i in (('classical-ascent', 1), ('classical-descent', 2)):
         fixed(2), 'km')
     add(f'lumped.{_name}.rigid_end', f'{_name}, rigid: end at', lambda n=_name: summary(n)
         ['termination']['t_s'], fixed(0), 's')
+
+
 def _axial_period(s) -> float:
     return 2.0 * math.pi * math.sqrt(s.total_length_m * (s.m1_kg + s.m2_kg)
                                      / s.tether_axial_stiffness_N)
@@ -762,7 +783,7 @@ add('lumped.ha.rigid_max_l2', 'hovering-ascent, rigid: l2 at the largest sample 
     lambda: _length_at(HA, 2, _argmax_time(run(HA).series, 'tension1_N')) / 1e3, fixed(0), 'km')
 add('lumped.ha.largest_l2', 'hovering-ascent: l2 at the largest element tension',
     lambda: _length_at(HA, 2, _largest(HA)['t_s']) / 1e3, fixed(0), 'km')
-add('lumped.ha.largest_arc', 'hovering-ascent: that element\'s middle, from the anchor',
+add('lumped.ha.largest_arc', "hovering-ascent: that element's middle, from the anchor",
     lambda: _largest(HA)['arc_from_anchor_m'] / 1e3, fixed(1), 'km')
 add('lumped.ha.slack_total', 'hovering-ascent: slack in all',
     lambda: sum(i['end_s'] - i['start_s'] for i in _slack(HA)), fixed(0), 's')
@@ -778,6 +799,8 @@ add('lumped.ha.first_snap_t', 'hovering-ascent: first snap, instant',
     lambda: _slack(HA)[0]['snap_t_s'], fixed(1), 's')
 add('lumped.ha.snaps', 'hovering-ascent: the snaps, in order',
     lambda: [i['snap_tension_N'] for i in _slack(HA)], listing(sig(3)), 'N')
+
+
 def _rigid_t2_at(t: float) -> float:
     series = runs.fine_series('hovering-ascent', 0.1, 600.0)
     return float(np.interp(t, series['t_s'], series['tension2_N']))
@@ -850,9 +873,11 @@ def _release(model: str):
 
 
 def lumped_rest_release() -> dict:
-    """The rest release (eq. 36) from the lumped run's last instant: the probe at l1 + l2
-    below the anchor at rest, whatever the tether's state (the lumped run with the tether's
-    state gives that instant; the rest release needs nothing else)."""
+    """Return the rest release (eq. 36) from the lumped run's last instant.
+
+    The probe at l1 + l2 below the anchor at rest, whatever the tether's state (the lumped run with
+    the tether's state gives that instant; the rest release needs nothing else).
+    """
     result = run(PR, **RELEASES['lumped'])
     s = result.scenario
     flight_orbit = simulation.probe_orbit(s)
@@ -915,7 +940,7 @@ for _key, _label, _tol in (('theta1', 'd th1', 1e-3), ('theta2', 'd th2', 1e-5),
         reference=0.0, source='rigid', relation='abs', tolerance=_tol, diff_fmt=sci(2))
 add('stiff.climb.samples', '20 km climb: instants compared', lambda: climb_difference()
     ['samples'], fixed(0))
-add('stiff.stretch', 'segment 1\'s stretch T l / EA at the top (2.5 N, 100 km, 1e7 N)',
+add('stiff.stretch', "segment 1's stretch T l / EA at the top (2.5 N, 100 km, 1e7 N)",
     lambda: 2.5 * 100e3 / 1e7 * 100.0, fixed(1), 'cm')
 for _ea in (1e4, 1e5):
     add(f'stiff.soft.{_ea:g}', f'20 km climb, EA = {_ea:g} N: largest |dT / T|',
@@ -928,9 +953,11 @@ HOVER_DAYS = 5.0
 
 
 def hover_difference(ramp: float) -> dict:
-    """The first 5 days of the hovering ascent, EA = 1e5 N (and no breaking: the stiff snap
-    of a slack start would break the default tether), reeled to 259 km so that the law over
-    those days is the full ascent's."""
+    """Return the first 5 days of the hovering ascent.
+
+    EA = 1e5 N (and no breaking: the stiff snap of a slack start would break the default tether),
+    reeled to 259 km so that the law over those days is the full ascent's.
+    """
     items = (('ramp_time_s', ramp), ('reel_target_m', 10.0 + 0.5 * 6 * DAY),
              ('tether_axial_stiffness_N', 1e5), ('tether_breaking_load_N', 1e9))
     return lumped.rigid_difference(HA, HOVER_DAYS * DAY, 200, items)
@@ -985,14 +1012,14 @@ for _m in ELEMENTS_M:
 # the lumped model's own checks
 add('lc.energy', 'drift of H / |H| (10 orbits, no damping)', lambda: lumped.chain_energy(0.0)
     ['drift'], sci(1), reference=1e-13, source='round-off', relation='max', diff_fmt=sci(1))
-add('lc.energy_swing', 'the same / the swing\'s own energy', lambda: lumped.chain_energy(0.0)
+add('lc.energy_swing', "the same / the swing's own energy", lambda: lumped.chain_energy(0.0)
     ['drift_of_swing'], sci(1), reference=1e-8, source='round-off', relation='max',
     diff_fmt=sci(1))
 add('lc.energy_nodes', 'nodes', lambda: lumped.chain_energy(0.0)['nodes'], fixed(0))
 add('lc.damped_rise', 'damping ratio 0.2: largest rise of H between samples / |H|',
     lambda: lumped.chain_energy(0.2)['largest_rise'], sci(1), reference=1e-13,
     source='never rises', relation='max', diff_fmt=sci(1))
-add('lc.damped_fall', 'damping ratio 0.2: fall of H over 2 orbits / the swing\'s energy',
+add('lc.damped_fall', "damping ratio 0.2: fall of H over 2 orbits / the swing's energy",
     lambda: lumped.chain_energy(0.2)['fall_of_swing'], percent(0))
 for _d in ('axial', 'transverse'):
     add(f'lc.{_d}_chain', f'{_d} mode: measured / chain frequency - 1',

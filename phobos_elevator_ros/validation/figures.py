@@ -26,12 +26,18 @@ def _plain(value: float, decimals: int) -> str:
 
 
 def fixed(decimals: int) -> Callable[[float], str]:
-    """Fixed decimals, thousands separated: fixed(1)(472367.2) -> '472,367.2'."""
+    """Format with fixed decimals, thousands separated.
+
+    fixed(1)(472367.2) -> '472,367.2'
+    """
     return lambda v: _plain(v, decimals)
 
 
 def sig(digits: int) -> Callable[[float], str]:
-    """`digits` significant digits, never in exponent form: sig(3)(0.01534) -> '0.0153'."""
+    """`digits` significant digits, never in exponent form.
+
+    sig(3)(0.01534) -> '0.0153'
+    """
     def format_(v: float) -> str:
         if v == 0.0 or not math.isfinite(v):
             return _plain(v, digits - 1) if math.isfinite(v) else str(v)
@@ -41,7 +47,10 @@ def sig(digits: int) -> Callable[[float], str]:
 
 
 def sci(digits: int) -> Callable[[float], str]:
-    """Exponent form: sci(2)(3.14e-7) -> '3.1e-7'."""
+    """Exponent form.
+
+    sci(2)(3.14e-7) -> '3.1e-7'
+    """
     def format_(v: float) -> str:
         if v == 0.0:
             return '0'
@@ -51,12 +60,18 @@ def sci(digits: int) -> Callable[[float], str]:
 
 
 def percent(decimals: int) -> Callable[[float], str]:
-    """A fraction as per cent: percent(1)(0.0678) -> '6.8 %'."""
+    """Return a fraction as per cent.
+
+    percent(1)(0.0678) -> '6.8 %'
+    """
     return lambda v: _plain(100.0 * v, decimals) + ' %'
 
 
 def days(decimals: int = 2) -> Callable[[float], str]:
-    """Seconds as days: days()(175559.0) -> '2.03 d'."""
+    """Seconds as days.
+
+    days()(175559.0) -> '2.03 d'
+    """
     return lambda v: _plain(v / 86400.0, decimals) + ' d'
 
 
@@ -65,7 +80,10 @@ def text(v) -> str:
 
 
 def listing(each: Callable[[float], str], sep: str = ', ') -> Callable[[list], str]:
-    """A sequence, each element formatted: listing(sig(2))([0.98, 0.35]) -> '0.98, 0.35'."""
+    """Return a sequence, each element formatted.
+
+    listing(sig(2))([0.98, 0.35]) -> '0.98, 0.35'
+    """
     return lambda values: sep.join(each(v) for v in values)
 
 
@@ -108,7 +126,7 @@ class Figure:
         return value == ref
 
     def show(self, value) -> str:
-        """The value as the document prints it, with its unit."""
+        """Return the value as the document prints it, with its unit."""
         return self.fmt(value) + (f' {self.unit}' if self.unit else '')
 
     def cells(self, value) -> tuple[str, str, str, str]:
@@ -133,7 +151,7 @@ class Figure:
 
 
 def _signed(number: str) -> str:
-    """A formatted difference with its sign: '+' before a positive one."""
+    """Return a formatted difference with its sign: '+' before a positive one."""
     return number if number.startswith('\N{MINUS SIGN}') or number == '0' else '+' + number
 
 

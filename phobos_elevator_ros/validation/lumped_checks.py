@@ -1,5 +1,8 @@
-"""The lumped-mass tether's own checks: its integral, its waves, its out-of-plane modes, its
-mass, and the stiff, light limit against the rigid model, each computed once per process."""
+"""The lumped-mass tether's own checks.
+
+Its integral, its waves, its out-of-plane modes, its mass, and the stiff, light limit against the
+rigid model, each computed once per process.
+"""
 
 from functools import cache
 import math
@@ -13,16 +16,26 @@ from ..core import scenario, simulation
 from ..core.elevator_dynamics import Elevator, evaluate
 from ..core.lumped_integrator import ChainIntegrator, ChainOptions
 from ..core.lumped_simulation import chain_options, initial_chain, tether_properties
-from ..core.lumped_tether import (TetherProperties, jacobi_energy, node_masses, positions,
-                                  straight_start, tensions, unstretched_lengths, velocities)
+from ..core.lumped_tether import (
+    jacobi_energy,
+    node_masses,
+    positions,
+    straight_start,
+    tensions,
+    TetherProperties,
+    unstretched_lengths,
+    velocities,
+)
 from ..core.orbit import MarsPhobosOrbit
 from ..core.reel_law import ConstantLength
 from ..core.scenario import TETHER_AXIAL_STIFFNESS, TETHER_LINEAR_DENSITY
 
 
 def fixed_chain(m1, m2, l1, l2, angles, tether: TetherProperties, orbit=CIRCULAR):
-    """A chain on constant lengths, on straight chords stretched to the rigid model's
-    tensions there (rtol 1e-12, atol 1e-9 m)."""
+    """Return a chain on constant lengths.
+
+    On straight chords stretched to the rigid model's tensions there (rtol 1e-12, atol 1e-9 m).
+    """
     law1, law2 = ConstantLength(l1), ConstantLength(l2)
     el = Elevator(orbit, ANCHOR, m1, m2, law1, law2)
     t1, t2 = evaluate(0.0, np.array((0.0, angles[0], angles[2], 0.0, 0.0)), el)[2:4]
@@ -45,10 +58,12 @@ ENERGY_ANGLES = (0.1, 0.05, -0.1, -0.05)     # in- and out-of-plane swings of bo
 
 @cache
 def chain_energy(damping_ratio: float) -> dict:
-    """Climber 10 kg at 30 km, station 100 kg 70 km further (two 35 km elements), default
-    tether, circular problem. Undamped, 10 orbits: the drift of H relative to |H| and to the
-    swing's own energy. Damped, 2 orbits at 2,000 samples: the largest rise of H from one
-    sample to the next relative to |H|, and the total fall."""
+    """Climber 10 kg at 30 km, station 100 kg 70 km further (two 35 km elements), default tether.
+
+    Circular problem. Undamped, 10 orbits: the drift of H relative to |H| and to the swing's own
+    energy. Damped, 2 orbits at 2,000 samples: the largest rise of H from one sample to the next
+    relative to |H|, and the total fall.
+    """
     tether = TetherProperties(TETHER_LINEAR_DENSITY, TETHER_AXIAL_STIFFNESS, damping_ratio,
                               40e3)
     chain = fixed_chain(10.0, 100.0, 30e3, 70e3, ENERGY_ANGLES, tether)
@@ -72,10 +87,12 @@ FREE_SPACE = MarsPhobosOrbit(1e-30, 1e-42, 9376e3, 0.0)     # gravity and rotati
 
 @cache
 def wave_mode(direction: str) -> dict:
-    """The first axial or transverse mode of segment 2 (10 elements of 1 km stretched by 1 N)
-    between two 1e12 kg ends, in free space: the measured angular frequency relative to the
-    chain's 2 sqrt(k / m) sin(pi / 2N) (axial) or 2 sqrt(T0 / (m d)) sin(pi / 2N) (transverse),
-    and to the continuous string's."""
+    """Return the first axial or transverse mode of segment 2, measured.
+
+    Segment 2 is 10 elements of 1 km stretched by 1 N between two 1e12 kg ends, in free space:
+    the measured angular frequency relative to the chain's 2 sqrt(k / m) sin(pi / 2N) (axial) or
+    2 sqrt(T0 / (m d)) sin(pi / 2N) (transverse), and to the continuous string's.
+    """
     n, length, t0 = WAVE_ELEMENTS, WAVE_ELEMENT_M, WAVE_TENSION_N
     ea, rho = TETHER_AXIAL_STIFFNESS, TETHER_LINEAR_DENSITY
     tether = TetherProperties(rho, ea, 0.0, length)
@@ -111,8 +128,10 @@ OOP_TETHER = TetherProperties(1e-9, 1e5, 1.0, 1e7)            # stiff and light
 
 @cache
 def out_of_plane_modes() -> tuple:
-    """(omega^2, shapes, chord lengths) of the linearised out-of-plane equations about the
-    static chain (circular problem): with G_i = GM1 / |P_i - Mars|^3 + GM2 / |P_i - Phobos|^3,
+    """(omega^2, shapes, chord lengths) of the linearised out-of-plane equations.
+
+    About the static chain (circular problem): with
+    G_i = GM1 / |P_i - Mars|^3 + GM2 / |P_i - Phobos|^3,
     m1 z1'' = -m1 G1 z1 - T1 z1 / d1 + T2 (z2 - z1) / d2, m2 z2'' = -m2 G2 z2 - T2 (z2 - z1) / d2.
     """
     rest = fixed_chain(OOP_M1, OOP_M2, OOP_L1, OOP_L2, (0.0,) * 4, OOP_TETHER)
@@ -131,8 +150,10 @@ def out_of_plane_modes() -> tuple:
 
 @cache
 def out_of_plane_period(mode: int) -> dict:
-    """The chain started in mode `mode`'s shape (end-mass 100 m out of the plane): the
-    linearised period and the measured one over six periods, s."""
+    """Return the chain started in mode `mode`'s shape (end-mass 100 m out of the plane).
+
+    The linearised period and the measured one over six periods, s.
+    """
     omega2, shapes, (d1, d2) = out_of_plane_modes()
     z = 1e-3 * OOP_L2 * shapes[:, mode] / np.abs(shapes[:, mode]).max()
     angles = (0.0, math.asin(z[0] / d1), 0.0, math.asin((z[1] - z[0]) / d2))
@@ -145,8 +166,10 @@ def out_of_plane_period(mode: int) -> dict:
 
 
 def in_plane_deployment() -> dict:
-    """The hovering ascent to 150 km with 25 km elements, started in the orbit plane: the
-    largest |z| of any node at any sample (m), and the splits on the way."""
+    """Return the hovering ascent to 150 km with 25 km elements, started in the orbit plane.
+
+    The largest |z| of any node at any sample (m), and the splits on the way.
+    """
     result = runs.run('hovering-ascent', tether_model='lumped', reel_target_m=150e3,
                       tether_max_element_m=25e3)
     return {'largest_z': float(np.abs(result.nodes['dz_m']).max()),
@@ -174,10 +197,12 @@ def _mass_chain(case: str):
 
 @cache
 def tether_mass_error() -> dict:
-    """Over the four reelings, 400 samples each: the largest relative difference between the
-    tether mass from the anchor to each node (from the node masses: the anchor holds half of
-    the first element, each node halves of its two) and rho times the unstretched arc; and
-    the splits and merges seen."""
+    """Over the four reelings, 400 samples each.
+
+    The largest relative difference between the tether mass from the anchor to each node (from the
+    node masses: the anchor holds half of the first element, each node halves of its two) and rho
+    times the unstretched arc; and the splits and merges seen.
+    """
     worst, splits, merges = 0.0, 0, 0
     for case in MASS_CASES:
         s, law, chain = _mass_chain(case)
@@ -197,9 +222,11 @@ def tether_mass_error() -> dict:
 
 @cache
 def split_merge_conservation() -> dict:
-    """A split and a merge of each variable element at 90 % of a 50 km climb: the largest
-    relative change of the total mass and of the momentum (relative to its largest
-    component)."""
+    """Return a split and a merge of each variable element at 90 % of a 50 km climb.
+
+    The largest relative change of the total mass and of the momentum (relative to its largest
+    component).
+    """
     mass, momentum = 0.0, 0.0
     for which in (0, 1):
         _, law, chain = _mass_chain('classical up')
@@ -217,8 +244,10 @@ def split_merge_conservation() -> dict:
 
 # -- the stiff, light limit ---------------------------------------------------------------------
 def stiff_light(name: str, **values) -> scenario.Scenario:
-    """A built-in scenario with a very light tether (1e-9 kg/m), critically damped elements
-    and one element per segment."""
+    """Return a built-in scenario with a very light tether (1e-9 kg/m).
+
+    Critically damped elements and one element per segment.
+    """
     return scenario.load(name, {'tether_model': 'lumped', 'tether_linear_density_kg_per_m': 1e-9,
                                 'tether_damping_ratio': 1.0, 'tether_max_element_m': 6e6,
                                 **values})
@@ -226,10 +255,12 @@ def stiff_light(name: str, **values) -> scenario.Scenario:
 
 @cache
 def rigid_difference(name: str, span: float, count: int, items: tuple) -> dict:
-    """The lumped run of stiff_light(name, **items) against the rigid run of the same
-    scenario, both sampled at `count` instants (k + 1/2) span / count, off the laws' jumps in
-    l'': the largest |d theta_i| (rad) and |T_i / T_i,rigid - 1|, over all instants and over
-    those where segment 2 is at least 100 m long."""
+    """Return the lumped run of stiff_light(name, **items) against the same scenario's rigid run.
+
+    Both sampled at `count` instants (k + 1/2) span / count, off the laws' jumps in l'': the
+    largest |d theta_i| (rad) and |T_i / T_i,rigid - 1|, over all instants and over those where
+    segment 2 is at least 100 m long.
+    """
     s = stiff_light(name, **dict(items))
     times = ((np.arange(count) + 0.5) * (span / count)).tolist()
     lumped = simulation.run(s, sample_times=times).series

@@ -1,5 +1,8 @@
-"""The project's own checks of the rigid model: measurements against analytic values and an
-independent formulation, each computed once per process."""
+"""The project's own checks of the rigid model.
+
+Measurements against analytic values and an independent formulation, each computed once per
+process.
+"""
 
 from functools import cache
 import math
@@ -31,8 +34,11 @@ def station_x(orbit: MarsPhobosOrbit = CIRCULAR, height: float = STATION) -> flo
 # -- Jacobi integral and the reel's work (circular problem) ------------------------------------
 @cache
 def jacobi_drift() -> dict:
-    """Constant lengths 30 + 70 km, 10 orbits: the drift of H relative to |H| and to the
-    swing's own energy (H above the same lengths at rest on the primary line)."""
+    """Constant lengths 30 + 70 km, 10 orbits.
+
+    The drift of H relative to |H| and to the swing's own energy (H above the same lengths at rest
+    on the primary line).
+    """
     el = Elevator(CIRCULAR, ANCHOR, 10.0, 100.0, ConstantLength(30e3), ConstantLength(70e3))
     y0 = np.array((0.0, 0.1, -0.1, 0.0, 0.0))
     span = 10.0 * CIRCULAR.period
@@ -47,8 +53,11 @@ def jacobi_drift() -> dict:
 
 @cache
 def reel_work_residual(configuration: str) -> dict:
-    """dH/dt = -T1 l1' - T2 l2' integrated beside the motion: the largest residual of the
-    balance over the manoeuvre and 5000 s after, relative to the reel's total work."""
+    """dH/dt = -T1 l1' - T2 l2' integrated beside the motion.
+
+    The largest residual of the balance over the manoeuvre and 5000 s after, relative to the reel's
+    total work.
+    """
     if configuration == 'classical':
         law = ThreePhaseReel(2e3, 40e3, 1.0, 300.0)
         el = Elevator(CIRCULAR, ANCHOR, 10.0, 100.0, law, ComplementLength(100e3, law))
@@ -77,8 +86,11 @@ SECOND_START = (0.1, -0.1)                          # th1, th2 at t = 0
 
 
 def second_formulation_cases() -> dict:
-    """name -> (elevator, reel law, f0): a climber reeled, an end-mass reeled out and in,
-    every phase of the law inside the window, e = 0.0151."""
+    """Name -> (elevator, reel law, f0).
+
+    A climber reeled, an end-mass reeled out and in, every phase of the law inside the window, e =
+    0.0151.
+    """
     orbit = MarsPhobosOrbit()
     climb = ThreePhaseReel(1000.0, 60000.0, 1.0, 200.0, 3000.0)
     out = ThreePhaseReel(2000.0, 60000.0, 1.0, 200.0, 5000.0)
@@ -103,9 +115,11 @@ def second_formulation_times(law: ThreePhaseReel) -> np.ndarray:
 
 @cache
 def second_formulation(name: str) -> dict:
-    """Both formulations of one case side by side: the sample times, the main model's
-    solution, its (th1, th2, th1', th2', T1, T2) and the reference's, and the reference's
-    Cartesian states."""
+    """Both formulations of one case side by side.
+
+    The sample times, the main model's solution, its (th1, th2, th1', th2', T1, T2) and the
+    reference's, and the reference's Cartesian states.
+    """
     el, law, f0 = second_formulation_cases()[name]
     times = second_formulation_times(law)
     main = solve_ivp(rhs, (0.0, SECOND_WINDOW), [f0, *SECOND_START, 0.0, 0.0], args=(el,),
@@ -120,13 +134,15 @@ def second_formulation(name: str) -> dict:
 
 
 def angle_difference(a, b):
-    """|a - b| wrapped into [0, pi]."""
+    """Return |a - b| wrapped into [0, pi]."""
     return np.abs(np.remainder(np.asarray(a) - b + math.pi, 2.0 * math.pi) - math.pi)
 
 
 def second_formulation_errors() -> dict:
-    """Largest differences over the three cases: angles (rad), rates and tensions (relative
-    to the largest |value| of the run)."""
+    """Largest differences over the three cases.
+
+    Angles (rad), rates and tensions (relative to the largest |value| of the run).
+    """
     errors = {'angle': 0.0, 'rate': 0.0, 'tension': 0.0}
     for name in second_formulation_cases():
         a, b = second_formulation(name)['main_out'], second_formulation(name)['ref_out']
@@ -156,8 +172,10 @@ def corrected_omega(l2: float) -> float:
 
 @cache
 def swing_frequency(l2: float) -> float:
-    """Mean angular frequency of theta2's upward zero crossings over ten periods of a 1e-3 rad
-    swing, end-mass 1 kg below a 1e6 kg station (m2/m1 = 1e-6), fixed lengths, rad/s."""
+    """Mean angular frequency of theta2's upward zero crossings over ten periods, rad/s.
+
+    A 1e-3 rad swing, end-mass 1 kg below a 1e6 kg station (m2/m1 = 1e-6), fixed lengths.
+    """
     el = Elevator(CIRCULAR, ANCHOR, 1e6, 1.0, ConstantLength(STATION), ConstantLength(l2))
     span = 10.5 * 2.0 * math.pi / corrected_omega(l2)
     sol = solve_ivp(rhs, (0.0, span), (0.0, 0.0, 1e-3, 0.0, 0.0), args=(el,), method='DOP853',
@@ -170,13 +188,15 @@ def swing_frequency(l2: float) -> float:
 
 
 def station_swing_frequency() -> float:
-    """Small-swing frequency of the station on its 10 km segment about the anchor, the
-    end-mass negligible: eq. (64)'s bracket with the pivot at the anchor, rad/s."""
+    """Small-swing frequency of the station on its 10 km segment about the anchor.
+
+    The end-mass negligible: eq. (64)'s bracket with the pivot at the anchor, rad/s.
+    """
     return adiabatic.omega(CIRCULAR, station_x(height=0.0), STATION)
 
 
 def resonant_length() -> float:
-    """The end segment's length whose eq. (64) frequency equals the station's own, m."""
+    """Return the end segment's length whose eq. (64) frequency equals the station's own, m."""
     target = station_swing_frequency()
     return brentq(lambda l2: corrected_omega(l2) - target, 1e3, 1e6, xtol=1.0)
 
@@ -184,10 +204,12 @@ def resonant_length() -> float:
 # -- the adiabatic invariant under section 5.2's assumptions ------------------------------------
 @cache
 def adiabatic_invariant(start: float, target: float, station_mass: float = 1e4) -> dict:
-    """A^2 l^2 omega over the constant-speed phase of a reeling at 0.5 m/s (circular, 1 kg
-    end-mass, station at rest, th2 = 0.05), leaving 2e4 s at either end: its spread
+    """A^2 l^2 omega over the constant-speed phase of a reeling at 0.5 m/s.
+
+    Circular, 1 kg end-mass, station at rest, th2 = 0.05, leaving 2e4 s at either end: its spread
     (max - min) / mean, the ratio of the largest to the smallest amplitude, the shortest
-    length l_s in the window and the adiabaticity V / (l_s omega(l_s)) there."""
+    length l_s in the window and the adiabaticity V / (l_s omega(l_s)) there.
+    """
     speed = 0.5
     law = ThreePhaseReel(start, target, speed, 200.0)
     el = Elevator(CIRCULAR, ANCHOR, station_mass, 1.0, ConstantLength(STATION), law)
@@ -211,8 +233,10 @@ STATICS_CASES = ((50e3, 50e3, 10.0, 100.0), (10e3, 1.5e6, 100.0, 10.0),
 
 
 def net_pull_by_hand(x: float) -> float:
-    """Mars's pull minus Phobos's minus the centrifugal, per kg, towards Mars, at barycentric
-    x on the primary line; n^2 = (GM1 + GM2) / a^3 written out."""
+    """Mars's pull minus Phobos's minus the centrifugal, per kg, towards Mars.
+
+    At barycentric x on the primary line; n^2 = (GM1 + GM2) / a^3 written out.
+    """
     a, gm = constants.PHOBOS_SEMI_MAJOR_AXIS, constants.GM_MARS + constants.GM_PHOBOS
     mu = constants.GM_PHOBOS / gm
     return (constants.GM_MARS / (x + mu * a) ** 2
@@ -220,8 +244,10 @@ def net_pull_by_hand(x: float) -> float:
 
 
 def statics_error() -> float:
-    """Largest relative difference of T1, T2 at rest on the primary line from the net pull
-    beyond each segment, over STATICS_CASES."""
+    """Largest relative difference of T1, T2 at rest from the net pull beyond each segment.
+
+    On the primary line, over STATICS_CASES.
+    """
     worst = 0.0
     for l1, l2, m1, m2 in STATICS_CASES:
         el = Elevator(CIRCULAR, ANCHOR, m1, m2, ConstantLength(l1), ConstantLength(l2))
@@ -243,8 +269,10 @@ def l1_balance() -> float:
 
 
 def vis_viva_periapsis(radius: float) -> float:
-    """Two-body periapsis radius about Mars after a release at `radius` with the frame's speed
-    n r: the release point is the apoapsis, r_p = h^2 / (GM (1 + e)), e = 1 - r v^2 / GM."""
+    """Two-body periapsis radius about Mars after a release at `radius` with the frame's speed n r.
+
+    The release point is the apoapsis, r_p = h^2 / (GM (1 + e)), e = 1 - r v^2 / GM.
+    """
     gm = constants.GM_MARS
     v = CIRCULAR.mean_motion * radius
     h = radius * v
@@ -253,8 +281,10 @@ def vis_viva_periapsis(radius: float) -> float:
 
 @cache
 def probe_periapsis_error(l2: float) -> float:
-    """The rest release (eq. 36) from l1 = 10 km + l2 in the circular problem: the flown
-    periapsis radius minus the vis-viva one, m."""
+    """Return the rest release (eq. 36) from l1 = 10 km + l2 in the circular problem.
+
+    The flown periapsis radius minus the vis-viva one, m.
+    """
     z0 = rest_release_state(CIRCULAR, 0.0, ANCHOR, STATION + l2)
     flight = propagate(CIRCULAR, z0, ProbeOptions(max_time=12 * 3600.0))
     if flight.periapsis_source != 'trajectory':
@@ -270,8 +300,11 @@ BUILT_IN_LAWS = ((10.0, 99990.0, 0.5, 25.0), (99990.0, 10.0, 0.5, 25.0),
 
 
 def reel_law_errors() -> dict:
-    """Over the four built-in three-phase laws: |l(t_f) - target| (m), and the largest jump of
-    l (m) and l' (m/s) across a phase boundary, from 1e-7 s either side."""
+    """Over the four built-in three-phase laws.
+
+    |l(t_f) - target| (m), and the largest jump of l (m) and l' (m/s) across a phase boundary, from
+    1e-7 s either side.
+    """
     end, jump_l, jump_v = 0.0, 0.0, 0.0
     for start, target, speed, ramp in BUILT_IN_LAWS:
         law = ThreePhaseReel(start, target, speed, ramp, t0=100.0)

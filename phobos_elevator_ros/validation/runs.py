@@ -1,5 +1,7 @@
-"""The runs behind the figures, each computed once per process (functools.cache), so that the
-generator and a test session share them."""
+"""The runs behind the figures, each computed once per process (functools.cache).
+
+So that the generator and a test session share them.
+"""
 
 from functools import cache
 import math
@@ -24,9 +26,11 @@ def run(name: str, **overrides) -> simulation.SimulationResult:
 
 
 def _fine_chunks(s, dt: float, t_stop: float):
-    """Integrate prescribed-law scenario `s` to t_stop sampled every dt, yielding the time
-    series chunk by chunk (a 0.1 s series of a 2-day run holds 2 million states),
-    then the integrator itself."""
+    """Integrate prescribed-law scenario `s` to t_stop sampled every dt.
+
+    Yielding the time series chunk by chunk (a 0.1 s series of a 2-day run holds 2 million states),
+    then the integrator itself.
+    """
     el, law = simulation.build_elevator(s)
     integrator = ElevatorIntegrator(el, 0.0, simulation.initial_state(s),
                                     simulation.solver_options(s))
@@ -47,15 +51,17 @@ def _fine_chunks(s, dt: float, t_stop: float):
 
 @cache
 def fine_series(name: str, dt: float, t_stop: float, items: tuple = ()) -> dict:
-    """The time series of [0, t_stop] sampled every dt (a short window)."""
+    """Return the time series of [0, t_stop] sampled every dt (a short window)."""
     *chunks, _ = _fine_chunks(scenario.load(name, dict(items)), dt, t_stop)
     return {key: np.concatenate([c[key] for c in chunks]) for key in chunks[0]}
 
 
 @cache
 def fine_tension_maxima(name: str, dt: float, t_from: float = 0.0) -> dict:
-    """The largest T1 and T2 of a whole prescribed-law run sampled every dt from t_from on,
-    and their instants, beside the integrator's own extremes (the same integration)."""
+    """Return the largest T1 and T2 of a whole prescribed-law run sampled every dt from t_from on.
+
+    And their instants, beside the integrator's own extremes (the same integration).
+    """
     s = scenario.load(name)
     law = simulation.build_elevator(s)[1]
     best = {'tension1_N': (-math.inf, 0.0), 'tension2_N': (-math.inf, 0.0)}
@@ -72,8 +78,10 @@ def fine_tension_maxima(name: str, dt: float, t_from: float = 0.0) -> dict:
 
 
 def extremes(result, segment: int, t_from: float = 0.0, t_to: float = math.inf) -> tuple:
-    """(min, max) of theta_segment over [t_from, t_to], from the samples and the integrator's
-    swing extrema, rad."""
+    """(min, max) of theta_segment over [t_from, t_to].
+
+    From the samples and the integrator's swing extrema, rad.
+    """
     t = result.series['t_s']
     theta = result.series[f'theta{segment}_rad']
     inside = (t >= t_from) & (t <= t_to)
@@ -89,7 +97,7 @@ def half_range(result, segment: int, t_from: float, t_to: float) -> float:
 
 
 def first_crossing(t, values, level: float) -> float:
-    """The first instant where `values` reach `level` from below, interpolated linearly."""
+    """Return the first instant where `values` reach `level` from below, interpolated linearly."""
     t, values = np.asarray(t), np.asarray(values)
     k = int(np.argmax(values >= level))
     if values[k] < level or k == 0:

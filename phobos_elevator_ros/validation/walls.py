@@ -14,9 +14,11 @@ from ..core import scenario, simulation
 
 @cache
 def fresh_simulate(name: str) -> dict:
-    """`phobos-elevator simulate NAME` in a fresh process: its summary's core wall
-    (solver.wall_s, loading the compiled kernels included) and the process's own wall (with
-    the CSV files and the figures), s."""
+    """`phobos-elevator simulate NAME` in a fresh process.
+
+    Its summary's core wall (solver.wall_s, loading the compiled kernels included) and the
+    process's own wall (with the CSV files and the figures), s.
+    """
     with tempfile.TemporaryDirectory(prefix='phobos-validation-') as folder:
         out = Path(folder) / name
         start = time.perf_counter()
@@ -41,9 +43,11 @@ def in_process(name: str, repeats: int = 3) -> float:
 
 
 def warm_up() -> None:
-    """Short runs that load (or compile) every kernel family, so that no wall time measured
-    later includes Numba's compilation: the rigid and the lumped model, the probe's flight,
-    a feedback law."""
+    """Short runs that load (or compile) every kernel family.
+
+    So that no wall time measured later includes Numba's compilation: the rigid and the lumped
+    model, the probe's flight, a feedback law.
+    """
     for name, values in (('hovering-ascent', {'reel_target_m': 2e3}),
                          ('hovering-ascent', {'reel_target_m': 2e3, 'tether_model': 'lumped'}),
                          ('probe-release', {'reel_target_m': 2e3, 'release_length_m': 2e3}),
