@@ -15,15 +15,13 @@ import sys
 import threading
 import time
 
+from phobos_elevator_ros import conversions as conv, interfaces as ifc
 import rclpy
 import rclpy.context
 import rclpy.executors
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
 from trajectory_msgs.msg import JointTrajectory
-
-from phobos_elevator_ros import conversions as conv
-from phobos_elevator_ros import interfaces as ifc
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / 'examples'
@@ -34,7 +32,8 @@ SHORT_CLASSICAL = ['--set', 'reel_target_m=3000.0']
 def wait_for(condition, timeout, what, poll_s=0.05):
     """Poll condition() until it is true; AssertionError naming `what` after timeout seconds.
 
-    poll_s only sets how soon the event is noticed: the pass is decided by condition()."""
+    poll_s only sets how soon the event is noticed: the pass is decided by condition().
+    """
     deadline = time.monotonic() + timeout
     while not condition():
         assert time.monotonic() < deadline, f'timed out after {timeout:g} s waiting for {what}'
@@ -48,9 +47,11 @@ def launch(bag, *args, timeout=180):
 
 
 class Launch:
-    """`phobos-elevator launch ... --bag BAG` running in its own process while the test acts,
-    its output in files beside the bag (readable at any time); a context manager that kills
-    the launch if it is still running at the end."""
+    """`phobos-elevator launch ... --bag BAG` running in its own process while the test acts.
+
+    Its output in files beside the bag (readable at any time); a context manager that kills the
+    launch if it is still running at the end.
+    """
 
     def __init__(self, bag, *args, env=None):
         self.paths = (Path(f'{bag}.stdout'), Path(f'{bag}.stderr'))
@@ -69,8 +70,11 @@ class Launch:
         return tuple(path.read_text() for path in self.paths)
 
     def wait_until(self, condition, timeout=60.0, what='the condition', tool=None, poll_s=0.05):
-        """Until condition() holds (spinning `tool` meanwhile, if given, else polling every
-        poll_s); fails at once with the launch's output if the launch ends first."""
+        """Wait until condition() holds; fail at once if the launch ends first.
+
+        Spinning `tool` meanwhile, if given, else polling every poll_s; the failure carries the
+        launch's output.
+        """
         def check():
             assert self.process.poll() is None, \
                 f'the launch ended (status {self.process.returncode}) before {what}: ' \
@@ -82,8 +86,10 @@ class Launch:
             tool.wait(check, timeout, what)
 
     def finish(self, timeout=180.0, tool=None) -> subprocess.CompletedProcess:
-        """Wait for the launch to end (spinning `tool` meanwhile, if given): its exit status
-        and output."""
+        """Wait for the launch to end (spinning `tool` meanwhile, if given).
+
+        Its exit status and output.
+        """
         def ended():
             return self.process.poll() is not None
         what = 'the launch to end'
@@ -107,8 +113,10 @@ class Launch:
 
 @contextlib.contextmanager
 def _process(log, argv, **popen):
-    """ARGV in its own process, its output in the file LOG; yields its Popen (`.log`: LOG),
-    killed at the end if still running."""
+    """ARGV in its own process, its output in the file LOG.
+
+    Yields its Popen (`.log`: LOG), killed at the end if still running.
+    """
     with open(log, 'w') as out:
         proc = subprocess.Popen(argv, stdout=out, stderr=subprocess.STDOUT,
                                 env=dict(os.environ), **popen)
@@ -122,17 +130,21 @@ def _process(log, argv, **popen):
 
 
 def recorder_process(bag, *parameters, log=None):
-    """The recorder node in its own process recording into BAG, with `-p NAME:=VALUE` for each
-    of parameters; yields its Popen (`.log`: the file of its output, default BAG.log), killed
-    at the end if still running."""
+    """Return the recorder node in its own process recording into BAG.
+
+    With `-p NAME:=VALUE` for each of parameters; yields its Popen (`.log`: the file of its output,
+    default BAG.log), killed at the end if still running.
+    """
     return _process(Path(f'{bag}.log' if log is None else log),
                     [sys.executable, '-m', 'phobos_elevator_ros.nodes.recorder', '--ros-args',
                      '-p', f'bag_path:={bag}', *(arg for p in parameters for arg in ('-p', p))])
 
 
 def example_process(log, script, *args):
-    """examples/SCRIPT ARGS in its own process from the repository's root, its output in log;
-    yields its Popen, killed at the end if still running."""
+    """examples/SCRIPT ARGS in its own process from the repository's root, its output in log.
+
+    Yields its Popen, killed at the end if still running.
+    """
     return _process(log, [sys.executable, str(EXAMPLES / script), *args], cwd=ROOT)
 
 
@@ -146,8 +158,10 @@ def raw_messages(bag, topic):
 
 
 def flushed_messages(path, topics) -> dict:
-    """{topic: [(log_time, data bytes)]} of an MCAP file that a recorder is still writing: the
-    messages of the chunks flushed so far, read sequentially up to where the file ends."""
+    """{topic: [(log_time, data bytes)]} of an MCAP file that a recorder is still writing.
+
+    The messages of the chunks flushed so far, read sequentially up to where the file ends.
+    """
     from mcap.records import Channel, Message
     from mcap.stream_reader import StreamReader
     found = {topic: [] for topic in topics}
@@ -165,8 +179,11 @@ def flushed_messages(path, topics) -> dict:
 
 
 class UserTool:
-    """A plain rclpy node in this process, as a user's tool on the test's domain (in a context
-    of its own); a context manager that destroys it."""
+    """A plain rclpy node in this process.
+
+    As a user's tool on the test's domain (in a context of its own); a context manager that
+    destroys it.
+    """
 
     def __init__(self, name='user_tool'):
         self.context = rclpy.context.Context()
@@ -176,7 +193,7 @@ class UserTool:
         self.executor.add_node(self.node)
 
     def received(self, msg_type, topic, qos=ifc.RELIABLE, with_info=False) -> list:
-        """A subscription of topic: the list its messages (or (message, info dict)) go to."""
+        """Subscribe to topic; return the list its messages (or (message, info dict)) go to."""
         messages = []
         callback = (lambda msg, info: messages.append((msg, info))) if with_info \
             else messages.append
@@ -197,11 +214,14 @@ class UserTool:
         return future.result()
 
     def wait_until_recorded(self, path, publish, accept, recorder, timeout=30.0):
-        """Call publish() until the recorder's file at path holds, for each topic of accept, a
-        flushed message that accept[topic](log_time, data) takes: the proof that the recorder's
-        subscription has matched this process's publisher. A matched count on this side is not
-        (DDS matches each side on its own), so messages sent then may still be lost. The
-        recorder flushes every FLUSH_PERIOD_S."""
+        """Call publish() until the recorder's file holds an accepted message of each topic.
+
+        For each topic of accept, the file at path must hold a flushed message that
+        accept[topic](log_time, data) takes: the proof that the recorder's
+        subscription has matched this process's publisher. A matched count on this side is not (DDS
+        matches each side on its own), so messages sent then may still be lost. The recorder
+        flushes every FLUSH_PERIOD_S.
+        """
         calls = [0]
 
         def recorded():
@@ -244,11 +264,13 @@ class UserTool:
 
 
 class ScriptedController(UserTool):
-    """A reel controller in this process, written against the topic contract as a user's: the
-    joint state at each control instant t_k = k T_c is answered with the scenario's law for
-    [t_k, t_k + T_c] on /elevator/reel_command, or with the commands faults[k](self, t_k)
-    returns instead (the faults a test provokes); at the law's end it latches
-    /elevator/maneuver_complete. `with c, c.spinning(): launch(..., '--no-controller')`."""
+    """A reel controller in this process, written against the topic contract as a user's.
+
+    The joint state at each control instant t_k = k T_c is answered with the scenario's law for
+    [t_k, t_k + T_c] on /elevator/reel_command, or with the commands faults[k](self, t_k) returns
+    instead (the faults a test provokes); at the law's end it latches /elevator/maneuver_complete.
+    `with c, c.spinning(): launch(..., '--no-controller')`.
+    """
 
     def __init__(self, scenario_name, values, faults=None, name='scripted_controller'):
         from phobos_elevator_ros.core import scenario, simulation
@@ -265,7 +287,7 @@ class ScriptedController(UserTool):
                                       ifc.RELIABLE)
 
     def command(self, t_ns: int) -> JointTrajectory:
-        """The law's command for the control period from t_ns."""
+        """Return the law's command for the control period from t_ns."""
         return conv.reel_command(t_ns, self.joint, self.law.command_points(
             t_ns / 1e9, (t_ns + self.period_ns) / 1e9))
 

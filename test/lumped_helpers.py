@@ -1,26 +1,40 @@
-"""Shared set-up of the lumped-tether tests: a scenario's rigid and lumped integrations side by
-side, and a chain integrator on fixed lengths."""
+"""Shared set-up of the lumped-tether tests.
+
+A scenario's rigid and lumped integrations side by side, and a chain integrator on fixed lengths.
+"""
 
 import numpy as np
-
 from phobos_elevator_ros.core import scenario
 from phobos_elevator_ros.core.elevator_dynamics import Elevator, evaluate, tensions
 from phobos_elevator_ros.core.integrator import ElevatorIntegrator
 from phobos_elevator_ros.core.lumped_integrator import ChainIntegrator, ChainOptions
-from phobos_elevator_ros.core.lumped_simulation import (chain_options, chord_state,
-                                                        initial_chain, tether_properties)
-from phobos_elevator_ros.core.lumped_tether import (TetherProperties, straight_start,
-                                                    tensions as chain_tensions)
+from phobos_elevator_ros.core.lumped_simulation import (
+    chain_options,
+    chord_state,
+    initial_chain,
+    tether_properties,
+)
+from phobos_elevator_ros.core.lumped_tether import (
+    straight_start,
+    tensions as chain_tensions,
+    TetherProperties,
+)
 from phobos_elevator_ros.core.reel_law import ConstantLength
-from phobos_elevator_ros.core.simulation import (build_elevator, initial_state, sample_instants,
-                                                 solver_options)
+from phobos_elevator_ros.core.simulation import (
+    build_elevator,
+    initial_state,
+    sample_instants,
+    solver_options,
+)
 
 
 def rigid_and_lumped(s, span: float, rigid_from: float = 0.0):
-    """Both models of scenario `s` over [rigid_from, span], sampled at the scenario's telemetry
-    instants: rows (t, th1 rigid, th2 rigid, T1 rigid, T2 rigid, th1, th2, T1, T2 lumped, l1,
+    """Both models of scenario `s` over [rigid_from, span], at the scenario's telemetry instants.
+
+    Rows (t, th1 rigid, th2 rigid, T1 rigid, T2 rigid, th1, th2, T1, T2 lumped, l1,
     l2). The chain runs from t = 0; the rigid model from its own start when rigid_from = 0,
-    else from the chain's chord angles and rates at rigid_from."""
+    else from the chain's chord angles and rates at rigid_from.
+    """
     el, law = build_elevator(s)
     ts = [t for t in sample_instants(s.telemetry_period_ns, span) if t > rigid_from]
     marks = sorted(set(np.linspace(rigid_from, span, 51)[1:].tolist())
@@ -46,14 +60,20 @@ def rigid_and_lumped(s, span: float, rigid_from: float = 0.0):
 
 
 def differences(rows):
-    """Of rigid_and_lumped's rows: |lumped - rigid| of the chord angles (rad) and
-    |lumped / rigid - 1| of the top tensions, per row and segment."""
+    """Of rigid_and_lumped's rows.
+
+    |lumped - rigid| of the chord angles (rad) and |lumped / rigid - 1| of the top tensions, per
+    row and segment.
+    """
     return np.abs(rows[:, 5:7] - rows[:, 1:3]), np.abs(rows[:, 7:9] / rows[:, 3:5] - 1.0)
 
 
 def stiff_light(name: str, **values):
-    """A built-in scenario with a very stiff (EA given in `values`), very light tether whose
-    elements are critically damped, one element per segment, that never breaks."""
+    """Return a built-in scenario with a very stiff, very light tether (EA given in `values`).
+
+    The tether's elements are critically damped, one element per segment, that never
+    breaks.
+    """
     return scenario.load(name, {'tether_model': 'lumped', 'tether_linear_density_kg_per_m': 1e-12,
                                 'tether_damping_ratio': 1.0, 'tether_max_element_m': 6e6,
                                 'tether_breaking_load_N': 1e12, **values})
@@ -61,8 +81,10 @@ def stiff_light(name: str, **values):
 
 def fixed_chain(orbit, anchor_radius, m1, m2, l1, l2, angles, tether: TetherProperties,
                 options=ChainOptions(rtol=1e-12, atol=1e-9), rates=(0.0, 0.0)):
-    """A chain on constant lengths, started on straight chords stretched to the rigid model's
-    tensions there."""
+    """Return a chain on constant lengths.
+
+    Started on straight chords stretched to the rigid model's tensions there.
+    """
     law1, law2 = ConstantLength(l1), ConstantLength(l2)
     el = Elevator(orbit, anchor_radius, m1, m2, law1, law2)
     t1, t2 = evaluate(0.0, np.array((0.0, angles[0], angles[2], *rates)), el)[2:4]
@@ -82,4 +104,3 @@ def period(t, x) -> float:
     c = crossings(t, x)
     assert len(c) >= 3
     return float((c[-1] - c[0]) / (len(c) - 1))
-

@@ -18,5 +18,5 @@ def node_executables() -> list[str]:
 
 
 def config_files() -> list[str]:
-    """The scenario files a ROS install puts in share/<package>/config/."""
+    """Return the scenario files a ROS install puts in share/<package>/config/."""
     return sorted(p.name for p in (ROOT / 'config').iterdir() if p.is_file())

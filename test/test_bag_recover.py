@@ -1,23 +1,25 @@
-"""A recorder killed with SIGKILL: `phobos-elevator recover` rebuilds a complete bag from the
-chunks it had flushed (every FLUSH_PERIOD_S), with the same bytes, order, schemas and QoS."""
+"""A recorder killed with SIGKILL.
+
+`phobos-elevator recover` rebuilds a complete bag from the chunks it had flushed (every
+FLUSH_PERIOD_S), with the same bytes, order, schemas and QoS.
+"""
 
 import itertools
 import signal
 import subprocess
 import time
 
-import yaml
 from builtin_interfaces.msg import Time
+from graph_helpers import flushed_messages, recorder_process, TOOL, UserTool, wait_for
 from mcap.reader import make_reader
-from mcap.stream_reader import StreamReader
 from mcap.records import Channel, Schema
+from mcap.stream_reader import StreamReader
+from phobos_elevator_ros import interfaces
 from rclpy.serialization import deserialize_message
 from rosbags.highlevel import AnyReader
-from rosbags.typesys import Stores, get_typestore
+from rosbags.typesys import get_typestore, Stores
 from sensor_msgs.msg import JointState
-
-from graph_helpers import flushed_messages, recorder_process, TOOL, UserTool, wait_for
-from phobos_elevator_ros import interfaces
+import yaml
 
 RATE_HZ = 100.0
 N_FLUSHED = 200                # messages the file must hold before the kill
@@ -41,7 +43,7 @@ def _channels_and_schemas(path):
 
 
 def _stream(messages):
-    """The decoded joint states but those sent while priming."""
+    """Return the decoded joint states but those sent while priming."""
     return [msg for msg in messages if list(msg.name) != PRIMING]
 
 
@@ -136,8 +138,11 @@ def test_a_killed_recorder_s_bag_is_recovered(tmp_path):
 
 def test_a_write_failing_on_a_full_disk_stops_the_recorder_and_leaves_a_recoverable_bag(
         tmp_path):
-    """The disk fills faster than the recorder checks (min_free_bytes 0): the write fails with
-    ENOSPC; the recorder logs it, cuts the file back to its last whole chunk, exits 1."""
+    """The disk fills faster than the recorder checks (min_free_bytes 0).
+
+    The write fails with ENOSPC; the recorder logs it, cuts the file back to its last whole chunk,
+    exits 1.
+    """
     disk = tmp_path / 'disk'
     disk.mkdir()
     mounted = subprocess.run(['mount', '-t', 'tmpfs', '-o', 'size=1m', 'tmpfs', str(disk)],

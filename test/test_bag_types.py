@@ -1,14 +1,15 @@
-"""The bags' type information from the rosbags type store (bag/types.py): hashes equal to the
-installed ROS type descriptions, rosbag2's schema layout, a user's own type added from its
-.msg file."""
+"""The bags' type information from the rosbags type store (bag/types.py).
+
+Hashes equal to the installed ROS type descriptions, rosbag2's schema layout, a user's own type
+added from its .msg file.
+"""
 
 import json
-import sys
 from pathlib import Path
-
-import pytest
+import sys
 
 from phobos_elevator_ros.bag import types
+import pytest
 
 GRAPH_TYPES = ['rosgraph_msgs/msg/Clock', 'sensor_msgs/msg/JointState',
                'geometry_msgs/msg/PoseArray', 'visualization_msgs/msg/MarkerArray',

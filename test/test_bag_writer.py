@@ -2,22 +2,20 @@
 
 from pathlib import Path
 
-import pytest
-import yaml
 from builtin_interfaces.msg import Time
 from mcap.reader import make_reader
 from mcap_ros2.reader import read_ros2_messages
-from rclpy.serialization import serialize_message
-from rosbags.highlevel import AnyReader
-from rosbags.typesys import Stores, get_typestore
-from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import JointState
-
 from phobos_elevator_ros import interfaces
-from phobos_elevator_ros.bag import (RecordingError, Rosbag2McapWriter, read_messages,
-                                     topic_counts)
+from phobos_elevator_ros.bag import read_messages, RecordingError, Rosbag2McapWriter, topic_counts
 from phobos_elevator_ros.bag.types import message_definition
 from phobos_elevator_ros.core.errors import ElevatorError
+import pytest
+from rclpy.serialization import serialize_message
+from rosbags.highlevel import AnyReader
+from rosbags.typesys import get_typestore, Stores
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+import yaml
 
 N = 5
 
@@ -178,7 +176,7 @@ def test_definition_text_matches_rosbag2_layout():
     text = message_definition('sensor_msgs/msg/JointState')
     blocks = text.split('\n' + '=' * 80 + '\n')
     assert [b.splitlines()[0] for b in blocks[1:]] == ['MSG: std_msgs/Header',
-                                                      'MSG: builtin_interfaces/Time']
+                                                       'MSG: builtin_interfaces/Time']
     assert 'float64[] position' in blocks[0]
 
 

@@ -1,6 +1,8 @@
-"""`summarize` and `plot` on a bag that was not closed (issue 10, item 10): one line pointing to
-`recover`, exit status 2, nothing written. The bags are real: written by the recorder's writer in
-a process killed with SIGKILL, or closed and then cut short."""
+"""`summarize` and `plot` on a bag that was not closed (issue 10, item 10).
+
+One line pointing to `recover`, exit status 2, nothing written. The bags are real: written by the
+recorder's writer in a process killed with SIGKILL, or closed and then cut short.
+"""
 
 import os
 from pathlib import Path
@@ -8,14 +10,13 @@ import struct
 import subprocess
 import sys
 
-import pytest
-
 from phobos_elevator_ros.bag.writer import Rosbag2McapWriter
+import pytest
 
 TOOL = [sys.executable, '-m', 'phobos_elevator_ros.cli']
 # a std_msgs/String in CDR: encapsulation header, length with the NUL, text, NUL
 CDR = b'\x00\x01\x00\x00' + struct.pack('<I', 6) + b'hello\x00'
-KILLED_WRITER = f'''
+KILLED_WRITER = f"""
 import os, signal, sys
 from phobos_elevator_ros.bag.writer import Rosbag2McapWriter
 writer = Rosbag2McapWriter(sys.argv[1], chunk_size=1024)
@@ -24,7 +25,7 @@ for i in range(200):
     writer.write('/chatter', {CDR!r}, i, i)
 writer.flush()
 os.kill(os.getpid(), signal.SIGKILL)
-'''
+"""
 
 
 def run_tool(*args, cwd):
@@ -45,7 +46,7 @@ def refused_line(cwd: Path, *args) -> str:
 
 
 def both_commands(cwd: Path, bag: str) -> str:
-    """summarize and plot give the same line for the same bag; return it."""
+    """Summarize and plot give the same line for the same bag; return it."""
     line = refused_line(cwd, 'summarize', bag)
     assert refused_line(cwd, 'summarize', bag, '--json') == line
     assert refused_line(cwd, 'plot', bag, '--out', 'figures') == line
@@ -60,7 +61,7 @@ def test_a_bag_whose_writer_was_killed_points_to_recover(tmp_path):
     assert (bag / 'killed_0.mcap').stat().st_size > 1024 and not (bag / 'metadata.yaml').exists()
     assert both_commands(tmp_path, 'killed') == (
         "phobos-elevator: error: BAG = 'killed': has no metadata.yaml, the bag was not closed "
-        "(its recorder killed?): `phobos-elevator recover killed` rebuilds a closed bag from it")
+        '(its recorder killed?): `phobos-elevator recover killed` rebuilds a closed bag from it')
     recovered = run_tool('recover', 'killed', cwd=tmp_path)          # the way out works
     assert recovered.returncode == 0, recovered.stderr
     assert '/chatter: ' in recovered.stdout
@@ -76,8 +77,8 @@ def test_a_bag_cut_short_after_its_metadata_points_to_recover(tmp_path):
     os.truncate(mcap, mcap.stat().st_size - 100)        # the footer and part of the summary
     assert both_commands(tmp_path, 'cut') == (
         "phobos-elevator: error: BAG = 'cut': cut_0.mcap has no MCAP footer, the bag was not "
-        "closed (its recorder killed?): `phobos-elevator recover cut` rebuilds a closed bag "
-        "from it")
+        'closed (its recorder killed?): `phobos-elevator recover cut` rebuilds a closed bag '
+        'from it')
 
 
 @pytest.mark.parametrize('make, reason', [

@@ -1,6 +1,8 @@
-"""Bounded inputs and outputs (issue 10, item 6): each limit provoked for real, in a process whose
-address space is capped (RLIMIT_AS) so that a regression fails instead of swapping. Each refusal
-is one line, exit status 2, and nothing written."""
+"""Bounded inputs and outputs (issue 10, item 6).
+
+Each limit provoked for real, in a process whose address space is capped (RLIMIT_AS) so that a
+regression fails instead of swapping. Each refusal is one line, exit status 2, and nothing written.
+"""
 
 import os
 from pathlib import Path
@@ -8,10 +10,9 @@ import resource
 import subprocess
 import sys
 
-import pytest
-
 from phobos_elevator_ros.commands.simulate import output_estimate
 from phobos_elevator_ros.core import scenario
+import pytest
 
 TOOL = [sys.executable, '-m', 'phobos_elevator_ros.cli']
 ADDRESS_SPACE = 2 * 1024 ** 3

@@ -1,6 +1,8 @@
-"""The output folders of `simulate` and `sweep` (issue 10, items 2 and 10): real processes, real
-files. Concurrent runs keep their own results; nothing the tool did not create in this run is
-removed; a bad --out or a full disk is one line, with nothing left behind."""
+"""The output folders of `simulate` and `sweep` (issue 10, items 2 and 10).
+
+Real processes, real files. Concurrent runs keep their own results; nothing the tool did not create
+in this run is removed; a bad --out or a full disk is one line, with nothing left behind.
+"""
 
 import json
 import os
@@ -10,10 +12,9 @@ import subprocess
 import sys
 
 import numpy as np
-import pytest
-
 from phobos_elevator_ros import __version__
 from phobos_elevator_ros.core import scenario
+import pytest
 
 TOOL = [sys.executable, '-m', 'phobos_elevator_ros.cli']
 SOURCE = Path(__file__).resolve().parent.parent
@@ -37,7 +38,7 @@ def start_tool(*args, cwd):
 
 
 def one_line(done, status: int) -> str:
-    """The single stderr line of a refused command (no traceback, nothing on stdout)."""
+    """Return the single stderr line of a refused command (no traceback, nothing on stdout)."""
     assert 'Traceback' not in done.stderr, done.stderr
     lines = done.stderr.splitlines()
     assert len(lines) == 1, done.stderr
@@ -52,7 +53,7 @@ def outputs_in(stdout: str) -> str:
 
 
 def assert_complete(folder: Path) -> dict:
-    """The folder holds a whole run: every file, the CSV as long as the summary says."""
+    """Assert the folder holds a whole run: every file, the CSV as long as the summary says."""
     assert FILES <= {p.name for p in folder.iterdir()}
     summary = json.loads((folder / 'summary.json').read_text())
     table = np.genfromtxt(folder / 'timeseries.csv', delimiter=',', names=True)
@@ -188,7 +189,7 @@ def test_a_bad_out_is_one_line(tmp_path, where, reason):
 
 @pytest.fixture
 def small_disk(tmp_path):
-    """A 2 MiB tmpfs (needs root: skipped where mount is refused), unmounted at the end."""
+    """Yield a 2 MiB tmpfs (needs root: skipped where mount is refused), unmounted at the end."""
     point = tmp_path / 'disk'
     point.mkdir()
     done = subprocess.run(['mount', '-t', 'tmpfs', '-o', 'size=2m', 'tmpfs', str(point)],

@@ -20,7 +20,8 @@ def run_tool(*args, cwd=None):
 def test_simulate_writes_summary_series_and_figures(tmp_path):
     out = tmp_path / 'run'
     done = run_tool('simulate', 'classical-ascent', '--set', 'reel_target_m=5000.0',
-                    '--set', 'telemetry_rate_hz=0.1', '--set', 'control_rate_hz=0.1', '--out', str(out))
+                    '--set', 'telemetry_rate_hz=0.1', '--set', 'control_rate_hz=0.1',
+                    '--out', str(out))
     assert done.returncode == 0, done.stderr
     assert 'completed' in done.stdout
     summary = json.loads((out / 'summary.json').read_text())
@@ -47,7 +48,8 @@ def test_simulate_writes_summary_series_and_figures(tmp_path):
 def test_probe_release_reports_the_outcome(tmp_path):
     out = tmp_path / 'probe'
     done = run_tool('simulate', 'probe-release', '--set', 'reel_target_m=1.45e6',
-                    '--set', 'release_length_m=1.45e6', '--set', 'telemetry_rate_hz=0.0002777777777777778',
+                    '--set', 'release_length_m=1.45e6',
+                    '--set', 'telemetry_rate_hz=0.0002777777777777778',
                     '--set', 'control_rate_hz=0.0002777777777777778',
                     '--out', str(out))
     assert done.returncode == 0, done.stderr

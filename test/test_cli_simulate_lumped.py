@@ -1,6 +1,8 @@
-"""`phobos-elevator simulate` and `sweep` with `--set tether_model=lumped`: every built-in
-scenario (shortened; in full in `make bench`), the lumped tether's outputs beside the rigid
-ones and their consistency, and its refusals of bad values."""
+"""`phobos-elevator simulate` and `sweep` with `--set tether_model=lumped`.
+
+Every built-in scenario (shortened; in full in `make bench`), the lumped tether's outputs beside
+the rigid ones and their consistency, and its refusals of bad values.
+"""
 
 import csv
 import json
@@ -10,13 +12,12 @@ import subprocess
 import sys
 
 import numpy as np
-import pytest
-
 from phobos_elevator_ros import cli
 from phobos_elevator_ros.core import scenario
 from phobos_elevator_ros.core.errors import ConfigurationError
 from phobos_elevator_ros.core.lumped_simulation import NODE_COLUMNS
 from phobos_elevator_ros.core.simulation import COLUMNS
+import pytest
 
 TOOL = [sys.executable, '-m', 'phobos_elevator_ros.cli']
 
@@ -48,9 +49,11 @@ def test_simulate_lumped_writes_the_rigid_columns_the_nodes_and_the_tether_figur
 
 
 def shortened(name: str) -> dict:
-    """--set values that cut a built-in scenario to a CI-sized run: a feedback law stops
-    after 2 h (time_limit), a prescribed law reels 10 km (a release at its end, and 2 h of
-    the probe's flight); the full runs are in `make bench`, row 7."""
+    """--set values that cut a built-in scenario to a CI-sized run.
+
+    A feedback law stops after 2 h (time_limit), a prescribed law reels 10 km (a release at its
+    end, and 2 h of the probe's flight); the full runs are in `make bench`, row 7.
+    """
     s = scenario.load(name)
     if s.reel_law != 'three_phase':
         return {'max_duration_s': 7200.0}
@@ -62,8 +65,10 @@ def shortened(name: str) -> dict:
 
 
 def check_lumped_outputs(out, s):
-    """summary.json's lumped block and tether_nodes.csv agree with each other, with
-    timeseries.csv and with the scenario."""
+    """summary.json's lumped block and tether_nodes.csv agree with each other.
+
+    With timeseries.csv and with the scenario.
+    """
     summary = json.loads((out / 'summary.json').read_text())
     lumped = summary['lumped']
     series = np.genfromtxt(out / 'timeseries.csv', delimiter=',', names=True)
@@ -166,4 +171,3 @@ def test_sweep_runs_a_feedback_law_on_the_lumped_tether(tmp_path, capsys):
     assert all(float(r['max_abs_swing_rad']) > 0.1 - 1e-9 for r in rows)   # the 0.1 rad start
     # the feedback changed what the reel did, and the tensions with it
     assert rows[0]['tension2_N_max'] != rows[1]['tension2_N_max']
-

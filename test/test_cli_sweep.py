@@ -11,10 +11,9 @@ from pathlib import Path
 import subprocess
 import sys
 
-import pytest
-
 from graph_helpers import TOOL, wait_for
 from phobos_elevator_ros.core import scenario, simulation
+import pytest
 
 FAST_REEL = ('--set', 'reel_target_m=1.5e6', '--set', 'reel_speed_mps=10.0',
              '--set', 'ramp_time_s=5000.0')
@@ -35,7 +34,7 @@ def read_rows(out: Path) -> list[dict]:
 
 
 def as_text(value) -> str:
-    """A summary value as sweep.csv writes it (floats round-trip exactly; None is empty)."""
+    """Return a summary value as sweep.csv writes it (floats round-trip exactly; None is empty)."""
     if value is None:
         return ''
     return repr(value) if isinstance(value, float) else str(value)
@@ -154,10 +153,10 @@ def test_dask_cluster_gives_the_local_rows(local_sweep, tmp_path):
         assert address in done.stdout
         remote, local = read_rows(out), read_rows(local_out)
         assert len(remote) == 3
-        for r, l in zip(remote, local):
-            r.pop('wall_s')
-            l.pop('wall_s')
-            assert r == l
+        for remote_row, local_row in zip(remote, local):
+            remote_row.pop('wall_s')
+            local_row.pop('wall_s')
+            assert remote_row == local_row
         assert (out / 'sweep.png').read_bytes()[:8] == PNG
     finally:
         for proc in reversed(procs):    # the worker first, then the scheduler

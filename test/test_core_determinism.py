@@ -15,7 +15,6 @@ import subprocess
 import sys
 
 import numpy as np
-
 from phobos_elevator_ros.core import scenario
 from phobos_elevator_ros.core.simulation import run
 

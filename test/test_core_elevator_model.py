@@ -1,14 +1,14 @@
-"""The graph's model interface (core/elevator_model.py) against the runs it wraps: stepped as
-the dynamics node steps it, each model gives the samples of `simulate`, and a release takes the
-end-mass out of the model."""
+"""The graph's model interface (core/elevator_model.py) against the runs it wraps.
+
+Stepped as the dynamics node steps it, each model gives the samples of `simulate`, and a release
+takes the end-mass out of the model.
+"""
 
 import numpy as np
-import pytest
-
 from phobos_elevator_ros.core import lumped_simulation, scenario, simulation
-from phobos_elevator_ros.core.elevator_model import (LumpedElevator, RigidElevator,
-                                                     elevator_model)
+from phobos_elevator_ros.core.elevator_model import elevator_model, LumpedElevator, RigidElevator
 from phobos_elevator_ros.core.lumped_tether import node_masses
+import pytest
 
 SHORT = {'reel_target_m': 3000.0}
 
@@ -66,8 +66,8 @@ def test_rigid_sample_is_the_two_segment_polyline():
     model = RigidElevator(s, simulation.build_elevator(s)[1])
     x = model.now()
     assert x.points.shape == (3, 3) and x.masses == (1, 2) and x.first_of_segment2 == 1
-    np.testing.assert_allclose(x.element_lengths, (s.reel_start_m, s.total_length_m
-                                                    - s.reel_start_m))
+    np.testing.assert_allclose(x.element_lengths,
+                               (s.reel_start_m, s.total_length_m - s.reel_start_m))
     np.testing.assert_allclose(np.linalg.norm(np.diff(x.points, axis=0), axis=1),
                                x.element_lengths, rtol=0, atol=1e-6)   # m, at 9e6 m
 
@@ -97,7 +97,7 @@ def test_a_release_takes_the_end_mass_out(model_name):
     if model_name == 'lumped':
         integ = model.integrator
         assert node_masses(integ.t, integ.model).sum() == pytest.approx(mass_before - s.m2_kg,
-                                                                       rel=1e-12)
+                                                                        rel=1e-12)
         assert after.points.shape == before.points.shape     # the tether stays
         samples, _, end = model.advance(1200.0, [1200.0])
         assert end is None and np.isfinite(samples[-1].points).all()

@@ -50,8 +50,8 @@ def test_swing_extrema_where_solve_ivp_finds_them(case):
         assert len(expected) >= 7
         assert found.shape == expected.shape
         np.testing.assert_allclose(found, expected, rtol=0.0, atol=1e-6)
-        np.testing.assert_allclose([e[1] for e in ours.log.extrema[i]], sol.y_events[i][later, 1 + i],
-                                   rtol=1e-9)
+        np.testing.assert_allclose([e[1] for e in ours.log.extrema[i]],
+                                   sol.y_events[i][later, 1 + i], rtol=1e-9)
 
 
 def test_tension_extremes_are_those_of_the_solution(case):

@@ -21,7 +21,7 @@ def test_cache_files_go_when_any_kernel_source_changes(tmp_path):
     for name in modules:
         (sources / f'{name}.py').write_text(f'# {name}\n')
     (cache / 'other.kernel-3.py311.nbi').write_bytes(b'not ours')
-    args = dict(folder=cache, modules=modules, source_dir=sources)
+    args = {'folder': cache, 'modules': modules, 'source_dir': sources}
     assert kernel_cache.refresh(**args)                    # no stamp yet: start clean
     files = _fake_cache(cache, modules)
     assert not kernel_cache.refresh(**args)                # unchanged sources: cache kept

@@ -3,15 +3,18 @@
 import math
 
 import numpy as np
-import pytest
-
 from phobos_elevator_ros.core import scenario, simulation
 from phobos_elevator_ros.core.controlled_run import final_amplitude, measure, swing_window
 from phobos_elevator_ros.core.elevator_dynamics import tensions
 from phobos_elevator_ros.core.errors import ConfigurationError
-from phobos_elevator_ros.core.libration_damping import (LibrationDamping, Measurement, net_pull,
-                                                        station_position)
+from phobos_elevator_ros.core.libration_damping import (
+    LibrationDamping,
+    Measurement,
+    net_pull,
+    station_position,
+)
 from phobos_elevator_ros.core.reel_law import SampledLengthLaw
+import pytest
 
 DAY = 86400.0
 SWING_BOUND, END_AMPLITUDE = 0.15, 0.05      # retrieval targets, rad
@@ -22,8 +25,11 @@ def run(name, **overrides):
 
 
 def reel_rates(result):
-    """(l', l'') of the reeled segment at the samples: l'' is constant over each control
-    period (one sample per period in these scenarios), so the difference quotient is exact."""
+    """(l', l'') of the reeled segment at the samples.
+
+    l'' is constant over each control period (one sample per period in these scenarios), so the
+    difference quotient is exact.
+    """
     s = result.scenario
     key = 'l1_rate_mps' if s.configuration == 'classical' else 'l2_rate_mps'
     t, v = result.series['t_s'], result.series[key]
@@ -60,15 +66,15 @@ def test_controlled_retrieval_meets_the_targets_where_constant_speed_goes_slack(
 
 
 def test_without_damping_the_same_nominal_retrieval_winds_up():
-    """kappa = 0 keeps the nominal speed profile: the swing grows until the run stops."""
+    """Kappa = 0 keeps the nominal speed profile: the swing grows until the run stops."""
     undamped = run('hovering-retrieval-controlled', damping_gain=0.0)
     assert undamped.summary['termination']['reason'] in ('swing_limit', 'slack_segment')
 
 
 @pytest.mark.parametrize('overrides', [
-    dict(m2_kg=50.0), dict(m1_kg=30.0), dict(m1_kg=1000.0), dict(l1_m=5000.0),
-    dict(l1_m=30000.0), dict(reel_start_m=100e3), dict(reel_start_m=400e3),
-    dict(initial_true_anomaly_rad=2.0)],
+    {'m2_kg': 50.0}, {'m1_kg': 30.0}, {'m1_kg': 1000.0}, {'l1_m': 5000.0},
+    {'l1_m': 30000.0}, {'reel_start_m': 100e3}, {'reel_start_m': 400e3},
+    {'initial_true_anomaly_rad': 2.0}],
     ids=lambda o: ','.join(f'{k}={v:g}' for k, v in o.items()))
 def test_the_same_gains_work_for_other_masses_stations_and_start_lengths(overrides):
     assert_retrieval_targets(run('hovering-retrieval-controlled', **overrides))
@@ -105,8 +111,8 @@ def test_shaped_climber_arrives_with_a_third_of_the_swing_at_most_10_percent_lat
 
 
 def _state(**values):
-    base = dict(theta1=0.0, theta2=0.0, theta1_rate=0.0, theta2_rate=0.0, l1=1e4, l1_rate=0.0,
-                l2=1e4, l2_rate=0.0, tension1=1.0, tension2=1.0)
+    base = {'theta1': 0.0, 'theta2': 0.0, 'theta1_rate': 0.0, 'theta2_rate': 0.0,
+            'l1': 1e4, 'l1_rate': 0.0, 'l2': 1e4, 'l2_rate': 0.0, 'tension1': 1.0, 'tension2': 1.0}
     return Measurement(**{**base, **values})
 
 
@@ -121,8 +127,10 @@ def test_commands_stay_within_the_reel_limits_whatever_the_swing():
 
 
 def test_outward_acceleration_is_sized_from_the_net_pull():
-    """From rest at l0 = 10 m the deployment accelerates at pull_fraction of the net pull
-    (2.25 mm/s^2 there), where the paper's ramp asks 3.93 mm/s^2."""
+    """From rest at l0 = 10 m the deployment accelerates at pull_fraction of the net pull.
+
+    That is 2.25 mm/s^2 there, where the paper's ramp asks 3.93 mm/s^2.
+    """
     s = scenario.load('hovering-ascent-taut', {'telemetry_rate_hz': 1 / 60,
                                                'control_rate_hz': 1 / 60})
     pull = net_pull(s.orbit, station_position(s), s.reel_start_m)
@@ -146,7 +154,7 @@ def test_net_pull_is_the_static_tension_per_unit_mass():
 def test_measurement_is_what_the_joint_state_carries():
     s = scenario.load('hovering-retrieval-controlled')
     el = simulation.with_reel(simulation.build_elevator(s)[0], s,
-                   SampledLengthLaw((0.0,), (s.reel_start_m,), (0.0,), (0.0,)))
+                              SampledLengthLaw((0.0,), (s.reel_start_m,), (0.0,), (0.0,)))
     m = measure(el, 0.0, simulation.initial_state(s))
     again = Measurement.from_joints((m.theta1, m.theta2, m.l1, m.l2),
                                     (m.theta1_rate, m.theta2_rate, m.l1_rate, m.l2_rate),

@@ -1,6 +1,7 @@
-"""Feedback reel control with the lumped tether (issue 12: every scenario runs with either
-model): the law libration_damping reads the chords and the top elements of the chain and moves
-its unstretched length, period by period, as it does the rigid model's.
+"""Feedback reel control with the lumped tether (issue 12: every scenario runs with either model).
+
+The law libration_damping reads the chords and the top elements of the chain and moves its
+unstretched length, period by period, as it does the rigid model's.
 
 A stiff, light chain (EA = 1e5 N, strains of 1e-5 and less) retrieves as the rigid model does,
 from 250 km to the 10 m of the end and its hour of hold. The default
@@ -8,11 +9,11 @@ Zylon tether retrieves too, without wind-up, but the law's first minutes (it hau
 0.039 m/s^2, then pays out as the swing asks, against a net pull on the end-mass of
 0.045 m/s^2 at 250 km) ring the elastic tether's axial modes (a few minutes long), which the
 rigid model, taut by construction, does not have: both segments go slack and snap in the
-first hours."""
-
-import numpy as np
+first hours.
+"""
 
 from lumped_helpers import stiff_light
+import numpy as np
 from phobos_elevator_ros.core import scenario, simulation
 
 DAY = 86400.0

@@ -1,18 +1,16 @@
-"""The lumped tether's Jacobi integral (issue 12, item 2): conserved without damping on fixed
-lengths in the circular problem, only decreasing with damping."""
+"""The lumped tether's Jacobi integral (issue 12, item 2).
 
+Conserved without damping on fixed lengths in the circular problem, only decreasing with damping.
+"""
+
+from lumped_helpers import fixed_chain
 import numpy as np
-
-from phobos_elevator_ros.core.lumped_tether import TetherProperties, jacobi_energy, positions
+from phobos_elevator_ros.core.lumped_tether import jacobi_energy, positions, TetherProperties
 from phobos_elevator_ros.core.orbit import MarsPhobosOrbit
 from phobos_elevator_ros.core.scenario import TETHER_AXIAL_STIFFNESS, TETHER_LINEAR_DENSITY
 
-from lumped_helpers import fixed_chain
-
 CIRCULAR = MarsPhobosOrbit(eccentricity=0.0)
 ANGLES = (0.1, 0.05, -0.1, -0.05)        # in-plane and out-of-plane swings of both segments
-
-
 
 
 def test_jacobi_integral_of_the_chain_is_conserved_over_ten_orbits():

@@ -1,16 +1,21 @@
-"""Mass of the lumped tether (issue 12, item 6): the tether between the anchor and each node
-weighs rho times its unstretched length at every instant, through reeling and through the
-splits and merges; splits and merges conserve mass and momentum."""
+"""Mass of the lumped tether (issue 12, item 6).
+
+The tether between the anchor and each node weighs rho times its unstretched length at every
+instant, through reeling and through the splits and merges; splits and merges conserve mass and
+momentum.
+"""
 
 import numpy as np
-import pytest
-
 from phobos_elevator_ros.core import scenario
 from phobos_elevator_ros.core.lumped_integrator import ChainIntegrator
-from phobos_elevator_ros.core.lumped_simulation import (chain_options, initial_chain,
-                                                        tether_properties)
+from phobos_elevator_ros.core.lumped_simulation import (
+    chain_options,
+    initial_chain,
+    tether_properties,
+)
 from phobos_elevator_ros.core.lumped_tether import node_masses, unstretched_lengths, velocities
 from phobos_elevator_ros.core.simulation import build_elevator
+import pytest
 
 CASES = {   # climbing up and down, reeling out and in: (scenario, values, splits, merges)
     'classical up': ('classical-ascent', {'reel_target_m': 50e3}, True, True),
@@ -32,8 +37,10 @@ def _integrator(case):
 
 
 def _tether_between(t, model, rho):
-    """Tether mass from the anchor to each node, from the node masses: the anchor holds half
-    of the first element, each node the halves of its two elements."""
+    """Tether mass from the anchor to each node, from the node masses.
+
+    The anchor holds half of the first element, each node the halves of its two elements.
+    """
     L = unstretched_lengths(t, model)
     own = node_masses(t, model) - model[1]          # the tether part of each node's mass
     return 0.5 * rho * L[0] + np.cumsum(own) - 0.5 * rho * np.append(L[1:], 0.0)

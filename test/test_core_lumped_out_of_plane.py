@@ -1,6 +1,7 @@
-"""Out of the orbit plane (issue 12, item 4): small out-of-plane swings of the hovering
-elevator have the frequencies of the linearised equations, and a chain started in the plane
-stays in it exactly.
+"""Out of the orbit plane (issue 12, item 4).
+
+Small out-of-plane swings of the hovering elevator have the frequencies of the linearised
+equations, and a chain started in the plane stays in it exactly.
 
 Linearised about the static state on the primary line (circular problem), with the tensions
 T1, T2 and chord lengths d1, d2 of that state and G_i = GM1 / |P_i - Mars|^3 + GM2 /
@@ -8,20 +9,19 @@ T1, T2 and chord lengths d1, d2 of that state and G_i = GM1 / |P_i - Mars|^3 + G
 z), the out-of-plane offsets z1, z2 of m1 and m2 obey
     m1 z1'' = -m1 G1 z1 - T1 z1 / d1 + T2 (z2 - z1) / d2
     m2 z2'' = -m2 G2 z2 - T2 (z2 - z1) / d2,
-two normal modes; the chain is started in each mode's shape."""
+two normal modes; the chain is started in each mode's shape.
+"""
 
 import math
 
+from lumped_helpers import fixed_chain, period
 import numpy as np
+from phobos_elevator_ros.core import scenario
+from phobos_elevator_ros.core.lumped_tether import positions, tensions, TetherProperties
+from phobos_elevator_ros.core.orbit import MarsPhobosOrbit
+from phobos_elevator_ros.core.simulation import run
 import pytest
 from scipy.linalg import eigh
-
-from phobos_elevator_ros.core.lumped_tether import TetherProperties, positions, tensions
-from phobos_elevator_ros.core.orbit import MarsPhobosOrbit
-from phobos_elevator_ros.core import scenario
-from phobos_elevator_ros.core.simulation import run
-
-from lumped_helpers import fixed_chain, period
 
 CIRCULAR = MarsPhobosOrbit(eccentricity=0.0)
 M1, M2, L1, L2, R_A = 100.0, 10.0, 10e3, 100e3, 13e3

@@ -1,5 +1,6 @@
-"""A very stiff, very light lumped tether behaves as the rigid massless one (issue 12, item 1),
-on the paper's classical ascent (the whole run) and the first 5 days of its hovering ascent,
+"""A very stiff, very light lumped tether behaves as the rigid massless one (issue 12, item 1).
+
+On the paper's classical ascent (the whole run) and the first 5 days of its hovering ascent,
 compared at the scenarios' telemetry instants (1 and 10 min).
 
 How stiff is stiff enough: a short segment's whip (the climber tens of metres from the anchor or
@@ -21,9 +22,8 @@ t = 400 s from the chain's chord angles and rates (from t = 0 it differs by up t
 th2 after the slack, the slack's doing; bench row 7). Its segments carry 0.2-0.6 N: EA = 1e5 N.
 """
 
-import numpy as np
-
 from lumped_helpers import differences, rigid_and_lumped, stiff_light
+import numpy as np
 from phobos_elevator_ros.core.lumped_simulation import slack_intervals
 from phobos_elevator_ros.core.simulation import build_elevator
 

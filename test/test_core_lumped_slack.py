@@ -1,18 +1,18 @@
-"""Slack and back (issue 12, item 5): the paper's hovering ascent runs through the first
-minutes, where the rigid segment 2 would have to push, with segment 2 slack and snapping
-taut; the paper's retrieval runs past the 13.85 km where the rigid model stops, until the
-physics ends it.
+"""Slack and back (issue 12, item 5).
+
+The paper's hovering ascent runs through the first minutes, where the rigid segment 2 would have to
+push, with segment 2 slack and snapping taut; the paper's retrieval runs past the 13.85 km where
+the rigid model stops, until the physics ends it.
 
 The ascent is shortened to l2 = 20 km here (its start is what matters; the full 35 days run
-in `make bench`); the retrieval runs in full."""
+in `make bench`); the retrieval runs in full.
+"""
 
 import numpy as np
-
 from phobos_elevator_ros.core import scenario
 from phobos_elevator_ros.core.elevator_dynamics import tensions
 from phobos_elevator_ros.core.integrator import ElevatorIntegrator
-from phobos_elevator_ros.core.simulation import build_elevator, initial_state, run, \
-    solver_options
+from phobos_elevator_ros.core.simulation import build_elevator, initial_state, run, solver_options
 
 
 def _rigid_pushing_interval(s):

@@ -1,24 +1,24 @@
-"""Waves on a stretched lumped segment (issue 12, item 3): the first axial and the first
-transverse mode of a segment between two fixed ends have the frequencies of the analytic
-chain, 2 sqrt(k / m) sin(pi / 2N) axially and 2 sqrt(T0 / (m d)) sin(pi / 2N) transversely
-(N elements of unstretched length L, stretched to d, node mass m = rho L, k = EA / L), which
-are those of the continuous string to 0.4 % for N = 10.
+"""Waves on a stretched lumped segment (issue 12, item 3).
+
+The first axial and the first transverse mode of a segment between two fixed ends have the
+frequencies of the analytic chain, 2 sqrt(k / m) sin(pi / 2N) axially and 2 sqrt(T0 / (m d)) sin(pi
+/ 2N) transversely (N elements of unstretched length L, stretched to d, node mass m = rho L, k = EA
+/ L), which are those of the continuous string to 0.4 % for N = 10.
 
 The ends are m1 and m2, made 1e12 kg heavy, with gravity and the frame's rotation made
-negligible (GM of 1e-30 m^3/s^2): the 1 N pretension moves them by 1e-12 m/s^2."""
+negligible (GM of 1e-30 m^3/s^2): the 1 N pretension moves them by 1e-12 m/s^2.
+"""
 
 import math
 
+from lumped_helpers import period
 import numpy as np
-import pytest
-
 from phobos_elevator_ros.core.lumped_integrator import ChainIntegrator, ChainOptions
-from phobos_elevator_ros.core.lumped_tether import TetherProperties, positions, straight_start
+from phobos_elevator_ros.core.lumped_tether import positions, straight_start, TetherProperties
 from phobos_elevator_ros.core.orbit import MarsPhobosOrbit
 from phobos_elevator_ros.core.reel_law import ConstantLength
 from phobos_elevator_ros.core.scenario import TETHER_AXIAL_STIFFNESS, TETHER_LINEAR_DENSITY
-
-from lumped_helpers import period
+import pytest
 
 FREE_SPACE = MarsPhobosOrbit(1e-30, 1e-42, 9376e3, 0.0)
 N, L_E, T0, HEAVY = 10, 1000.0, 1.0, 1e12

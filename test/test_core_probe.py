@@ -1,16 +1,23 @@
-"""The probe's outcomes: free flight after release (paper section 6). Its periapsis against
-two-body vis-viva is a figure of docs/validation.md, asserted by test_validation."""
+"""The probe's outcomes: free flight after release (paper section 6).
+
+Its periapsis against two-body vis-viva is a figure of docs/validation.md, asserted by
+test_validation.
+"""
 
 import math
 
 import numpy as np
-import pytest
-
 from phobos_elevator_ros.core import constants
 from phobos_elevator_ros.core.orbit import MarsPhobosOrbit
-from phobos_elevator_ros.core.probe_propagator import (ProbeOptions, osculating_periapsis,
-                                                       propagate, rebase, rest_release_state,
-                                                       shortest_release_length)
+from phobos_elevator_ros.core.probe_propagator import (
+    osculating_periapsis,
+    ProbeOptions,
+    propagate,
+    rebase,
+    rest_release_state,
+    shortest_release_length,
+)
+import pytest
 
 CIRCULAR = MarsPhobosOrbit(eccentricity=0.0)
 R_A, L1 = 13e3, 10e3

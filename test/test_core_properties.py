@@ -14,14 +14,13 @@ import subprocess
 import sys
 import tempfile
 
-from hypothesis import HealthCheck, assume, given, settings, strategies as st
+from hypothesis import assume, given, HealthCheck, settings, strategies as st
 import numpy as np
-import pytest
-
 from phobos_elevator_ros.core import scenario
 from phobos_elevator_ros.core.errors import ConfigurationError, IntegrationError
 from phobos_elevator_ros.core.libration import l1_height_above_anchor
-from phobos_elevator_ros.core.simulation import COLUMNS, build_elevator, run
+from phobos_elevator_ros.core.simulation import build_elevator, COLUMNS, run
+import pytest
 
 RATE_HZ = 1.0 / 600.0          # one sample (and one control period) every 10 min of sim time
 # The cost of a run is its number of swing periods: duration / period, and the period of the
@@ -55,7 +54,7 @@ def unit(low=0.0, high=1.0, **kw):
 
 @st.composite
 def valid_parameters(draw) -> dict:
-    """A dict for `from_parameters` that satisfies every single and cross-parameter rule."""
+    """Return a dict for `from_parameters` that satisfies every single and cross-parameter rule."""
     configuration = draw(st.sampled_from(('classical', 'hovering')))
     speed = draw(unit(0.05, 5.0))
     m1, m2 = draw(unit(1.0, 1000.0)), draw(unit(1.0, 1000.0))
@@ -256,7 +255,7 @@ def single_field(draw, base):
 
 @st.composite
 def cross_rule(draw, base):
-    """A combination breaking a rule of `_check_geometry`, and the parameter it must name."""
+    """Return a combination breaking a rule of `_check_geometry` and the parameter it must name."""
     sc = scenario.from_parameters(base)
     start, target = sc.reel_start_m, sc.reel_target_m
     if sc.configuration == 'classical':

@@ -1,13 +1,19 @@
-"""Reel commands are checked over the whole law their points define: continuity with the reel's
-state, rate, acceleration and geometry between the points, not only at them."""
+"""Reel commands are checked over the whole law their points define.
+
+Continuity with the reel's state, rate, acceleration and geometry between the points, not only at
+them.
+"""
 
 import numpy as np
-import pytest
-
-from phobos_elevator_ros.core.reel_command import (_BASIS, CommandError, check_points,
-                                                   hermite_ranges)
+from phobos_elevator_ros.core.reel_command import (
+    _BASIS,
+    check_points,
+    CommandError,
+    hermite_ranges,
+)
 from phobos_elevator_ros.core.reel_law import SampledLengthLaw, ThreePhaseReel
 from phobos_elevator_ros.core.scenario import from_parameters, load
+import pytest
 
 CLASSICAL = from_parameters({})
 

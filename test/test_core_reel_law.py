@@ -3,10 +3,9 @@
 import math
 
 import numpy as np
-import pytest
-
 from phobos_elevator_ros.core.errors import ConfigurationError
 from phobos_elevator_ros.core.reel_law import ComplementLength, ThreePhaseReel
+import pytest
 
 
 @pytest.mark.parametrize('start, target, speed, ramp', [

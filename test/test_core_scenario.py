@@ -2,10 +2,9 @@
 
 import math
 
-import pytest
-
 from phobos_elevator_ros.core import scenario
 from phobos_elevator_ros.core.errors import ConfigurationError
+import pytest
 
 BUILTINS = ['classical-ascent', 'classical-ascent-shaped', 'classical-descent',
             'hovering-ascent', 'hovering-ascent-taut', 'hovering-descent',

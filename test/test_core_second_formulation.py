@@ -11,11 +11,14 @@ docs/validation.md, asserted by test_validation.
 import math
 
 import numpy as np
-from phobos_elevator_ros.validation import cartesian_reference as ref
 from phobos_elevator_ros.core.orbit import MarsPhobosOrbit
-from phobos_elevator_ros.validation.measures import (SECOND_WINDOW as WINDOW, angle_difference,
-                                                     second_formulation,
-                                                     second_formulation_cases)
+from phobos_elevator_ros.validation import cartesian_reference as ref
+from phobos_elevator_ros.validation.measures import (
+    angle_difference,
+    second_formulation,
+    second_formulation_cases,
+    SECOND_WINDOW as WINDOW,
+)
 import pytest
 
 ORBIT = MarsPhobosOrbit()           # real eccentricity 0.0151

@@ -1,5 +1,8 @@
-"""Static equilibrium on the primary line in the circular problem (the tensions against the
-net pull beyond each segment are figures of docs/validation.md, asserted by test_validation)."""
+"""Static equilibrium on the primary line in the circular problem.
+
+The tensions against the net pull beyond each segment are figures of docs/validation.md,
+asserted by test_validation.
+"""
 
 import math
 

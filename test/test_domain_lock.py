@@ -1,14 +1,16 @@
-"""The per-domain lock (nodes/domain_lock): one holder per domain and user on this host, the
-holder named to whoever is refused, released however the holder ends."""
+"""The per-domain lock (nodes/domain_lock).
+
+One holder per domain and user on this host, the holder named to whoever is refused, released
+however the holder ends.
+"""
 
 import os
 import subprocess
 import sys
 
-import pytest
-
 from phobos_elevator_ros.nodes import domain_lock
 from phobos_elevator_ros.nodes.readiness import GraphConflictError
+import pytest
 
 HOLD = ('import sys, time; from phobos_elevator_ros.nodes import domain_lock; '
         'domain_lock.hold_for_process(); print("held", flush=True); time.sleep(600)')

@@ -1,5 +1,8 @@
-"""The user examples in examples/: an external controller driving a launched graph in lockstep,
-and a script that builds and spins the graph itself."""
+"""The user examples in examples/.
+
+An external controller driving a launched graph in lockstep, and a script that builds and spins the
+graph itself.
+"""
 
 import os
 from pathlib import Path

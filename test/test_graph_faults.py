@@ -1,19 +1,25 @@
-"""Faults in a running graph, provoked for real: a controller that dies, a controller that sends
-malformed, jumping or stale commands, a slack segment. Each ends in a diagnostic and an intact
-bag."""
+"""Faults in a running graph, provoked for real.
+
+A controller that dies, a controller that sends malformed, jumping or stale commands, a slack
+segment. Each ends in a diagnostic and an intact bag.
+"""
 
 import math
 import subprocess
 
-import pytest
-from sensor_msgs.msg import JointState
-
-from graph_helpers import example_process, Launch, launch, raw_messages, ScriptedController, \
-    UserTool
-from phobos_elevator_ros import conversions as conv
-from phobos_elevator_ros import interfaces as ifc
+from graph_helpers import (
+    example_process,
+    Launch,
+    launch,
+    raw_messages,
+    ScriptedController,
+    UserTool,
+)
+from phobos_elevator_ros import conversions as conv, interfaces as ifc
 from phobos_elevator_ros.bag.reader import read_messages
 from phobos_elevator_ros.bag_summary import read_run
+import pytest
+from sensor_msgs.msg import JointState
 
 
 def diagnostics(bag):
@@ -118,8 +124,11 @@ def test_a_slack_segment_is_an_error_diagnostic_with_time_and_segment(tmp_path):
 
 
 def _jumping(k):
-    """Period k's command: one that jumps, is too fast, runs past the station, lists an instant
-    twice (k = 1 to 4), or a stale copy (stamp 0) before the law's command (k = 5)."""
+    """Period k's command: one that jumps, is too fast, runs past the station.
+
+    Lists an instant twice (k = 1 to 4), or a stale copy (stamp 0) before the law's command (k =
+    5).
+    """
     def commands(controller, t_ns):
         s = t_ns / 1e9
         bad = {1: [(s, 10.0 + 1e6, 0.0, 0.0), (s + 60.0, 10.0 + 1e6, 0.0, 0.0)],  # a jump

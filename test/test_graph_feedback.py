@@ -1,20 +1,22 @@
-"""The feedback reel law through the ROS graph in lockstep (issue 13): the climber controller
-runs the core's law on the joint states it receives, and the bag matches the core's run; an
-external feedback controller (examples/feedback_controller.py) drives a --no-controller graph.
+"""The feedback reel law through the ROS graph in lockstep (issue 13).
+
+The climber controller runs the core's law on the joint states it receives, and the bag matches the
+core's run; an external feedback controller (examples/feedback_controller.py) drives a
+--no-controller graph.
 
 Tolerance between graph and core: both run the same law on the same measured samples and the
 same integrator period by period, so angles, lengths and tensions agree to 1e-9 (relative for
 the tensions); they are in fact bit-identical today. The bag's summary finds the arrival at the
 first sample at the target (within one control period of the core's instant) and the final
-swing from the samples only."""
-
-import numpy as np
-import pytest
+swing from the samples only.
+"""
 
 from graph_helpers import example_process, launch
+import numpy as np
 from phobos_elevator_ros.bag.reader import read_messages
 from phobos_elevator_ros.bag_summary import bag_summary, read_run
 from phobos_elevator_ros.core import scenario, simulation
+import pytest
 
 DAY = 86400.0
 GRAPH_TOLERANCE = 1e-9

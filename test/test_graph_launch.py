@@ -1,23 +1,24 @@
-"""The whole graph through `phobos-elevator launch`, real nodes in separate processes, real DDS:
-a user's subscriber sees the documented topics, the bag reads back with two independent
-readers and agrees with the core, lockstep is deterministic, a release flies like the core."""
+"""The whole graph through `phobos-elevator launch`, real nodes in separate processes, real DDS.
+
+A user's subscriber sees the documented topics, the bag reads back with two independent readers and
+agrees with the core, lockstep is deterministic, a release flies like the core.
+"""
 
 import json
 
-import numpy as np
-import pytest
-from rclpy.qos import QoSProfile, ReliabilityPolicy
-
 from graph_helpers import Launch, launch, raw_messages, SHORT_CLASSICAL, UserTool
+import numpy as np
 from phobos_elevator_ros.bag_summary import bag_summary, read_run
 from phobos_elevator_ros.core import scenario, simulation
+import pytest
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 JOINTS = ['tether1_angle', 'tether2_angle', 'tether1_length', 'tether2_length']
 
 
 @pytest.fixture(scope='module')
 def classical_run(tmp_path_factory):
-    """A shortened classical ascent in separate processes, watched by a plain rclpy tool."""
+    """Return a shortened classical ascent in separate processes, watched by a plain rclpy tool."""
     from diagnostic_msgs.msg import DiagnosticArray
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import JointState
@@ -72,7 +73,7 @@ def test_a_users_subscriber_sees_the_documented_topics(classical_run):
 def test_bag_reads_back_with_two_independent_readers(classical_run):
     from mcap_ros2.reader import read_ros2_messages
     from rosbags.highlevel import AnyReader
-    from rosbags.typesys import Stores, get_typestore
+    from rosbags.typesys import get_typestore, Stores
     import yaml
     _, bag, _ = classical_run
     meta = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
@@ -165,13 +166,16 @@ def test_a_release_flies_like_the_core(tmp_path, mode):
 
 
 def test_free_run_never_runs_ahead_of_the_real_time_factor(tmp_path):
-    """free_run: a wall timer advances one telemetry period (60 s) every 60 s / 3000: 6000 s of
-    sim time take at least 2 s of wall time, seen in the publish times of the joint states.
+    """free_run: a wall timer advances one telemetry period (60 s) every 60 s / 3000.
+
+    6000 s of sim time take at least 2 s of wall time, seen in the publish times of the joint
+    states.
 
     A timer call is never earlier than its slot, and each call is one period: between the
     calls publishing samples i < j at least (j - i - 1) periods of wall time pass, and one more
     for the time a call takes before it publishes. How much slower a busy machine runs is not
-    promised, so there is no upper bound."""
+    promised, so there is no upper bound.
+    """
     from sensor_msgs.msg import JointState
     factor, period_s = 3000.0, 60.0
     with UserTool() as tool, Launch(tmp_path / 'bag', 'classical-ascent', *SHORT_CLASSICAL,
@@ -199,8 +203,10 @@ def test_free_run_never_runs_ahead_of_the_real_time_factor(tmp_path):
 
 
 def test_a_manual_release_through_the_trigger_service(tmp_path):
-    """`/separation/release` (std_srvs/Trigger) mid-run, in free run so that there is time:
-    called once the joint states show the end-mass reeled out past RELEASE_AFTER_M."""
+    """`/separation/release` (std_srvs/Trigger) mid-run, in free run so that there is time.
+
+    Called once the joint states show the end-mass reeled out past RELEASE_AFTER_M.
+    """
     from sensor_msgs.msg import JointState
     from std_srvs.srv import Trigger
     release_after_m, target_m = 20000.0, 200000.0
@@ -228,8 +234,11 @@ def test_a_manual_release_through_the_trigger_service(tmp_path):
 
 
 def test_the_bag_holds_the_scene_drawn_from_the_state(classical_run):
-    """/elevator/markers at every sample: the rigid tether's two strips run anchor - m1 - m2
-    through /elevator/positions, coloured by the joint states' tensions."""
+    """/elevator/markers at every sample.
+
+    The rigid tether's two strips run anchor - m1 - m2 through /elevator/positions, coloured by the
+    joint states' tensions.
+    """
     from phobos_elevator_ros import markers
     from phobos_elevator_ros.bag.reader import read_messages
     _, bag, _ = classical_run

@@ -1,16 +1,17 @@
-"""The lumped-mass tether through the ROS graph (`launch --set tether_model=lumped`), real
-nodes and DDS: the joint states keep the topic contract and equal the core's lumped run, the
-tether's shape (/elevator/tether/nodes, /elevator/tether/elements) is recorded at every
-sample, the scene's markers follow the nodes, and a release leaves the tether in place."""
+"""The lumped-mass tether through the ROS graph (`launch --set tether_model=lumped`).
 
-import numpy as np
-import pytest
+Real nodes and DDS: the joint states keep the topic contract and equal the core's lumped run, the
+tether's shape (/elevator/tether/nodes, /elevator/tether/elements) is recorded at every sample, the
+scene's markers follow the nodes, and a release leaves the tether in place.
+"""
 
 from graph_helpers import launch, SHORT_CLASSICAL
+import numpy as np
 from phobos_elevator_ros import markers
 from phobos_elevator_ros.bag.reader import read_messages
 from phobos_elevator_ros.bag_summary import read_run
 from phobos_elevator_ros.core import scenario, simulation
+import pytest
 
 LUMPED = ['--set', 'tether_model=lumped']
 ELEMENTS = ['--set', 'tether_max_element_m=20000.0']      # five elements in segment 2
@@ -175,8 +176,11 @@ def test_a_release_through_the_graph_leaves_the_tether_and_draws_the_probe(relea
 
 
 def test_the_bag_summary_reports_the_slack_start_and_its_snap_as_the_core_does(tmp_path):
-    """The paper's hovering ascent starts with segment 2 slack: the graph runs through it and
-    the bag's summary.json holds the slack interval, its snap and the largest tension."""
+    """The paper's hovering ascent starts with segment 2 slack.
+
+    The graph runs through it and the bag's summary.json holds the slack interval, its snap and the
+    largest tension.
+    """
     overrides = {'reel_target_m': 20000.0, 'tether_model': 'lumped'}
     done = launch(tmp_path / 'bag', 'hovering-ascent',
                   *[a for k, v in overrides.items() for a in ('--set', f'{k}={v}')])
@@ -203,6 +207,7 @@ def test_the_bag_summary_reports_the_slack_start_and_its_snap_as_the_core_does(t
 
 def test_plot_draws_the_recorded_tether_shape(classical, tmp_path):
     import subprocess
+
     from graph_helpers import TOOL
     _, bag = classical
     done = subprocess.run([*TOOL, 'plot', str(bag), '--out', str(tmp_path / 'fig')],

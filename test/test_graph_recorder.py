@@ -2,17 +2,15 @@
 
 import signal
 
+from graph_helpers import recorder_process, UserTool
+from phobos_elevator_ros import conversions as conv, interfaces
 from rclpy.duration import Duration
 from rosbags.highlevel import AnyReader
-from rosbags.typesys import Stores, get_typestore
+from rosbags.typesys import get_typestore, Stores
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 import yaml
-
-from graph_helpers import recorder_process, UserTool
-from phobos_elevator_ros import conversions as conv
-from phobos_elevator_ros import interfaces
 
 LATCHED_TOPIC = '/phobos_test/latched_status'
 N_JOINT_STATES = 20

@@ -14,19 +14,18 @@ import signal
 import subprocess
 import sys
 
-import pytest
 from builtin_interfaces.msg import Time
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.serialization import serialize_message
-from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import JointState
-from std_msgs.msg import String
-
 from graph_helpers import TOOL, UserTool
 from phobos_elevator_ros import interfaces
 from phobos_elevator_ros.bag.writer import Rosbag2McapWriter
 from phobos_elevator_ros.core.errors import ConfigurationError
 from phobos_elevator_ros.replay import replay
+import pytest
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import serialize_message
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String
 
 LATCHED_TOPIC = '/phobos_test/replay_latched'
 N_JOINTS = 50
@@ -110,9 +109,11 @@ class Listener(UserTool):
                                       interfaces.LATCHED)
 
     def run_replay(self, bag_path, *options, stop_when=None, expect=None):
-        """Run the CLI replay in a subprocess while spinning, SIGINT once stop_when() holds;
-        after its exit, spin until expect() holds (the last messages in flight); return
-        (returncode, stdout)."""
+        """Run the CLI replay in a subprocess while spinning, SIGINT once stop_when() holds.
+
+        After its exit, spin until expect() holds (the last messages in flight); return
+        (returncode, stdout).
+        """
         self.subscribe()
         proc = subprocess.Popen(
             [*TOOL, 'replay', str(bag_path), '--delay', DELAY_S, *options],
@@ -183,8 +184,8 @@ def test_replay_with_clock_keeps_timing_payloads_and_latched(bag, listener):
     periods = sorted(b - a for (a, _), (b, _) in zip(clock, clock[1:]))
     median_period = periods[len(periods) // 2]
     assert abs(median_period - 1 / 40.0) < 0.005, median_period
-    slope, _ = _fit([t - clock[0][0] for t, _ in clock], [(v - BAG_START_NS) / 1e9
-                                                           for v in values])
+    slope, _ = _fit([t - clock[0][0] for t, _ in clock],
+                    [(v - BAG_START_NS) / 1e9 for v in values])
     assert abs(slope - RATE) < 0.3, slope
     # the first tick is published at playback start with the bag's start time: it reads the
     # start, advanced by at most two clock periods of wall time at the rate (a busy machine

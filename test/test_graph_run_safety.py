@@ -1,19 +1,20 @@
-"""One run per graph, provoked for real: a second graph on the same ROS domain is refused at start
-(launch and a lone dynamics node) and an intruder mid-run ends the run; a start that never comes
-is bounded; a user's plain volatile publisher reaches the dynamics node; every node process runs
-with localhost-only discovery."""
+"""One run per graph, provoked for real.
+
+A second graph on the same ROS domain is refused at start (launch and a lone dynamics node) and an
+intruder mid-run ends the run; a start that never comes is bounded; a user's plain volatile
+publisher reaches the dynamics node; every node process runs with localhost-only discovery.
+"""
 
 import os
 from pathlib import Path
 import subprocess
 import sys
 
-import pytest
-
 from graph_helpers import Launch, launch, SHORT_CLASSICAL, TOOL, UserTool
 from phobos_elevator_ros import interfaces as ifc
 from phobos_elevator_ros.bag.reader import read_messages
 from phobos_elevator_ros.bag_summary import bag_summary, read_run
+import pytest
 
 SLOWER = ('--set', 'telemetry_rate_hz=0.1', '--set', 'control_rate_hz=0.1')   # ~20,000 periods
 
@@ -163,7 +164,7 @@ def _children(pid):
 
 
 def _node_children(pid):
-    """The children of `pid` that run a node of the package (exec'd: their own command line)."""
+    """Return the children of `pid` that run a node of the package (exec'd: own command line)."""
     found = []
     for child in _children(pid):
         try:

@@ -1,6 +1,9 @@
-"""`launch` stopped for real: SIGINT/SIGTERM mid-run (one process and --processes), a --bag that
-cannot be created, a disk that fills up during the run. Each ends with a closed, readable bag
-(or nothing at all), no process of the graph left, a clear message and a documented status."""
+"""`launch` stopped for real.
+
+SIGINT/SIGTERM mid-run (one process and --processes), a --bag that cannot be created, a disk that
+fills up during the run. Each ends with a closed, readable bag (or nothing at all), no process of
+the graph left, a clear message and a documented status.
+"""
 
 import json
 import os
@@ -8,13 +11,12 @@ import re
 import signal
 import subprocess
 
-import pytest
-import yaml
-from mcap.reader import make_reader
-from rosbags.highlevel import AnyReader
-from rosbags.typesys import Stores, get_typestore
-
 from graph_helpers import flushed_messages, Launch, TOOL, UserTool
+from mcap.reader import make_reader
+import pytest
+from rosbags.highlevel import AnyReader
+from rosbags.typesys import get_typestore, Stores
+import yaml
 
 # classical-ascent with a control period of 10 s (default 60 s): 199,980 s of sim time in
 # 20,000 lockstep periods, ~16 s of wall time, so that a signal lands mid-run
@@ -122,23 +124,31 @@ def _catches(pid, signum) -> bool:
 
 
 def _loading(graph, tool):
-    """The CLI loads its commands: it catches SIGTERM (Python itself does not) until `main`
-    restores the default (cli.py), a second or more later."""
+    """Wait until the CLI loads its commands.
+
+    It catches SIGTERM (Python itself does not) until `main` restores the default (cli.py), a
+    second or more later.
+    """
     graph.wait_until(lambda: _catches(graph.pid, signal.SIGTERM), 60.0,
                      'the CLI to load its commands', poll_s=0.005)
 
 
 def _waiting(graph, tool):
-    """The graph is up and waits for the reader that never comes: the dynamics node offers
-    /elevator/joint_states (this tool reads nothing)."""
+    """Wait until the graph is up and waits for the reader that never comes.
+
+    The dynamics node offers /elevator/joint_states (this tool reads nothing).
+    """
     graph.wait_until(lambda: tool.node.count_publishers('/elevator/joint_states') >= 1, 60.0,
                      'the dynamics node to wait for its readers', tool)
 
 
 @pytest.mark.parametrize('stage', [_loading, _waiting], ids=['loading', 'waiting'])
 def test_a_signal_during_start_up_is_one_line_and_leaves_nothing(tmp_path, stage):
-    """SIGINT while the commands load, or while the graph waits for a reader that never
-    comes (--wait-for-subscribers 1): exit 130, one line, no bag folder left."""
+    """SIGINT while the commands load.
+
+    Or while the graph waits for a reader that never comes (--wait-for-subscribers 1): exit 130,
+    one line, no bag folder left.
+    """
     bag = tmp_path / 'bag'
     with UserTool() as tool, Launch(bag, 'classical-ascent', '--wait-for-subscribers',
                                     '1') as graph:
@@ -189,7 +199,7 @@ def test_a_bag_under_a_regular_file_is_refused(tmp_path):
 
 @pytest.fixture
 def tiny_fs(tmp_path):
-    """A mount point for a small tmpfs (needs root: skipped where mount is refused)."""
+    """Yield a mount point for a small tmpfs (needs root: skipped where mount is refused)."""
     mounts = []
 
     def mount(name, options):

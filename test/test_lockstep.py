@@ -1,14 +1,24 @@
-"""The dynamics node's stepping protocol (`nodes/lockstep.py`) without DDS: events in any order
-of arrival, stale, early and duplicate messages, the timeouts on an injected clock, free run."""
+"""The dynamics node's stepping protocol (`nodes/lockstep.py`) without DDS.
+
+Events in any order of arrival, stale, early and duplicate messages, the timeouts on an injected
+clock, free run.
+"""
 
 from itertools import permutations
 import subprocess
 import sys
 
+from phobos_elevator_ros.nodes.lockstep import (
+    Advance,
+    Detach,
+    Finish,
+    Phase,
+    PROBE_CLOCK_REPEAT_S,
+    Reject,
+    RepublishClock,
+    Stepping,
+)
 import pytest
-
-from phobos_elevator_ros.nodes.lockstep import (PROBE_CLOCK_REPEAT_S, Advance, Detach, Finish,
-                                                Phase, Reject, RepublishClock, Stepping)
 
 CONTROL = 60 * 10**9
 TELEMETRY = 20 * 10**9
@@ -30,8 +40,10 @@ def points(t_ns: int, length: float = 10.0) -> list:
 
 
 def check(stamp_ns: int, result=None, error: str | None = None):
-    """A command's check as the node's `check_command` makes it: a stamp other than the
-    expected one is refused, then `error` (if any), else the points."""
+    """Return a command's check as the node's `check_command` makes it.
+
+    A stamp other than the expected one is refused, then `error` (if any), else the points.
+    """
     def run(expected_ns, held):
         if expected_ns is not None and stamp_ns != expected_ns:
             raise ValueError(f'stamp {stamp_ns} ns: expected {expected_ns} ns')

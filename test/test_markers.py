@@ -1,21 +1,23 @@
-"""The scene's markers (markers.py) from model samples: the tether strips run through the
-sample's polyline, colours follow the tensions, Phobos, Mars and L1 sit to scale."""
+"""The scene's markers (markers.py) from model samples.
+
+The tether strips run through the sample's polyline, colours follow the tensions, Phobos, Mars and
+L1 sit to scale.
+"""
 
 import math
 
 import numpy as np
+from phobos_elevator_ros import markers
+from phobos_elevator_ros.core import scenario, simulation
+from phobos_elevator_ros.core.elevator_model import elevator_model
 import pytest
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import CompressedImage
 from visualization_msgs.msg import Marker, MarkerArray, MeshFile
 
-from phobos_elevator_ros import markers
-from phobos_elevator_ros.core import scenario, simulation
-from phobos_elevator_ros.core.elevator_model import elevator_model
-
 
 def _by_key(serialized: bytes):
-    """The markers of a serialized MarkerArray, decoded by rclpy, by (namespace, id)."""
+    """Return the markers of a serialized MarkerArray, decoded by rclpy, by (namespace, id)."""
     return {(m.ns, m.id): m for m in deserialize_message(serialized, MarkerArray).markers}
 
 
@@ -93,8 +95,11 @@ def test_after_a_release_the_end_mass_goes_and_the_probe_path_appears():
 
 @pytest.mark.parametrize('texts', [('', 'a'), ('ab', 'abc'), ('abcd', 'Mars: 9,376.2 km')])
 def test_a_marker_written_by_hand_decodes_to_its_fields(texts):
-    """The hand-written CDR (markers._Marker.write) against rclpy's decoder: every field, with
-    points or none, and texts of every length modulo 4 shifting the next marker's alignment."""
+    """The hand-written CDR (markers._Marker.write) against rclpy's decoder.
+
+    Every field, with points or none, and texts of every length modulo 4 shifting the next marker's
+    alignment.
+    """
     from phobos_elevator_ros import cdr
     expected, w = [], cdr.Writer()
     w.u32(2 * len(texts))

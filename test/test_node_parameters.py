@@ -1,14 +1,15 @@
-"""Scenario parameters on a live node: fixed ones are read-only, live ones are validated like
-the file and take effect; `use_sim_time` cannot turn the /clock owner onto its own clock."""
+"""Scenario parameters on a live node.
 
+Fixed ones are read-only, live ones are validated like the file and take effect; `use_sim_time`
+cannot turn the /clock owner onto its own clock.
+"""
+
+from phobos_elevator_ros import conversions as conv, interfaces as ifc
+from phobos_elevator_ros.nodes.climber_controller import ClimberController
+from phobos_elevator_ros.nodes.elevator_dynamics import ElevatorDynamics
 import rclpy
 import rclpy.context
 from rclpy.parameter import Parameter
-
-from phobos_elevator_ros import conversions as conv
-from phobos_elevator_ros import interfaces as ifc
-from phobos_elevator_ros.nodes.climber_controller import ClimberController
-from phobos_elevator_ros.nodes.elevator_dynamics import ElevatorDynamics
 
 
 def _with_node(node_class, check):
@@ -75,8 +76,9 @@ def test_parameter_service_of_a_running_node_refuses_fixed_values():
     import os
     import subprocess
     import sys
-    from rclpy.parameter_client import AsyncParameterClient
+
     from graph_helpers import UserTool
+    from rclpy.parameter_client import AsyncParameterClient
     # a lone node ends its run (and exits) when no command comes: not within this test
     proc = subprocess.Popen([sys.executable, '-m', 'phobos_elevator_ros.nodes.elevator_dynamics',
                              '--ros-args', '-p', 'command_timeout_s:=3600.0'],

@@ -1,7 +1,9 @@
-"""The environment `make install` made is an ament prefix, as a colcon install is: with
-AMENT_PREFIX_PATH set to it, ament_index_python (what `ros2 pkg` and `ros2 run` read) finds the
-package, its share folder and every executable in lib/phobos_elevator_ros/, and each of them
-runs; bin/ holds only phobos-elevator of ours, nothing to shadow a user's PATH."""
+"""The environment `make install` made is an ament prefix, as a colcon install is.
+
+With AMENT_PREFIX_PATH set to it, ament_index_python (what `ros2 pkg` and `ros2 run` read) finds
+the package, its share folder and every executable in lib/phobos_elevator_ros/, and each of them
+runs; bin/ holds only phobos-elevator of ours, nothing to shadow a user's PATH.
+"""
 
 import importlib.metadata
 import importlib.util
@@ -11,9 +13,8 @@ import subprocess
 import sys
 import sysconfig
 
-import pytest
-
 from package_helpers import config_files, node_executables, PKG, ROOT
+import pytest
 
 PREFIX = Path(sys.prefix)
 NODES = ['elevator_dynamics', 'climber_controller', 'separation', 'probe_propagator', 'recorder']
@@ -27,8 +28,10 @@ def ament_prefix(monkeypatch):
 
 
 def _executable(name: str) -> Path:
-    """What `ros2 run phobos_elevator_ros NAME` runs (ros2run's get_executable_path): an
-    executable file NAME in <package prefix>/lib/<package>/."""
+    """Return what `ros2 run phobos_elevator_ros NAME` runs (ros2run's get_executable_path).
+
+    An executable file NAME in <package prefix>/lib/<package>/.
+    """
     from ament_index_python.packages import get_package_prefix
     path = Path(get_package_prefix(PKG)) / 'lib' / PKG / name
     assert path.is_file() and os.access(path, os.X_OK), f'{path} is not an executable file'
@@ -36,8 +39,11 @@ def _executable(name: str) -> Path:
 
 
 def test_the_package_and_its_share_folder_are_in_the_ament_index(ament_prefix):
-    from ament_index_python.packages import (get_package_prefix, get_package_share_directory,
-                                             get_packages_with_prefixes)
+    from ament_index_python.packages import (
+        get_package_prefix,
+        get_package_share_directory,
+        get_packages_with_prefixes,
+    )
     assert get_packages_with_prefixes()[PKG] == str(ament_prefix)        # `ros2 pkg list`
     assert Path(get_package_prefix(PKG)) == ament_prefix
     share = Path(get_package_share_directory(PKG))
@@ -68,8 +74,11 @@ def test_bin_holds_only_phobos_elevator_of_ours():
 
 
 def test_each_node_executable_starts_and_refuses_bad_input_in_one_line(ament_prefix, tmp_path):
-    """A short run of each node as `ros2 run` starts it: it imports, reaches its node, and a bad
-    start-up value ends it with one line naming what was wrong and exit status 2."""
+    """A short run of each node as `ros2 run` starts it.
+
+    It imports, reaches its node, and a bad start-up value ends it with one line naming what was
+    wrong and exit status 2.
+    """
     taken = tmp_path / 'taken'
     taken.mkdir()
     (taken / 'file').write_text('')

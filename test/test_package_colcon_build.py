@@ -5,17 +5,16 @@ import shutil
 import subprocess
 import sys
 
-import pytest
-
 from package_helpers import config_files, node_executables, PKG, ROOT
+import pytest
 
 PKG_ITEMS = ['package.xml', 'setup.py', 'setup.cfg', 'resource', 'config', PKG]
 
 
 @pytest.mark.parametrize('symlink', [False, True], ids=['install', 'symlink-install'])
 def test_colcon_build_installs_package(tmp_path, symlink):
-    import colcon_core  # noqa: F401  -- fail (not skip) if colcon is missing
     import ament_package  # noqa: F401  -- needed by colcon-ros for ament_python
+    import colcon_core  # noqa: F401  -- fail (not skip) if colcon is missing
 
     src = tmp_path / 'ws' / 'src' / PKG
     src.mkdir(parents=True)

@@ -1,5 +1,8 @@
-"""package.xml declares exactly what the package's code imports: the ROS packages by name, the
-Python libraries by their rosdep keys, and (in one comment) the pip-only ones."""
+"""package.xml declares exactly what the package's code imports.
+
+The ROS packages by name, the Python libraries by their rosdep keys, and (in one comment) the
+pip-only ones.
+"""
 
 import ast
 from pathlib import Path

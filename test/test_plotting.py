@@ -4,10 +4,9 @@ from types import SimpleNamespace
 
 from matplotlib.image import imread
 import numpy as np
-import pytest
-
 from phobos_elevator_ros import plotting
 from phobos_elevator_ros.core import scenario, simulation
+import pytest
 
 PNG_SIGNATURE = b'\x89PNG\r\n\x1a\n'
 SERIES_PX = (900, 1200)   # rows, columns: SERIES_SIZE at 150 dpi
@@ -139,8 +138,8 @@ def test_probe_trajectories_geometry_and_legend(tmp_path):
 
 
 def test_write_figures_for_a_real_classical_run(tmp_path):
-    result = simulation.run(scenario.from_parameters(dict(configuration='classical',
-                                                          reel_target_m=5000.0)))
+    result = simulation.run(scenario.from_parameters({'configuration': 'classical',
+                                                      'reel_target_m': 5000.0}))
     out = tmp_path / 'new' / 'figures'
     paths = plotting.write_figures(result, out)
     assert [p.name for p in paths] == ['angles.png', 'tensions.png', 'lengths.png']

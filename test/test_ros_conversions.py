@@ -5,17 +5,15 @@ from types import SimpleNamespace
 
 from geometry_msgs.msg import PoseArray
 import numpy as np
+from phobos_elevator_ros import cdr, conversions as conv
+from phobos_elevator_ros.core.reel_law import SampledLengthLaw, ThreePhaseReel
+from phobos_elevator_ros.core.scenario import from_parameters
+from phobos_elevator_ros.nodes.elevator_dynamics import check_command
 import pytest
 from rclpy.serialization import deserialize_message, serialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
-
-from phobos_elevator_ros import cdr
-from phobos_elevator_ros import conversions as conv
-from phobos_elevator_ros.core.reel_law import SampledLengthLaw, ThreePhaseReel
-from phobos_elevator_ros.core.scenario import from_parameters
-from phobos_elevator_ros.nodes.elevator_dynamics import check_command
 
 
 def test_stamps_are_whole_nanoseconds():
@@ -112,7 +110,7 @@ def test_the_header_stamp_is_read_from_the_serialized_message():
 
 
 def _trajectory_message() -> JointTrajectory:
-    """A JointTrajectory using every field: a frame, two joints, efforts, three points."""
+    """Return a JointTrajectory using every field: a frame, two joints, efforts, three points."""
     msg = JointTrajectory(joint_names=['tether1_length', 'tether2_length_x'])
     msg.header.stamp, msg.header.frame_id = conv.to_time(61 * 10**9 + 5), 'phobos_fixed'
     for k in range(3):

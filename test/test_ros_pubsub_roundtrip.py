@@ -6,9 +6,8 @@ import sys
 import textwrap
 import uuid
 
-from std_msgs.msg import String
-
 from graph_helpers import UserTool
+from std_msgs.msg import String
 
 TIMEOUT_S = 30.0
 
@@ -38,7 +37,7 @@ def test_roundtrip_in_process():
         assert _receive(tool, topic, lambda: pub.publish(String(data=payload))) == payload
 
 
-PUBLISHER_SCRIPT = textwrap.dedent('''
+PUBLISHER_SCRIPT = textwrap.dedent("""
     import sys, time
     import rclpy, rclpy.context
     from std_msgs.msg import String
@@ -57,7 +56,7 @@ PUBLISHER_SCRIPT = textwrap.dedent('''
     finally:
         node.destroy_node()
         rclpy.shutdown(context=ctx)
-''')
+""")
 
 
 def test_roundtrip_across_processes():

@@ -1,8 +1,10 @@
-"""Sweeps of a feedback law's gains: the rows carry the control figures, the plot shows the
-region that meets the targets; the retrieval comparison figure."""
+"""Sweeps of a feedback law's gains.
+
+The rows carry the control figures, the plot shows the region that meets the targets; the retrieval
+comparison figure.
+"""
 
 import numpy as np
-
 from phobos_elevator_ros import plotting, sweep
 from phobos_elevator_ros.core import scenario, simulation
 

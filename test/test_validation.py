@@ -1,20 +1,21 @@
-"""docs/validation.md: every figure holds at the tolerance the document states, and the
-committed document is the generator's output (`make validation`), but for the machine figures
-(wall times) and the long runs, which only the generator measures.
+"""docs/validation.md: every figure holds at the tolerance the document states.
+
+And the committed document is the generator's output (`make validation`), but for the machine
+figures (wall times) and the long runs, which only the generator measures.
 
 The runs behind the figures are computed once per session (phobos_elevator_ros.validation.runs
-caches them), so the document test costs nothing beyond the figures' own."""
+caches them), so the document test costs nothing beyond the figures' own.
+"""
 
 import difflib
 from pathlib import Path
 import subprocess
 import sys
 
-import pytest
-
 from phobos_elevator_ros.validation import document
 from phobos_elevator_ros.validation.checks import FIGURES
 from phobos_elevator_ros.validation.figures import CHECKED
+import pytest
 
 DOCUMENT = Path(__file__).resolve().parents[1] / 'docs' / 'validation.md'
 CHECKED_KEYS = [key for key, figure in FIGURES.items() if figure.kind == CHECKED]
