@@ -25,9 +25,8 @@ with a_i = l_i'' - l_i th_i'^2, b_i = 2 l_i' th_i'.
 import time
 
 import numpy as np
-from scipy.integrate import solve_ivp
-
 from phobos_elevator_ros.core.reel_law import ThreePhaseReel
+from scipy.integrate import solve_ivp
 
 
 def make_model(s):
@@ -45,7 +44,7 @@ def make_model(s):
         total = s.total_length_m
 
         def lengths(t):
-            l, ld, ldd = law(t)
+            l, ld, ldd = law(t)  # noqa: E741 (l: a length, the paper's symbol)
             return (l, ld, ldd), (total - l, -ld, -ldd)
     else:
         fixed = (s.l1_m, 0.0, 0.0)
@@ -134,7 +133,7 @@ def run(s):
 
 
 def rhs_function(s):
-    """The baseline's right-hand side rhs(t, y) for scenario s (for per-call timing)."""
+    """Return the baseline's right-hand side rhs(t, y) for scenario s (for per-call timing)."""
     return make_model(s)[0]
 
 

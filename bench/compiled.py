@@ -1,5 +1,7 @@
-"""The compiled references of row 2: bench/rhs.c built with the system gcc and loaded by
-ctypes, and the core's own Numba kernel looped inside compiled code.
+"""The compiled references of row 2.
+
+bench/rhs.c built with the system gcc and loaded by ctypes, and the core's own Numba kernel looped
+inside compiled code.
 
 The shared library goes to bench/results/build/ (git-ignored) and is rebuilt when rhs.c is newer.
 """
@@ -11,7 +13,6 @@ import subprocess
 
 from numba import njit
 import numpy as np
-
 from phobos_elevator_ros.core.dop853 import derivative
 import phobos_elevator_ros.core.elevator_dynamics  # noqa: F401  (registers its derivative)
 from phobos_elevator_ros.core.reel_law import ThreePhaseReel
@@ -45,7 +46,7 @@ def compiler_version() -> str:
 
 
 def parameters(s) -> np.ndarray:
-    """The parameter vector p[] of rhs.c for a Scenario."""
+    """Return the parameter vector p[] of rhs.c for a Scenario."""
     law = ThreePhaseReel(s.reel_start_m, s.reel_target_m, s.reel_speed_mps, s.ramp_time_s,
                          s.start_time_s)
     hovering = s.configuration == 'hovering'
@@ -110,8 +111,11 @@ def _core_loop(n, t0, dt, y, model):
 
 
 def core_loop_seconds_per_eval(el, n, t0, dt, y) -> float:
-    """Seconds per evaluation of the core's compiled right-hand side, n evaluations looped in
-    compiled code as its integrator calls it (the same loop as `elevator_rhs_loop`)."""
+    """Seconds per evaluation of the core's compiled right-hand side.
+
+    N evaluations looped in compiled code as its integrator calls it (the same loop as
+    `elevator_rhs_loop`).
+    """
     import time
     y = np.ascontiguousarray(y, dtype=float)
     _core_loop(10, t0, dt, y, el.packed)              # compiled outside the timing

@@ -18,6 +18,11 @@ import sys
 import time
 
 from geometry_msgs.msg import Pose, PoseArray
+from phobos_elevator_ros import interfaces as ifc, markers
+from phobos_elevator_ros.core import scenario
+from phobos_elevator_ros.core.elevator_model import elevator_model
+from phobos_elevator_ros.core.libration import l1_distance_from_phobos
+from phobos_elevator_ros.core.simulation import build_elevator
 import rclpy
 from rclpy.experimental import EventsExecutor
 from rclpy.serialization import deserialize_message
@@ -25,14 +30,6 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from visualization_msgs.msg import MarkerArray
-
-from phobos_elevator_ros import interfaces as ifc
-from phobos_elevator_ros import markers
-from phobos_elevator_ros.core import scenario
-from phobos_elevator_ros.core.elevator_model import elevator_model
-from phobos_elevator_ros.core.libration import l1_distance_from_phobos
-from phobos_elevator_ros.core.simulation import build_elevator
-
 
 MARKERS = ('object', 'bytes')
 

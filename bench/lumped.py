@@ -1,19 +1,20 @@
-"""Row 7: the lumped-mass tether (issue 12). The 35-day hovering ascent with the default
-tether (target < 60 s), its cost against the number of elements (tether_max_element_m 500 km
-down to 25 km), the stiff, light limit against the rigid model for several EA and densities,
-and every built-in scenario in full with the default lumped tether beside the rigid model."""
+"""Row 7: the lumped-mass tether (issue 12).
 
+The 35-day hovering ascent with the default tether (target < 60 s), its cost against the number of
+elements (tether_max_element_m 500 km down to 25 km), the stiff, light limit against the rigid
+model for several EA and densities, and every built-in scenario in full with the default lumped
+tether beside the rigid model.
+"""
+
+from pathlib import Path
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
-
-from phobos_elevator_ros.core import scenario as scenario_mod
-from phobos_elevator_ros.core import simulation
+from phobos_elevator_ros.core import scenario as scenario_mod, simulation
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / 'test'))
-from lumped_helpers import differences, rigid_and_lumped, stiff_light  # noqa: E402
+from lumped_helpers import differences, rigid_and_lumped, stiff_light  # noqa: E402, I100
 
 TARGET_S = 60.0
 ELEMENTS_M = (500e3, 250e3, 100e3, 50e3, 25e3)
@@ -26,7 +27,7 @@ def _run(sc):
 
 
 def row7(suite):
-    """Adds row 7's lines and target to `suite` (a bench.suite.Suite)."""
+    """Add row 7's lines and target to `suite` (a bench.suite.Suite)."""
     raw = {'hovering_ascent': {}, 'elements': {}}
     base = scenario_mod.load('hovering-ascent', {'tether_model': 'lumped'})
     _run(base.with_values(reel_target_m=2e3))       # loads the compiled kernels: untimed
@@ -80,12 +81,14 @@ def _limit(suite, case, sc, span, rigid_from=0.0):
 
 
 def rigid_limit(suite) -> dict:
-    """The stiff, light limit against the rigid model at the telemetry instants, as
-    test_core_lumped_rigid_limit compares them: the whole classical ascent for EA = 1e7, 3e7
-    (the test's) and 1e8 N at 1e-12 kg/m, and 3e7 N at 1e-9 kg/m (the chord-angle difference
-    falls as 1/EA, then as the tether's mass); the hovering ascent's first 5 days with EA =
-    1e5 N, the rigid model from the chain's state at 400 s (the test's) and from t = 0, where
-    it pushes for 116 s while the chain is slack."""
+    """Return the stiff, light limit against the rigid model at the telemetry instants.
+
+    As test_core_lumped_rigid_limit compares them: the whole classical ascent for EA = 1e7, 3e7
+    (the test's) and 1e8 N at 1e-12 kg/m, and 3e7 N at 1e-9 kg/m (the chord-angle difference falls
+    as 1/EA, then as the tether's mass); the hovering ascent's first 5 days with EA = 1e5 N, the
+    rigid model from the chain's state at 400 s (the test's) and from t = 0, where it pushes for
+    116 s while the chain is slack.
+    """
     raw = {}
     for ea, rho in ((1e7, 1e-12), (3e7, 1e-12), (1e8, 1e-12), (3e7, 1e-9)):
         sc = stiff_light('classical-ascent', tether_axial_stiffness_N=ea,
@@ -102,9 +105,12 @@ def rigid_limit(suite) -> dict:
 
 
 def builtins(suite) -> dict:
-    """Every built-in scenario in full, rigid and with `--set tether_model=lumped` (CI runs
-    them shortened: test_cli_simulate_lumped): walls, ends, largest tensions, slack, and for
-    the feedback laws the arrival and the final swing."""
+    """Every built-in scenario in full.
+
+    Rigid and with `--set tether_model=lumped` (CI runs them shortened: test_cli_simulate_lumped):
+    walls, ends, largest tensions, slack, and for the feedback laws the arrival and the final
+    swing.
+    """
     raw = {}
     for name in scenario_mod.builtin_names():
         sc = scenario_mod.load(name)

@@ -1,5 +1,7 @@
-"""The benchmark rows (see bench/README.md). `Suite(args).run()` runs the chosen rows, prints
-the table and writes bench/results/latest.json."""
+"""The benchmark rows (see bench/README.md).
+
+`Suite(args).run()` runs the chosen rows, prints the table and writes bench/results/latest.json.
+"""
 
 import cProfile
 import datetime
@@ -20,11 +22,8 @@ import time
 import timeit
 
 import numpy as np
+from phobos_elevator_ros.core import elevator_dynamics, scenario as scenario_mod, simulation
 import yaml
-
-from phobos_elevator_ros.core import scenario as scenario_mod
-from phobos_elevator_ros.core import simulation
-from phobos_elevator_ros.core import elevator_dynamics
 
 from . import baseline, compiled
 
@@ -43,7 +42,7 @@ SWEEP_FIXED = {'reel_target_m': 2.0e6, 'reel_speed_mps': 10.0, 'ramp_time_s': 50
 SWEEP_RANGE = (1.0e5, 2.0e6)
 RECORDER_TOPIC = '/bench/joint_states'
 # what the interpreter's own start-up adds on top of the profiled code
-_BOOTSTRAP = ('runpy', '(<module>)', '<string>', "<built-in method builtins.exec>", 'cProfile.py')
+_BOOTSTRAP = ('runpy', '(<module>)', '<string>', '<built-in method builtins.exec>', 'cProfile.py')
 
 
 def median(values):
@@ -51,7 +50,7 @@ def median(values):
 
 
 def fmt(value, digits=3):
-    """A number in a short, readable form."""
+    """Return a number in a short, readable form."""
     if value is None:
         return '-'
     if isinstance(value, str):
@@ -77,8 +76,10 @@ def core_state(series, index=-1) -> np.ndarray:
 
 
 def top_entries(stats: pstats.Stats, key: str, count: int) -> list:
-    """The `count` first entries of `stats` sorted by key ('cumulative' or 'tottime'), without
-    the interpreter's bootstrap frames (runpy, exec)."""
+    """Return the `count` first entries of `stats` sorted by key ('cumulative' or 'tottime').
+
+    Without the interpreter's bootstrap frames (runpy, exec).
+    """
     rows = []
     for (filename, line, func), (cc, nc, tt, ct, _callers) in stats.stats.items():
         where = f'{filename}:{line}({func})' if line else func
@@ -241,7 +242,7 @@ class Suite:
                       'baseline': base_wall / out['nfev'] * 1e6},
                      (base_wall / out['nfev']) / (core_wall / core_nfev), 'baseline/core')
             self.add(1, name, 'same answer' + (' (agree)' if agree else ' (DISAGREE)'),
-                     {'|df|': dy[0], 'max|dth|': dy[1:3].max(), 'max|dth\'|': dy[3:].max(),
+                     {'|df|': dy[0], 'max|dth|': dy[1:3].max(), "max|dth'|": dy[3:].max(),
                       'max|dTmax|/T': dt_rel.max()})
             if name == 'hovering-ascent':
                 self.add(1, name, 'one-off cost of the compiled kernels, s',
@@ -254,8 +255,11 @@ class Suite:
         self.raw['1'] = raw
 
     def compile_cost(self) -> dict:
-        """Wall of the first simulation.run(classical-ascent) in a fresh process, with an empty
-        Numba cache (everything compiled) and again with the cache that left (only loaded)."""
+        """Wall of the first simulation.run(classical-ascent) in a fresh process.
+
+        With an empty Numba cache (everything compiled) and again with the cache that left (only
+        loaded).
+        """
         cache = self.tmp / 'numba-cache'
         env = {**python_env(), 'NUMBA_CACHE_DIR': str(cache)}
         code = ('import time; from phobos_elevator_ros.core import scenario, simulation; '
@@ -391,12 +395,15 @@ class Suite:
                         worst <= TARGETS['graph_vs_core'], 'x')
 
     def floor(self, raw):
-        """bench/floor.py: rclpy's own cost of one lockstep period, set beside the graph's and
-        the core's per period of classical-ascent (one control period per sample there). The
-        graph's per period is past its start-up: (graph wall of classical-ascent - median graph
-        wall of the same scenario ended after 4 periods) / the periods between them, so that the
-        start (the domain watch, the nodes, the readiness wait) and the close of the bag,
-        seconds whatever the length of the run, are not spread over the periods."""
+        """bench/floor.py: rclpy's own cost of one lockstep period.
+
+        Set beside the graph's and the core's per period of classical-ascent (one control period
+        per sample there). The graph's per period is past its start-up: (graph wall of
+        classical-ascent - median graph wall of the same scenario ended after 4 periods) / the
+        periods between them, so that the start (the domain watch, the nodes, the readiness wait)
+        and the close of the bag, seconds whatever the length of the run, are not spread over the
+        periods.
+        """
         periods = 3333
         walls = {form: [] for form in FLOOR_MARKERS}
         short = []
@@ -496,12 +503,14 @@ class Suite:
                     'rate with zero loss)', best, TARGETS['recorder_msgps'], met, 'msg/s')
 
     def record_once(self, node, rate, duration, name, profile_to=None) -> dict:
-        """Start a recorder process, publish `rate` JointState/s for `duration` s from `node`,
-        SIGINT the recorder, read the bag back."""
+        """Start a recorder process, publish `rate` JointState/s for `duration` s from `node`.
+
+        SIGINT the recorder, read the bag back.
+        """
+        from mcap.reader import make_reader
         from rclpy.duration import Duration
         from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
         from sensor_msgs.msg import JointState
-        from mcap.reader import make_reader
         qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                          reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.VOLATILE)
@@ -683,7 +692,7 @@ class Suite:
                  (' (SCALED: 40 of the asked 200)' if scaled else ''))
         self.add(6, label, f'sweep wall s (median of {repeats} sweeps each)',
                  {'1 worker': w1, '2 workers': w2, 's/run (1 worker)': w1 / runs,
-                  'sum of the runs\' own walls, 1 / 2 workers':
+                  "sum of the runs' own walls, 1 / 2 workers":
                       f'{run_walls[1]:.2f} / {run_walls[2]:.2f} s',
                   'outcomes': ', '.join(f'{k} {v}' for k, v in sorted(outcomes.items())),
                   'same rows': 'yes' if identical else 'NO'},
@@ -737,14 +746,14 @@ class Suite:
                      if line['ratio'] is not None else '')
             lines.append((str(line['row']), line['case'], f'{line["metric"]}: {line["text"]}',
                           ratio))
-        widths = [min(max(len(l[i]) for l in lines), cap) for i, cap in
+        widths = [min(max(len(cells[i]) for cells in lines), cap) for i, cap in
                   enumerate((3, 42, 200, 40))]
         print()
         print(f'phobos_elevator_ros benchmarks ({meta["started_utc"]}, {meta["cpus"]} CPUs, '
               f'load {meta["load_average_start"][0]} -> {meta["load_average_end"][0]}, '
               f'medians of {meta["reps"]}, total {meta["total_wall_s"]} s)')
-        for i, l in enumerate(lines):
-            print(' | '.join(l[j].ljust(widths[j]) for j in range(4)).rstrip())
+        for i, cells in enumerate(lines):
+            print(' | '.join(cells[j].ljust(widths[j]) for j in range(4)).rstrip())
             if i == 0:
                 print('-+-'.join('-' * w for w in widths))
         if self.targets:
@@ -770,7 +779,7 @@ class Suite:
 
 
 def _git_state() -> dict:
-    """The commit measured and the files changed on top of it (others edit the tree)."""
+    """Return the commit measured and the files changed on top of it (others edit the tree)."""
     def git(*args):
         try:
             return subprocess.run(['git', *args], cwd=str(HERE.parent), capture_output=True,

@@ -35,20 +35,19 @@ import argparse
 import sys
 import time
 
+from builtin_interfaces.msg import Duration, Time
+from diagnostic_msgs.msg import DiagnosticStatus
+from phobos_elevator_ros.core import scenario
+from rcl_interfaces.msg import ParameterDescriptor
 import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from builtin_interfaces.msg import Duration, Time
-from diagnostic_msgs.msg import DiagnosticStatus
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, String
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
-
-from phobos_elevator_ros.core import scenario
 
 RELIABLE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
                       reliability=ReliabilityPolicy.RELIABLE,
@@ -143,7 +142,7 @@ class ExternalController(Node):
         msg.header.frame_id = self.frame_id
         for i in range(SAMPLES_PER_PERIOD + 1):
             dt_ns = self.control_ns * i // SAMPLES_PER_PERIOD
-            l, v, a = self.law((t_ns + dt_ns) * 1e-9)
+            l, v, a = self.law((t_ns + dt_ns) * 1e-9)  # noqa: E741 (l: a length)
             msg.points.append(JointTrajectoryPoint(
                 positions=[l], velocities=[v], accelerations=[a],
                 time_from_start=Duration(sec=dt_ns // 1_000_000_000,
@@ -152,8 +151,11 @@ class ExternalController(Node):
         self.last_command, self.sent_at = msg, time.monotonic()
 
     def resend(self):
-        """A command published before the dynamics' subscription matched is lost: send it
-        again while no newer state comes (the dynamics drops late duplicates)."""
+        """Send the last command again while no newer state comes.
+
+        A command published before the dynamics' subscription matched is lost; the dynamics
+        drops late duplicates.
+        """
         if self.last_command is not None and time.monotonic() - self.sent_at > RESEND_S:
             self.command_pub.publish(self.last_command)
             self.sent_at = time.monotonic()
@@ -164,7 +166,7 @@ def main(argv=None, node_class=None):
     argv = sys.argv if argv is None else argv
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     parser.add_argument('--scenario', metavar='NAME_OR_FILE',
-                        help='scenario to follow (default: the node\'s ROS parameters)')
+                        help="scenario to follow (default: the node's ROS parameters)")
     parser.add_argument('--set', action='append', default=[], metavar='NAME=VALUE')
     args = parser.parse_args(rclpy.utilities.remove_ros_args(argv)[1:])
     overrides = []

@@ -24,10 +24,9 @@ one period away it ends with a quintic to rest at l_e. Gains are the scenario's 
 import math
 import sys
 
-from sensor_msgs.msg import JointState
-
 from external_controller import ExternalController, main
 from phobos_elevator_ros.core.reel_law import SampledLengthLaw
+from sensor_msgs.msg import JointState
 
 FRAME_ID = 'feedback_controller'
 
@@ -64,13 +63,14 @@ class FeedbackController(ExternalController):
     def on_state(self, msg: JointState):
         joints = dict(zip(msg.name, zip(msg.position, msg.velocity, msg.effort)))
         if 'tether2_length' in joints:
-            (l, v, tension), th2_rate = joints['tether2_length'], joints['tether2_angle'][1]
+            (l, v, tension), th2_rate = (  # noqa: E741 (l: a length, the paper's symbol)
+                joints['tether2_length'], joints['tether2_angle'][1])
             self.state = (l, v, th2_rate, tension)
         super().on_state(msg)
 
     def answer(self, t_ns: int):
         s, t = self.scenario, t_ns / 1e9
-        l, v, th2_rate, tension = self.state
+        l, v, th2_rate, tension = self.state  # noqa: E741 (l: a length, the paper's symbol)
         to_go = l - s.reel_target_m
         if math.isinf(self.end_s):
             if to_go <= max(abs(v), s.end_speed_mps) * self.period:

@@ -13,18 +13,17 @@ import argparse
 from pathlib import Path
 import time
 
-import rclpy
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.parameter import Parameter
 from diagnostic_msgs.msg import DiagnosticStatus
-from sensor_msgs.msg import JointState
-
 from phobos_elevator_ros import interfaces as ifc
 from phobos_elevator_ros.core import scenario
 from phobos_elevator_ros.graph import known_topics
 from phobos_elevator_ros.nodes.climber_controller import ClimberController
 from phobos_elevator_ros.nodes.elevator_dynamics import ElevatorDynamics
 from phobos_elevator_ros.nodes.recorder import BagRecorder
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+from sensor_msgs.msg import JointState
 
 
 def main():

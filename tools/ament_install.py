@@ -16,17 +16,17 @@ With AMENT_PREFIX_PATH including the prefix, `ros2 run phobos_elevator_ros <node
 `ros2 pkg list` find the package. A rerun replaces what an earlier one wrote.
 """
 
+from distutils.core import run_setup
 import os
 from pathlib import Path
 import shutil
 import sys
 
 import setuptools  # noqa: F401  -- makes `distutils` setuptools' own (Python >= 3.12 has none)
-from distutils.core import run_setup
 
 ROOT = Path(__file__).resolve().parent.parent
 
-WRAPPER = '''#!{python}
+WRAPPER = """#!{python}
 # {name}: written by tools/ament_install.py (make install)
 import sys
 
@@ -34,11 +34,11 @@ from {module} import {function}
 
 if __name__ == '__main__':
     sys.exit({function}())
-'''
+"""
 
 
 def read_setup(root: Path = ROOT):
-    """The Distribution setup.py describes for a ROS build (no command run)."""
+    """Return the Distribution setup.py describes for a ROS build (no command run)."""
     cwd = os.getcwd()
     os.chdir(root)                    # setup.py globs config/ relative to its folder
     try:
