@@ -33,7 +33,8 @@ run: install
 lint: install
 	$(VENV)/bin/ruff check .
 
-test: install
+# the linter first (seconds), then the whole suite
+test: lint
 	$(VPY) -m pytest -q test $(PYTEST_ARGS)
 
 # the core and unit tiers without their slow tests (test/conftest.py: tiers)
