@@ -11,8 +11,10 @@ from dataclasses import dataclass
 
 @dataclass(frozen=True)
 class Qos:
-    """A topic's QoS: history keep last `depth`; reliable or best effort; transient local
-    (latched) or volatile."""
+    """A topic's QoS.
+
+    History keep last `depth`; reliable or best effort; transient local (latched) or volatile.
+    """
 
     depth: int
     reliable: bool = True

@@ -24,14 +24,13 @@ takes ``bytes`` and hands them to ``publish_raw`` -- no decode/encode round trip
   At the end, reliable publishers get up to 1 s to have their samples acknowledged.
 """
 
+from pathlib import Path, PurePath
 import sys
 import time
-from pathlib import Path, PurePath
 from typing import Dict, Iterable, Iterator, List, Optional, Tuple
 
-import yaml
-
 from phobos_elevator_ros.core.errors import ConfigurationError
+import yaml
 
 CLOCK_TOPIC = '/clock'
 _STEP_S = 0.005           # longest single sleep while waiting for the next message
@@ -43,7 +42,7 @@ def _bad_bag(path, reason: str) -> ConfigurationError:
 
 
 def bag_files(bag) -> List[Path]:
-    """The MCAP files of a bag directory (as its metadata.yaml lists them) or a single .mcap."""
+    """Return the MCAP files of a bag directory (as metadata.yaml lists them) or a single .mcap."""
     bag = Path(bag)
     if bag.is_file():
         if bag.suffix != '.mcap':
@@ -79,7 +78,7 @@ def _enum_from(enum_cls, value, default):
 
 
 def qos_from_offers(offers_yaml):
-    """The publisher QoSProfile for a channel's ``offered_qos_profiles`` (YAML text or list)."""
+    """Return the publisher QoSProfile for a channel's ``offered_qos_profiles`` (YAML or list)."""
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
     offers = yaml.safe_load(offers_yaml) if isinstance(offers_yaml, str) else offers_yaml
     offers = [o for o in (offers or []) if isinstance(o, dict)]
@@ -105,7 +104,7 @@ def qos_from_offers(offers_yaml):
 
 
 def clock_qos():
-    """rclcpp's ClockQoS (as rosbag2's player publishes /clock): best effort, keep last 1."""
+    """Rclcpp's ClockQoS (as rosbag2's player publishes /clock): best effort, keep last 1."""
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                       reliability=ReliabilityPolicy.BEST_EFFORT,
@@ -264,11 +263,10 @@ def replay(bag_dir, rate: float = 1.0, clock: bool = False, clock_rate: float = 
         first = next(iter_raw_messages(bag_dir), None)
         bag_start = first[1] if first else 0
 
+    from phobos_elevator_ros.nodes.qos import message_class
     import rclpy
     import rclpy.context
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
-
-    from phobos_elevator_ros.nodes.qos import message_class
 
     own = node is None
     context = executor = None

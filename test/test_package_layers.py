@@ -15,8 +15,6 @@ import ast
 from dataclasses import dataclass
 from pathlib import Path
 
-import pytest
-
 PACKAGE = Path(__file__).resolve().parents[1] / 'phobos_elevator_ros'
 # ROS distributions the package may import; message packages by their suffix
 ROS_PACKAGES = frozenset({'rclpy', 'rosidl_runtime_py', 'rosidl_parser', 'rpyutils',
@@ -51,7 +49,7 @@ def modules(root: Path) -> dict:
 
 
 def _targets(node, name: str, is_package: bool, known) -> list:
-    """The modules an import statement in module `name` names."""
+    """Return the modules an import statement in module `name` names."""
     if isinstance(node, ast.Import):
         return [_resolve(alias.name, known) for alias in node.names]
     if node.level:
@@ -68,7 +66,7 @@ def _targets(node, name: str, is_package: bool, known) -> list:
 
 
 def _resolve(name: str, known) -> str:
-    """A package module as named, else the outside distribution's top-level name."""
+    """Return a package module as named, else the outside distribution's top-level name."""
     while name and name not in known:
         if '.' not in name:
             return name
@@ -97,7 +95,7 @@ def import_graph(root: Path = PACKAGE) -> list[Edge]:
 
 
 def find_cycle(edges) -> list[str] | None:
-    """A cycle of module-level imports between package modules, as [a, b, ..., a], or None."""
+    """Return a cycle of module-level imports among package modules ([a, b, ..., a]) or None."""
     inside = {e.source for e in edges}
     graph = {}
     for e in edges:

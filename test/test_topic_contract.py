@@ -5,11 +5,10 @@ import re
 import subprocess
 import sys
 
-import pytest
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-
 from phobos_elevator_ros import interfaces as ifc
 from phobos_elevator_ros.nodes.qos import known_topics, message_class, qos_profile, type_name_of
+import pytest
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 DOC = Path(__file__).resolve().parents[1] / 'docs' / 'topics.md'
 

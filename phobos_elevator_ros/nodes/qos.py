@@ -10,7 +10,7 @@ from .. import interfaces as ifc
 
 @functools.cache
 def qos_profile(qos: ifc.Qos) -> QoSProfile:
-    """The rclpy QoSProfile of a contract `interfaces.Qos` (one object per distinct value)."""
+    """Return the rclpy QoSProfile of a contract `interfaces.Qos` (one per distinct value)."""
     return QoSProfile(
         history=HistoryPolicy.KEEP_LAST, depth=qos.depth,
         reliability=ReliabilityPolicy.RELIABLE if qos.reliable else ReliabilityPolicy.BEST_EFFORT,
@@ -20,10 +20,11 @@ def qos_profile(qos: ifc.Qos) -> QoSProfile:
 
 @functools.cache
 def message_class(type_name: str):
-    """The Python message class of `pkg/msg/Type` (or `pkg/Type`, as `ros2 topic` accepts).
+    """Return the Python message class of `pkg/msg/Type` (or `pkg/Type`, as `ros2 topic` accepts).
 
     Raises ValueError for a name of another shape, ImportError or AttributeError for a type
-    that is not installed."""
+    that is not installed.
+    """
     parts = type_name.split('/')
     if len(parts) == 2:
         parts = [parts[0], 'msg', parts[1]]
@@ -39,6 +40,8 @@ def type_name_of(msg_type) -> str:
 
 
 def known_topics() -> dict:
-    """Every topic of the contract (`interfaces.TOPICS`): {name: (message class, QoSProfile)},
-    as the recorder subscribes to them from its start."""
+    """Return every topic of the contract (`interfaces.TOPICS`).
+
+    As {name: (message class, QoSProfile)}, as the recorder subscribes to them from its start.
+    """
     return {name: (message_class(t.type), qos_profile(t.qos)) for name, t in ifc.TOPICS.items()}
