@@ -8,7 +8,7 @@ import sys
 
 from graph_helpers import example_process, launch
 from phobos_elevator_ros.bag.reader import read_messages
-from phobos_elevator_ros.bag_summary import bag_summary
+from phobos_elevator_ros.bag.summary import bag_summary
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / 'examples'

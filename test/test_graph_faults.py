@@ -13,7 +13,7 @@ from graph_helpers import example_process, Launch, launch, raw_messages, Scripte
 from phobos_elevator_ros import conversions as conv
 from phobos_elevator_ros import interfaces as ifc
 from phobos_elevator_ros.bag.reader import read_messages
-from phobos_elevator_ros.bag_summary import read_run
+from phobos_elevator_ros.bag.summary import read_run
 
 
 def diagnostics(bag):
@@ -103,7 +103,7 @@ def test_a_slack_segment_is_an_error_diagnostic_with_time_and_segment(tmp_path):
     assert raw_messages(tmp_path / 'bag', '/elevator/termination')
     # the bag's summary tells what the core tells, the slack between samples included (the
     # graph restarts its integration every control period: extremes agree to 1e-5)
-    from phobos_elevator_ros.bag_summary import bag_summary
+    from phobos_elevator_ros.bag.summary import bag_summary
     from phobos_elevator_ros.core import scenario, simulation
     bag_sum = bag_summary(tmp_path / 'bag')
     core = simulation.run(scenario.load('hovering-ascent', {'reel_target_m': 20000.0})).summary

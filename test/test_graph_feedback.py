@@ -13,7 +13,7 @@ import pytest
 
 from graph_helpers import example_process, launch
 from phobos_elevator_ros.bag.reader import read_messages
-from phobos_elevator_ros.bag_summary import bag_summary, read_run
+from phobos_elevator_ros.bag.summary import bag_summary, read_run
 from phobos_elevator_ros.core import scenario, simulation
 
 DAY = 86400.0

@@ -9,7 +9,7 @@ import pytest
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from graph_helpers import Launch, launch, raw_messages, SHORT_CLASSICAL, UserTool
-from phobos_elevator_ros.bag_summary import bag_summary, read_run
+from phobos_elevator_ros.bag.summary import bag_summary, read_run
 from phobos_elevator_ros.core import scenario, simulation
 
 JOINTS = ['tether1_angle', 'tether2_angle', 'tether1_length', 'tether2_length']

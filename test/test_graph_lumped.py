@@ -9,7 +9,7 @@ import pytest
 from graph_helpers import launch, SHORT_CLASSICAL
 from phobos_elevator_ros import markers
 from phobos_elevator_ros.bag.reader import read_messages
-from phobos_elevator_ros.bag_summary import read_run
+from phobos_elevator_ros.bag.summary import read_run
 from phobos_elevator_ros.core import scenario, simulation
 
 LUMPED = ['--set', 'tether_model=lumped']

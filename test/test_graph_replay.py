@@ -26,7 +26,7 @@ from graph_helpers import TOOL, UserTool
 from phobos_elevator_ros import interfaces
 from phobos_elevator_ros.bag.writer import Rosbag2McapWriter
 from phobos_elevator_ros.core.errors import ConfigurationError
-from phobos_elevator_ros.replay import replay
+from phobos_elevator_ros.bag.replay import replay
 
 LATCHED_TOPIC = '/phobos_test/replay_latched'
 N_JOINTS = 50

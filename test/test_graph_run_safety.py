@@ -13,7 +13,7 @@ import pytest
 from graph_helpers import Launch, launch, SHORT_CLASSICAL, TOOL, UserTool
 from phobos_elevator_ros import interfaces as ifc
 from phobos_elevator_ros.bag.reader import read_messages
-from phobos_elevator_ros.bag_summary import bag_summary, read_run
+from phobos_elevator_ros.bag.summary import bag_summary, read_run
 
 SLOWER = ('--set', 'telemetry_rate_hz=0.1', '--set', 'control_rate_hz=0.1')   # ~20,000 periods
 

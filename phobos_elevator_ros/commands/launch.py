@@ -105,7 +105,7 @@ def _launch(args, stop) -> int:
     sc = scenario.load(args.scenario, overrides)
     bag = args.bag or Path('runs') / f'{sc.scenario}-bag'
     check_bag_path(bag)
-    from ..bag_summary import bag_summary
+    from ..bag.summary import bag_summary
     from ..graph import run_graph
     from ..nodes.runner import restrict_discovery
     restrict_discovery(args.discovery_range.upper())      # for every node process too

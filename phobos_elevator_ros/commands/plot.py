@@ -10,7 +10,7 @@ from types import SimpleNamespace
 
 def handle(args) -> int:
     from .. import plotting
-    from ..bag_summary import bag_summary, read_run
+    from ..bag.summary import bag_summary, read_run
     from ..outputs import MIN_FREE_BYTES, check_output_path
     check_output_path(args.out, '--out', MIN_FREE_BYTES, 'the figures need', non_empty=None)
     run = read_run(args.bag)

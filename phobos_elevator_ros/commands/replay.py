@@ -1,7 +1,7 @@
 """`phobos-elevator replay BAG`: republish a recorded bag with its timing (as `ros2 bag play`).
 
-The logic lives in :func:`phobos_elevator_ros.replay.replay`; see there for timing, QoS and
-the /clock rules (with ``--clock`` the recorded /clock messages are skipped and /clock is
+The logic lives in :func:`phobos_elevator_ros.bag.replay.replay`; see there for timing, QoS
+and the /clock rules (with ``--clock`` the recorded /clock messages are skipped and /clock is
 published at ``--clock-rate`` Hz from the bag's timeline, best effort keep-last-1).
 """
 
@@ -10,7 +10,7 @@ from pathlib import Path
 
 
 def handle(args) -> int:
-    from ..replay import replay
+    from ..bag.replay import replay
     try:
         counts = replay(args.bag, rate=args.rate, clock=args.clock, clock_rate=args.clock_rate,
                         topics=args.topics, delay=args.delay, loop=args.loop)

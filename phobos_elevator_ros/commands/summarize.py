@@ -7,7 +7,7 @@ from .simulate import format_summary
 
 
 def handle(args) -> int:
-    from ..bag_summary import bag_summary
+    from ..bag.summary import bag_summary
     summary = bag_summary(args.bag)
     if args.json:
         print(json.dumps(summary, indent=2))

@@ -8,17 +8,17 @@ the series from /elevator/joint_states (states with both segments, before any re
 import numpy as np
 import yaml
 
-from . import interfaces as ifc
-from .bag.reader import read_messages, topic_counts
-from .core import scenario as core_scenario
-from .core.controlled_run import control_summary
-from .core.elevator_model import CHAIN_EVENTS
-from .core.errors import ConfigurationError
-from .core.integrator import RunLog
-from .core.libration import l1_height_above_anchor
-from .core.lumped_simulation import NODE_COLUMNS, slack_intervals
-from .core.simulation import COLUMNS
-from .core.summary import summarize
+from .. import interfaces as ifc
+from ..core import scenario as core_scenario
+from ..core.controlled_run import control_summary
+from ..core.elevator_model import CHAIN_EVENTS
+from ..core.errors import ConfigurationError
+from ..core.integrator import RunLog
+from ..core.libration import l1_height_above_anchor
+from ..core.lumped_simulation import NODE_COLUMNS, slack_intervals
+from ..core.simulation import COLUMNS
+from ..core.summary import summarize
+from .reader import read_messages, topic_counts
 
 _FLOAT_KEYS = ('periapsis_altitude_km', 'time_of_flight_s', 'entry_interface_time_s',
                'shortest_release_to_surface_km', 'shortest_release_to_entry_interface_km')
