@@ -1,12 +1,14 @@
 """`phobos-elevator replay` over real DDS: a subprocess replays a bag, this process listens.
 
-Each replay run waits DELAY_S for discovery first. Timing is read from the replay's own
-stamps, the source timestamps DDS puts on each message as the replay publishes it (its wall
-clock), not from when this process happens to take them. Tolerances: each JointState gap
-within +-5 ms of the recorded gap / rate in the median and +-60 ms at worst (the machine is
-shared: a scheduling hiccup of the replay shows up as one late gap), the total span within
-50 %; /clock at 40 Hz (median period 25 +- 5 ms), its values advancing at rate x wall time
-(fitted slope 2.0 +- 0.3) from the bag's start time.
+Each replay run waits for this process's readers (--wait-for-subscribers 1: the replay
+starts once the listener reads its topics and its publishers have matched the listener's
+readers), so the bag's first message is received; no run is given a delay. Timing is read
+from the replay's own stamps, the source timestamps DDS puts on each message as the replay
+publishes it (its wall clock), not from when this process happens to take them.
+Tolerances: each JointState gap within +-5 ms of the recorded gap / rate in the median and
++-60 ms at worst (the machine is shared: a scheduling hiccup of the replay shows up as one
+late gap), the total span within 50 %; /clock at 40 Hz (median period 25 +- 5 ms), its values
+advancing at rate x wall time (fitted slope 2.0 +- 0.3) from the bag's start time.
 """
 
 import os
@@ -35,9 +37,6 @@ N_CLOCK = 10                            # recorded /clock every 100 ms
 BAG_START_NS = 1000 * 1_000_000_000     # the bag's first log time (sim time 1000 s)
 JOINT_START_NS = BAG_START_NS + 10_000_000
 RATE = 2.0
-# discovery delay given to the replay subprocess: Fast DDS discovery between two fresh
-# processes takes ~0.3 s here, but now and then ~3 s (the next periodic announcement)
-DELAY_S = '3.5'
 GAP_TOL_S = 0.060
 MEDIAN_GAP_TOL_S = 0.005
 SPAN_TOL = 0.50     # the pace is the median gap's to check; a busy machine bunches arrivals
@@ -109,13 +108,13 @@ class Listener(UserTool):
                                       recorder(LATCHED_TOPIC, lambda m: m.data),
                                       interfaces.LATCHED)
 
-    def run_replay(self, bag_path, *options, stop_when=None, expect=None):
-        """Run the CLI replay in a subprocess while spinning, SIGINT once stop_when() holds;
-        after its exit, spin until expect() holds (the last messages in flight); return
-        (returncode, stdout)."""
+    def run_replay(self, bag_path, *options, stop_when=None, expect=None, wait_for=1):
+        """Run the CLI replay, waiting for `wait_for` readers (this process's), in a subprocess
+        while spinning, SIGINT once stop_when() holds; after its exit, spin until expect()
+        holds (the last messages in flight); return (returncode, stdout)."""
         self.subscribe()
         proc = subprocess.Popen(
-            [*TOOL, 'replay', str(bag_path), '--delay', DELAY_S, *options],
+            [*TOOL, 'replay', str(bag_path), '--wait-for-subscribers', str(wait_for), *options],
             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=dict(os.environ))
 
         stopped = []
@@ -232,6 +231,31 @@ def test_replay_topics_restricts_and_loop_stops_cleanly_on_sigint(bag, listener)
     assert 'Traceback' not in output and 'published' in output, output
 
 
+def test_a_reader_started_before_the_replay_receives_its_first_message(bag, listener):
+    """At a rate that sends the whole bag within a few milliseconds, the reader (started
+    first, reliable) gets every message from the first on, because playback waited for it."""
+    path, joints = bag
+    states = listener.received[interfaces.JOINT_STATES]
+    code, output = listener.run_replay(
+        path, '--rate', '1000', '--topics', interfaces.JOINT_STATES,
+        expect=lambda: states and states[-1][1] == joints[-1])     # in order: the last came
+    assert code == 0, output
+    assert f'{interfaces.JOINT_STATES} {N_JOINTS}' in output, output
+    assert [p for _, p in states] == joints
+
+
+def test_a_replay_whose_readers_do_not_come_stops_with_one_line(bag, listener):
+    path, _ = bag
+    code, output = listener.run_replay(path, '--wait-timeout', '1', wait_for=2)
+    assert code == 1, output
+    lines = output.strip().splitlines()
+    assert len(lines) == 1, output
+    assert lines[0].startswith('phobos-elevator: error: --wait-for-subscribers 2: not there '
+                               'after --wait-timeout 1 s ('), output
+    assert 'of 2 nodes read the replayed topics' in lines[0], output
+    assert listener.received[interfaces.JOINT_STATES] == []
+
+
 @pytest.mark.parametrize('kind', ['missing', 'not_a_bag'])
 def test_replay_of_a_non_bag_exits_2_with_one_line(tmp_path, kind):
     path = tmp_path / 'nothing_here'
@@ -248,9 +272,13 @@ def test_replay_of_a_non_bag_exits_2_with_one_line(tmp_path, kind):
         replay(path)
 
 
-def test_replay_rejects_unknown_topics_and_bad_rate(bag):
+def test_replay_rejects_unknown_topics_and_out_of_range_values(bag):
     path, _ = bag
     with pytest.raises(ConfigurationError):
         replay(path, topics=['/no/such/topic'])
     with pytest.raises(ConfigurationError):
         replay(path, rate=0.0)
+    with pytest.raises(ConfigurationError, match='--wait-for-subscribers'):
+        replay(path, wait_for_subscribers=-1)
+    with pytest.raises(ConfigurationError, match='--wait-timeout'):
+        replay(path, wait_timeout=0.0)

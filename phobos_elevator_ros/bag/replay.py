@@ -19,11 +19,18 @@ takes ``bytes`` and hands them to ``publish_raw`` -- no decode/encode round trip
   rosbag2's player uses; it matches best-effort subscribers such as rclpy's time source.
   Recorded ``/clock`` messages are then skipped (one clock source only); without ``clock``
   they are replayed like any other topic.
-- Playback starts ``delay`` seconds of wall time after the publishers are created, so that
-  subscribers can discover them (no waiting for matches, as ``ros2 bag play --delay``).
-  At the end, reliable publishers get up to 1 s to have their samples acknowledged.
+- Start: with ``wait_for_subscribers`` N > 0, playback starts once N nodes have a reader on
+  a replayed topic (ROS graph information) and every publisher has matched each discovered
+  reader its QoS can reach (``nodes.readiness.missing_readers``; discovery and matching arrive
+  separately), so that readers started before the replay receive its first message. After
+  ``wait_timeout`` seconds of wall time without that, ReplayTimeoutError says what was
+  missing. With N = 0 playback starts at once, as ``ros2 bag play`` does: a reader that
+  discovers the replay later misses what was sent before (a transient-local topic's last
+  samples excepted). At the end, reliable publishers get up to 1 s to have their samples
+  acknowledged.
 """
 
+from functools import partial
 import importlib
 import sys
 import time
@@ -32,11 +39,15 @@ from typing import Dict, Iterable, Iterator, List, Optional, Tuple
 
 import yaml
 
-from phobos_elevator_ros.core.errors import ConfigurationError
+from phobos_elevator_ros.core.errors import ConfigurationError, ElevatorError
 
 CLOCK_TOPIC = '/clock'
-_STEP_S = 0.005           # longest single sleep while waiting for the next message
+_STEP_S = 0.005           # longest single sleep while waiting for the next message or readers
 _ACK_TIMEOUT_S = 1.0      # at the end: time given to reliable publishers to be acknowledged
+
+
+class ReplayTimeoutError(ElevatorError):
+    """The readers a replay was told to wait for did not come in time (exit status 1)."""
 
 
 def _bad_bag(path, reason: str) -> ConfigurationError:
@@ -180,6 +191,24 @@ def _validate(name, value, minimum, strict=True):
     return value
 
 
+def missing_readers(node, publishers, wanted: int) -> Optional[str]:
+    """None once `wanted` nodes besides `node` read one of the publishers' topics (ROS graph
+    information) and each publisher has matched every discovered reader its QoS can reach;
+    else what is still missing."""
+    from ..nodes.readiness import missing_readers as unmatched
+    own = (node.get_namespace(), node.get_name())
+    readers = {(info.node_namespace, info.node_name) for publisher in publishers
+               for info in node.get_subscriptions_info_by_topic(publisher.topic_name)}
+    found = len(readers - {own})
+    if found < wanted:
+        return f'{found} of {wanted} nodes read the replayed topics'
+    for publisher in publishers:
+        missing = unmatched(node, publisher)
+        if missing is not None:
+            return missing
+    return None
+
+
 class _Player:
     """The publishing loop; spins `executor` (if any) while it waits."""
 
@@ -230,6 +259,27 @@ class _Player:
                 time.sleep(step)
         return False
 
+    def wait_for_readers(self, wanted: int, timeout: float) -> bool:
+        """Wait (spinning) until `missing_readers` is None; False if shut down first,
+        ReplayTimeoutError after `timeout` seconds of wall time."""
+        publishers = list(self.publishers.values())
+        if self.clock_pub is not None:
+            publishers.append(self.clock_pub)
+        deadline = time.monotonic() + timeout
+        while self._ok():
+            missing = missing_readers(self.node, publishers, wanted)
+            if missing is None:
+                return True
+            if time.monotonic() >= deadline:
+                raise ReplayTimeoutError(
+                    f'--wait-for-subscribers {wanted}: not there after --wait-timeout '
+                    f'{timeout:g} s ({missing}); start the readers before the replay')
+            if self.executor is not None:
+                self.executor.spin_once(timeout_sec=_STEP_S)
+            else:
+                time.sleep(_STEP_S)
+        return False
+
     def play(self, messages) -> bool:
         """Publish messages (topic, log_time, bytes) on the timeline; False if shut down."""
         self.start = time.monotonic()
@@ -246,20 +296,25 @@ class _Player:
 
 
 def replay(bag_dir, rate: float = 1.0, clock: bool = False, clock_rate: float = 40.0,
-           topics: Optional[Iterable[str]] = None, delay: float = 0.5, node=None,
-           loop: bool = False) -> Dict[str, int]:
+           topics: Optional[Iterable[str]] = None, wait_for_subscribers: int = 0,
+           wait_timeout: float = 60.0, node=None, loop: bool = False) -> Dict[str, int]:
     """Replay bag_dir over ROS 2; return {topic: number of messages published}.
 
     `node`: an rclpy node to create the publishers on (the caller spins it, if at all, and
     owns its context); without one, a node ``phobos_elevator_replay`` is created in a private
     context, spun while waiting and shut down at the end. Ctrl-C (KeyboardInterrupt, an
     external shutdown of the context) ends the replay early; the counts so far are returned.
+    `wait_for_subscribers`, `wait_timeout`: the start, as the module's docstring says.
     `loop`: start again at the end, until interrupted. Raises ConfigurationError for a path
-    that is not a bag, unknown topics and out-of-range rates.
+    that is not a bag, unknown topics and out-of-range values, ReplayTimeoutError when the
+    readers waited for do not come.
     """
     rate = _validate('--rate', rate, 0.0)
     clock_rate = _validate('--clock-rate', clock_rate, 0.0)
-    delay = _validate('--delay', delay, 0.0, strict=False)
+    wait_timeout = _validate('--wait-timeout', wait_timeout, 0.0)
+    if not isinstance(wait_for_subscribers, int) or wait_for_subscribers < 0:
+        raise ConfigurationError('--wait-for-subscribers', wait_for_subscribers,
+                                 'must be a whole number >= 0')
     channels, bag_start = bag_channels(bag_dir)
     if topics is not None:
         topics = list(dict.fromkeys(topics))
@@ -308,10 +363,10 @@ def replay(bag_dir, rate: float = 1.0, clock: bool = False, clock_rate: float = 
             clock_pub = node.create_publisher(Clock, CLOCK_TOPIC, clock_qos())
         player = _Player(node, executor, publishers, rate, clock_pub, clock_rate, bag_start)
         try:
-            if delay > 0:
-                player.start = player.next_tick = float('inf')   # no /clock during the delay
-                player.wait_until(time.monotonic() + delay)
-            while player.play(iter_raw_messages(bag_dir, topics=sorted(publishers))) and loop:
+            started = wait_for_subscribers == 0 or \
+                player.wait_for_readers(wait_for_subscribers, wait_timeout)
+            messages = partial(iter_raw_messages, bag_dir, topics=sorted(publishers))
+            while started and player.play(messages()) and loop:
                 pass
             from rclpy.duration import Duration
             deadline = time.monotonic() + _ACK_TIMEOUT_S

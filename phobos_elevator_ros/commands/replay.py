@@ -2,7 +2,9 @@
 
 The logic lives in :func:`phobos_elevator_ros.bag.replay.replay`; see there for timing, QoS
 and the /clock rules (with ``--clock`` the recorded /clock messages are skipped and /clock is
-published at ``--clock-rate`` Hz from the bag's timeline, best effort keep-last-1).
+published at ``--clock-rate`` Hz from the bag's timeline, best effort keep-last-1) and the
+start (``--wait-for-subscribers N``: once N nodes read the replayed topics and every publisher
+has matched the readers it can reach; at most ``--wait-timeout`` seconds, then exit status 1).
 """
 
 import sys
@@ -13,7 +15,8 @@ def handle(args) -> int:
     from ..bag.replay import replay
     try:
         counts = replay(args.bag, rate=args.rate, clock=args.clock, clock_rate=args.clock_rate,
-                        topics=args.topics, delay=args.delay, loop=args.loop)
+                        topics=args.topics, wait_for_subscribers=args.wait_for_subscribers,
+                        wait_timeout=args.wait_timeout, loop=args.loop)
     except KeyboardInterrupt:        # before playback started (rclpy start-up)
         return 0
     total = sum(counts.values())
@@ -28,7 +31,9 @@ def register(subparsers) -> None:
         'replay', help='republish a recorded bag with its timing (like ros2 bag play)',
         description='Republish the messages of a rosbag2 MCAP bag with their recorded timing '
                     'and QoS. With --clock, /clock is published from the bag timeline and '
-                    'the recorded /clock messages are skipped.')
+                    'the recorded /clock messages are skipped. Without --wait-for-subscribers '
+                    'playback starts at once: a reader that has not discovered the replay by '
+                    'then misses the first messages.')
     parser.add_argument('bag', type=Path, metavar='BAG',
                         help='bag directory (with metadata.yaml) or .mcap file')
     parser.add_argument('--rate', type=float, default=1.0, metavar='R',
@@ -39,9 +44,14 @@ def register(subparsers) -> None:
                         help='/clock publish rate in Hz of wall time (default 40)')
     parser.add_argument('--topics', nargs='+', metavar='T', default=None,
                         help='replay only these topics')
-    parser.add_argument('--delay', type=float, default=0.5, metavar='S',
-                        help='wall seconds between creating the publishers and playback '
-                             '(discovery), default 0.5')
+    parser.add_argument('--wait-for-subscribers', type=int, default=0, metavar='N',
+                        help='start playback only once N nodes (your tools, started first) '
+                             'read the replayed topics and every publisher has matched each '
+                             'reader it can reach, so they get the first message; default 0: '
+                             'start at once, as ros2 bag play')
+    parser.add_argument('--wait-timeout', type=float, default=60.0, metavar='S',
+                        help='wall seconds to wait for those readers before giving up with '
+                             'exit status 1 (default 60)')
     parser.add_argument('--loop', action='store_true', help='replay again at the end, until '
                         'interrupted')
     parser.set_defaults(func=handle)
