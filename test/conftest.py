@@ -16,6 +16,28 @@ def ros_test_environment():
     yield
 
 
+@pytest.fixture(scope='session')
+def classical_run(tmp_path_factory):
+    """A shortened classical ascent through `launch --processes`, watched by a plain rclpy tool:
+    (the launch's CompletedProcess, its bag, {'states', 'clock', 'diagnostics'} the tool saw).
+    Recorded once per session for every test that reads a real run's bag."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import JointState
+
+    from graph_helpers import Launch, SHORT_CLASSICAL, UserTool
+    bag = tmp_path_factory.mktemp('graph') / 'bag'
+    with UserTool() as tool, Launch(bag, 'classical-ascent', *SHORT_CLASSICAL, '--processes',
+                                    '--wait-for-subscribers', '1') as graph:
+        seen = {'states': tool.received(JointState, '/elevator/joint_states', 100),
+                'clock': tool.received(Clock, '/clock', QoSProfile(
+                    depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)),
+                'diagnostics': tool.received(DiagnosticArray, '/diagnostics', 100)}
+        done = graph.finish(180.0, tool)
+    return done, bag, seen
+
+
 # -- tiers ---------------------------------------------------------------------------------
 # Each test file belongs to one tier by its name (the layout mirrors the package):
 #   core  test_core_*: the physics, no ROS

@@ -1,35 +1,18 @@
 """The whole graph through `phobos-elevator launch`, real nodes in separate processes, real DDS:
 a user's subscriber sees the documented topics, the bag reads back with two independent
-readers and agrees with the core, lockstep is deterministic, a release flies like the core."""
+readers and agrees with the core, lockstep is deterministic, a release flies like the core.
+The shortened classical ascent most of them read is conftest's `classical_run`."""
 
 import json
 
 import numpy as np
 import pytest
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from graph_helpers import Launch, launch, raw_messages, SHORT_CLASSICAL, UserTool
 from phobos_elevator_ros.bag.summary import bag_summary, read_run
 from phobos_elevator_ros.core import scenario, simulation
 
 JOINTS = ['tether1_angle', 'tether2_angle', 'tether1_length', 'tether2_length']
-
-
-@pytest.fixture(scope='module')
-def classical_run(tmp_path_factory):
-    """A shortened classical ascent in separate processes, watched by a plain rclpy tool."""
-    from diagnostic_msgs.msg import DiagnosticArray
-    from rosgraph_msgs.msg import Clock
-    from sensor_msgs.msg import JointState
-    bag = tmp_path_factory.mktemp('graph') / 'bag'
-    with UserTool() as tool, Launch(bag, 'classical-ascent', *SHORT_CLASSICAL, '--processes',
-                                    '--wait-for-subscribers', '1') as graph:
-        seen = {'states': tool.received(JointState, '/elevator/joint_states', 100),
-                'clock': tool.received(Clock, '/clock', QoSProfile(
-                    depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)),
-                'diagnostics': tool.received(DiagnosticArray, '/diagnostics', 100)}
-        done = graph.finish(180.0, tool)
-    return done, bag, seen
 
 
 def test_launch_completes_and_prints_the_summary(classical_run):
