@@ -184,18 +184,18 @@ def iter_raw_messages(bag, topics: Optional[Iterable[str]] = None
                 yield channel.topic, message.log_time, bytes(message.data)
 
 
-def _validate(name, value, minimum, strict=True):
+def _validate(name, value, minimum):
     value = float(value)
-    if not (value > minimum if strict else value >= minimum) or value != value:
-        raise ConfigurationError(name, value, f'must be {">" if strict else ">="} {minimum}')
+    if not value > minimum:            # NaN too
+        raise ConfigurationError(name, value, f'must be > {minimum}')
     return value
 
 
-def missing_readers(node, publishers, wanted: int) -> Optional[str]:
+def waiting_for(node, publishers, wanted: int) -> Optional[str]:
     """None once `wanted` nodes besides `node` read one of the publishers' topics (ROS graph
     information) and each publisher has matched every discovered reader its QoS can reach;
     else what is still missing."""
-    from ..nodes.readiness import missing_readers as unmatched
+    from ..nodes.readiness import missing_readers
     own = (node.get_namespace(), node.get_name())
     readers = {(info.node_namespace, info.node_name) for publisher in publishers
                for info in node.get_subscriptions_info_by_topic(publisher.topic_name)}
@@ -203,7 +203,7 @@ def missing_readers(node, publishers, wanted: int) -> Optional[str]:
     if found < wanted:
         return f'{found} of {wanted} nodes read the replayed topics'
     for publisher in publishers:
-        missing = unmatched(node, publisher)
+        missing = missing_readers(node, publisher)
         if missing is not None:
             return missing
     return None
@@ -260,14 +260,14 @@ class _Player:
         return False
 
     def wait_for_readers(self, wanted: int, timeout: float) -> bool:
-        """Wait (spinning) until `missing_readers` is None; False if shut down first,
+        """Wait (spinning) until `waiting_for` is None; False if shut down first,
         ReplayTimeoutError after `timeout` seconds of wall time."""
         publishers = list(self.publishers.values())
         if self.clock_pub is not None:
             publishers.append(self.clock_pub)
         deadline = time.monotonic() + timeout
         while self._ok():
-            missing = missing_readers(self.node, publishers, wanted)
+            missing = waiting_for(self.node, publishers, wanted)
             if missing is None:
                 return True
             if time.monotonic() >= deadline:
