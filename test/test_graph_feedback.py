@@ -14,7 +14,7 @@ swing from the samples only.
 from graph_helpers import example_process, launch
 import numpy as np
 from phobos_elevator_ros.bag.reader import read_messages
-from phobos_elevator_ros.bag_summary import bag_summary, read_run
+from phobos_elevator_ros.bag.summary import bag_summary, read_run
 from phobos_elevator_ros.core import scenario, simulation
 import pytest
 
