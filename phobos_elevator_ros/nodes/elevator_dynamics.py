@@ -125,7 +125,6 @@ class ElevatorDynamics(Node):
         self.published = {ifc.JOINT_STATES: 0, ifc.CLOCK: 0}
         self.rejected = 0
         self.next_diagnostics_ns = 0
-        self._logged = 0
         self.l1_height = l1_height_above_anchor(s.orbit, s.anchor_radius_m)
         self.scene = markers.Scene(s.tether_breaking_load_N, s.mars_radius_m,
                                    l1_distance_from_phobos(s.orbit))
@@ -395,7 +394,7 @@ class ElevatorDynamics(Node):
             level, message = diag.ERROR, 'station at or below L1'
         elif slack:
             level, message = (diag.WARN if self.lumped else diag.ERROR), f'slack segment {slack}'
-        elif extremes['slack_events'] > self._logged:
+        elif extremes['slack_events']:          # the run has had slack: WARN from then on
             level, message = diag.WARN, f'{extremes["slack_events"]} slack events so far'
         self.diag_pub.publish(diag.array(
             t_ns, 'elevator_dynamics', level, message, t_s=t_ns / 1e9, tension1_N=t1,
