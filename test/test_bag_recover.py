@@ -1,23 +1,26 @@
-"""A recorder killed with SIGKILL: `phobos-elevator recover` rebuilds a complete bag from the
-chunks it had flushed (every FLUSH_PERIOD_S), with the same bytes, order, schemas and QoS."""
+"""A recorder killed with SIGKILL.
+
+`phobos-elevator recover` rebuilds a complete bag from the chunks it had flushed (every
+FLUSH_PERIOD_S), with the same bytes, order, schemas and QoS.
+"""
 
 import itertools
 import signal
 import subprocess
 import time
 
-import yaml
 from builtin_interfaces.msg import Time
+from graph_helpers import flushed_messages, recorder_process, TOOL, UserTool, wait_for
 from mcap.reader import make_reader
-from mcap.stream_reader import StreamReader
 from mcap.records import Channel, Schema
+from mcap.stream_reader import StreamReader
+from phobos_elevator_ros import interfaces
+from phobos_elevator_ros.nodes.qos import qos_profile
 from rclpy.serialization import deserialize_message
 from rosbags.highlevel import AnyReader
-from rosbags.typesys import Stores, get_typestore
+from rosbags.typesys import get_typestore, Stores
 from sensor_msgs.msg import JointState
-
-from graph_helpers import flushed_messages, recorder_process, TOOL, UserTool, wait_for
-from phobos_elevator_ros import interfaces
+import yaml
 
 RATE_HZ = 100.0
 N_FLUSHED = 200                # messages the file must hold before the kill
@@ -41,7 +44,7 @@ def _channels_and_schemas(path):
 
 
 def _stream(messages):
-    """The decoded joint states but those sent while priming."""
+    """Return the decoded joint states but those sent while priming."""
     return [msg for msg in messages if list(msg.name) != PRIMING]
 
 
@@ -74,7 +77,7 @@ def test_a_killed_recorder_s_bag_is_recovered(tmp_path):
 
     with recorder_process(bag) as recorder, UserTool('phobos_test_recover_publisher') as tool:
         pub = tool.node.create_publisher(JointState, interfaces.JOINT_STATES,
-                                         interfaces.RELIABLE)
+                                         qos_profile(interfaces.RELIABLE))
         tool.wait_until_recorded(
             mcap_file, lambda: pub.publish(JointState(name=PRIMING)),
             {interfaces.JOINT_STATES: lambda t, data: True}, recorder)
@@ -136,8 +139,11 @@ def test_a_killed_recorder_s_bag_is_recovered(tmp_path):
 
 def test_a_write_failing_on_a_full_disk_stops_the_recorder_and_leaves_a_recoverable_bag(
         tmp_path):
-    """The disk fills faster than the recorder checks (min_free_bytes 0): the write fails with
-    ENOSPC; the recorder logs it, cuts the file back to its last whole chunk, exits 1."""
+    """The disk fills faster than the recorder checks (min_free_bytes 0).
+
+    The write fails with ENOSPC; the recorder logs it, cuts the file back to its last whole chunk,
+    exits 1.
+    """
     disk = tmp_path / 'disk'
     disk.mkdir()
     mounted = subprocess.run(['mount', '-t', 'tmpfs', '-o', 'size=1m', 'tmpfs', str(disk)],
@@ -151,7 +157,7 @@ def test_a_write_failing_on_a_full_disk_stops_the_recorder_and_leaves_a_recovera
         with recorder_process(bag, 'min_free_bytes:=0', log=log) as recorder, \
                 UserTool('phobos_test_disk_filler') as tool:
             pub = tool.node.create_publisher(JointState, interfaces.JOINT_STATES,
-                                             interfaces.RELIABLE)
+                                             qos_profile(interfaces.RELIABLE))
             # matched here only: messages lost before the recorder's side matches are not
             # missed below (no gap is asked from the first one recorded on)
             tool.wait(lambda: pub.get_subscription_count() >= 1, 20.0, 'the recorder')

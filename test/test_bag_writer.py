@@ -2,22 +2,21 @@
 
 from pathlib import Path
 
-import pytest
-import yaml
 from builtin_interfaces.msg import Time
 from mcap.reader import make_reader
 from mcap_ros2.reader import read_ros2_messages
-from rclpy.serialization import serialize_message
-from rosbags.highlevel import AnyReader
-from rosbags.typesys import Stores, get_typestore
-from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import JointState
-
 from phobos_elevator_ros import interfaces
-from phobos_elevator_ros.bag import (RecordingError, Rosbag2McapWriter, read_messages,
-                                     topic_counts)
+from phobos_elevator_ros.bag import read_messages, RecordingError, Rosbag2McapWriter, topic_counts
 from phobos_elevator_ros.bag.types import message_definition
 from phobos_elevator_ros.core.errors import ElevatorError
+from phobos_elevator_ros.nodes.qos import qos_profile
+import pytest
+from rclpy.serialization import serialize_message
+from rosbags.highlevel import AnyReader
+from rosbags.typesys import get_typestore, Stores
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+import yaml
 
 N = 5
 
@@ -37,7 +36,7 @@ def _clock(i):
 def _write(bag, compression='none'):
     with Rosbag2McapWriter(bag, compression=compression) as writer:
         writer.add_topic(interfaces.JOINT_STATES, 'sensor_msgs/msg/JointState',
-                         [interfaces.RELIABLE])
+                         [qos_profile(interfaces.RELIABLE)])
         writer.add_topic(interfaces.CLOCK, 'rosgraph_msgs/msg/Clock',
                          [{'history': 'keep_last', 'depth': 10, 'reliability': 'reliable',
                            'durability': 'volatile'}])
@@ -86,7 +85,8 @@ def test_files_and_metadata_yaml(bag):
     assert isinstance(qos, list) and isinstance(qos[0], dict)
     assert qos[0]['history'] == 'keep_last' and qos[0]['depth'] == 1000
     assert qos[0]['reliability'] == 'reliable' and qos[0]['durability'] == 'volatile'
-    assert qos[0]['liveliness'] == interfaces.RELIABLE.liveliness.short_key  # system_default
+    # system_default
+    assert qos[0]['liveliness'] == qos_profile(interfaces.RELIABLE).liveliness.short_key
     assert set(qos[0]['deadline']) == {'sec', 'nsec'}
     # the type store's hash, that of the installed type description (test_bag_types)
     assert topics[interfaces.CLOCK]['topic_metadata']['type_description_hash'] == \
@@ -178,7 +178,7 @@ def test_definition_text_matches_rosbag2_layout():
     text = message_definition('sensor_msgs/msg/JointState')
     blocks = text.split('\n' + '=' * 80 + '\n')
     assert [b.splitlines()[0] for b in blocks[1:]] == ['MSG: std_msgs/Header',
-                                                      'MSG: builtin_interfaces/Time']
+                                                       'MSG: builtin_interfaces/Time']
     assert 'float64[] position' in blocks[0]
 
 
@@ -195,7 +195,7 @@ def test_refuses_non_empty_directory(tmp_path):
 def test_close_twice_and_chunks(tmp_path):
     path = Path(tmp_path) / 'many'
     writer = Rosbag2McapWriter(path, chunk_size=4096)
-    writer.add_topic('/big', 'std_msgs/msg/String', [interfaces.LATCHED])
+    writer.add_topic('/big', 'std_msgs/msg/String', [qos_profile(interfaces.LATCHED)])
     from std_msgs.msg import String
     for i in range(200):
         writer.write('/big', serialize_message(String(data='x' * 100 + str(i))), i, i)

@@ -1,12 +1,18 @@
-"""One set of status codes and event kinds (core/status.py): the kernels' plain ints are the
-enums' values, and what leaves the core carries an EventKind, not a float."""
+"""One set of status codes and event kinds (core/status.py).
+
+The kernels' plain ints are the enums' values, and what leaves the core carries an EventKind,
+not a float.
+"""
 
 import numpy as np
-
 from phobos_elevator_ros.core import status
 from phobos_elevator_ros.core.orbit import MarsPhobosOrbit
-from phobos_elevator_ros.core.probe_propagator import (N_EVENTS, ProbeOptions, _leg,
-                                                       rest_release_state)
+from phobos_elevator_ros.core.probe_propagator import (
+    _leg,
+    N_EVENTS,
+    ProbeOptions,
+    rest_release_state,
+)
 from phobos_elevator_ros.core.scenario import load
 from phobos_elevator_ros.core.simulation import run
 from phobos_elevator_ros.core.status import EventKind, Status

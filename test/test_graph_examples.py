@@ -1,5 +1,8 @@
-"""The user examples in examples/: an external controller driving a launched graph in lockstep,
-and a script that builds and spins the graph itself."""
+"""The user examples in examples/.
+
+An external controller driving a launched graph in lockstep, and a script that builds and spins the
+graph itself.
+"""
 
 import os
 from pathlib import Path
@@ -8,7 +11,7 @@ import sys
 
 from graph_helpers import example_process, launch
 from phobos_elevator_ros.bag.reader import read_messages
-from phobos_elevator_ros.bag_summary import bag_summary
+from phobos_elevator_ros.bag.summary import bag_summary
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / 'examples'

@@ -1,12 +1,14 @@
 """`phobos-elevator replay` over real DDS: a subprocess replays a bag, this process listens.
 
-Each replay run waits DELAY_S for discovery first. Timing is read from the replay's own
-stamps, the source timestamps DDS puts on each message as the replay publishes it (its wall
-clock), not from when this process happens to take them. Tolerances: each JointState gap
-within +-5 ms of the recorded gap / rate in the median and +-60 ms at worst (the machine is
-shared: a scheduling hiccup of the replay shows up as one late gap), the total span within
-50 %; /clock at 40 Hz (median period 25 +- 5 ms), its values advancing at rate x wall time
-(fitted slope 2.0 +- 0.3) from the bag's start time.
+Each replay run waits for this process's readers (--wait-for-subscribers 1: the replay
+starts once the listener reads its topics and its publishers have matched the listener's
+readers), so the bag's first message is received; no run is given a delay. Timing is read
+from the replay's own stamps, the source timestamps DDS puts on each message as the replay
+publishes it (its wall clock), not from when this process happens to take them.
+Tolerances: each JointState gap within +-5 ms of the recorded gap / rate in the median and
++-60 ms at worst (the machine is shared: a scheduling hiccup of the replay shows up as one
+late gap), the total span within 50 %; /clock at 40 Hz (median period 25 +- 5 ms), its values
+advancing at rate x wall time (fitted slope 2.0 +- 0.3) from the bag's start time.
 """
 
 import os
@@ -14,19 +16,19 @@ import signal
 import subprocess
 import sys
 
-import pytest
 from builtin_interfaces.msg import Time
+from graph_helpers import TOOL, UserTool
+from phobos_elevator_ros import interfaces
+from phobos_elevator_ros.bag.replay import replay
+from phobos_elevator_ros.bag.writer import Rosbag2McapWriter
+from phobos_elevator_ros.core.errors import ConfigurationError
+from phobos_elevator_ros.nodes.qos import qos_profile
+import pytest
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
-
-from graph_helpers import TOOL, UserTool
-from phobos_elevator_ros import interfaces
-from phobos_elevator_ros.bag.writer import Rosbag2McapWriter
-from phobos_elevator_ros.core.errors import ConfigurationError
-from phobos_elevator_ros.replay import replay
 
 LATCHED_TOPIC = '/phobos_test/replay_latched'
 N_JOINTS = 50
@@ -35,9 +37,6 @@ N_CLOCK = 10                            # recorded /clock every 100 ms
 BAG_START_NS = 1000 * 1_000_000_000     # the bag's first log time (sim time 1000 s)
 JOINT_START_NS = BAG_START_NS + 10_000_000
 RATE = 2.0
-# discovery delay given to the replay subprocess: Fast DDS discovery between two fresh
-# processes takes ~0.3 s here, but now and then ~3 s (the next periodic announcement)
-DELAY_S = '3.5'
 GAP_TOL_S = 0.060
 MEDIAN_GAP_TOL_S = 0.005
 SPAN_TOL = 0.50     # the pace is the median gap's to check; a busy machine bunches arrivals
@@ -65,10 +64,11 @@ def bag(tmp_path_factory):
     path = tmp_path_factory.mktemp('replay') / 'replay_bag'
     joints = [serialize_message(_joint_state(i)) for i in range(N_JOINTS)]
     with Rosbag2McapWriter(path) as writer:
-        writer.add_topic(interfaces.CLOCK, 'rosgraph_msgs/msg/Clock', [interfaces.CLOCK_QOS])
-        writer.add_topic(LATCHED_TOPIC, 'std_msgs/msg/String', [interfaces.LATCHED])
+        writer.add_topic(interfaces.CLOCK, 'rosgraph_msgs/msg/Clock',
+                         [qos_profile(interfaces.CLOCK_QOS)])
+        writer.add_topic(LATCHED_TOPIC, 'std_msgs/msg/String', [qos_profile(interfaces.LATCHED)])
         writer.add_topic(interfaces.JOINT_STATES, 'sensor_msgs/msg/JointState',
-                         [interfaces.RELIABLE])
+                         [qos_profile(interfaces.RELIABLE)])
         for k in range(N_CLOCK):
             t = BAG_START_NS + k * 100_000_000
             writer.write(interfaces.CLOCK, serialize_message(Clock(clock=Time(
@@ -107,15 +107,17 @@ class Listener(UserTool):
             BEST_EFFORT_SUB)
         self.node.create_subscription(String, LATCHED_TOPIC,
                                       recorder(LATCHED_TOPIC, lambda m: m.data),
-                                      interfaces.LATCHED)
+                                      qos_profile(interfaces.LATCHED))
 
-    def run_replay(self, bag_path, *options, stop_when=None, expect=None):
-        """Run the CLI replay in a subprocess while spinning, SIGINT once stop_when() holds;
-        after its exit, spin until expect() holds (the last messages in flight); return
-        (returncode, stdout)."""
+    def run_replay(self, bag_path, *options, stop_when=None, expect=None, wait_for=1):
+        """Run the CLI replay in a subprocess while spinning; SIGINT once stop_when() holds.
+
+        The replay waits for `wait_for` readers (this process's). After its exit, spin until
+        expect() holds (the last messages in flight); return (returncode, stdout).
+        """
         self.subscribe()
         proc = subprocess.Popen(
-            [*TOOL, 'replay', str(bag_path), '--delay', DELAY_S, *options],
+            [*TOOL, 'replay', str(bag_path), '--wait-for-subscribers', str(wait_for), *options],
             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=dict(os.environ))
 
         stopped = []
@@ -183,8 +185,8 @@ def test_replay_with_clock_keeps_timing_payloads_and_latched(bag, listener):
     periods = sorted(b - a for (a, _), (b, _) in zip(clock, clock[1:]))
     median_period = periods[len(periods) // 2]
     assert abs(median_period - 1 / 40.0) < 0.005, median_period
-    slope, _ = _fit([t - clock[0][0] for t, _ in clock], [(v - BAG_START_NS) / 1e9
-                                                           for v in values])
+    slope, _ = _fit([t - clock[0][0] for t, _ in clock],
+                    [(v - BAG_START_NS) / 1e9 for v in values])
     assert abs(slope - RATE) < 0.3, slope
     # the first tick is published at playback start with the bag's start time: it reads the
     # start, advanced by at most two clock periods of wall time at the rate (a busy machine
@@ -232,6 +234,34 @@ def test_replay_topics_restricts_and_loop_stops_cleanly_on_sigint(bag, listener)
     assert 'Traceback' not in output and 'published' in output, output
 
 
+def test_a_reader_started_before_the_replay_receives_its_first_message(bag, listener):
+    """Send the whole bag within a few milliseconds: the first reader still gets every message.
+
+    The reader (started first, reliable) gets every message from the first on, because
+    playback waited for it.
+    """
+    path, joints = bag
+    states = listener.received[interfaces.JOINT_STATES]
+    code, output = listener.run_replay(
+        path, '--rate', '1000', '--topics', interfaces.JOINT_STATES,
+        expect=lambda: states and states[-1][1] == joints[-1])     # in order: the last came
+    assert code == 0, output
+    assert f'{interfaces.JOINT_STATES} {N_JOINTS}' in output, output
+    assert [p for _, p in states] == joints
+
+
+def test_a_replay_whose_readers_do_not_come_stops_with_one_line(bag, listener):
+    path, _ = bag
+    code, output = listener.run_replay(path, '--wait-timeout', '1', wait_for=2)
+    assert code == 1, output
+    lines = output.strip().splitlines()
+    assert len(lines) == 1, output
+    assert lines[0].startswith('phobos-elevator: error: --wait-for-subscribers 2: not there '
+                               'after --wait-timeout 1 s ('), output
+    assert 'of 2 nodes read the replayed topics' in lines[0], output
+    assert listener.received[interfaces.JOINT_STATES] == []
+
+
 @pytest.mark.parametrize('kind', ['missing', 'not_a_bag'])
 def test_replay_of_a_non_bag_exits_2_with_one_line(tmp_path, kind):
     path = tmp_path / 'nothing_here'
@@ -248,9 +278,13 @@ def test_replay_of_a_non_bag_exits_2_with_one_line(tmp_path, kind):
         replay(path)
 
 
-def test_replay_rejects_unknown_topics_and_bad_rate(bag):
+def test_replay_rejects_unknown_topics_and_out_of_range_values(bag):
     path, _ = bag
     with pytest.raises(ConfigurationError):
         replay(path, topics=['/no/such/topic'])
     with pytest.raises(ConfigurationError):
         replay(path, rate=0.0)
+    with pytest.raises(ConfigurationError, match='--wait-for-subscribers'):
+        replay(path, wait_for_subscribers=-1)
+    with pytest.raises(ConfigurationError, match='--wait-timeout'):
+        replay(path, wait_timeout=0.0)

@@ -28,9 +28,16 @@ import numpy as np
 
 from . import dop853
 from .errors import IntegrationError
-from .orbit import (ORBIT_SIZE, P_GM_MARS, P_GM_PHOBOS, P_MU, P_NU, MarsPhobosOrbit,
-                    packed_kinematics)
-from .reel_law import LengthLaw, law_eval
+from .orbit import (
+    MarsPhobosOrbit,
+    ORBIT_SIZE,
+    P_GM_MARS,
+    P_GM_PHOBOS,
+    P_MU,
+    P_NU,
+    packed_kinematics,
+)
+from .reel_law import law_eval, LengthLaw
 from .rotating_frame import frame_terms, gravity_kernel
 
 # the layout of `Elevator.packed` = (params, law1 spec, law2 spec)
@@ -63,8 +70,10 @@ class Elevator:
 
     @cached_property
     def packed(self) -> tuple:
-        """(parameters, law1.spec, law2.spec) at M_PARAMS, M_LAW1, M_LAW2: the model as the
-        compiled kernels take it; parameters = orbit.packed followed by (R_A, m1, m2)."""
+        """(parameters, law1.spec, law2.spec): the model as the compiled kernels take it.
+
+        At M_PARAMS, M_LAW1, M_LAW2; parameters = orbit.packed followed by (R_A, m1, m2).
+        """
         params = np.concatenate((self.orbit.packed, (self.anchor_radius, self.m1, self.m2)))
         return params, self.law1.spec, self.law2.spec
 
@@ -85,8 +94,11 @@ class Kinematics:
 
 @njit(cache=True)
 def solve(t, y, params, law1, law2):
-    """Core of the model, compiled: (th1'', th2'', T1, T2, df/dt, x1, y1, x2, y2, vx1, vy1,
-    vx2, vy2, l1, l2) at (t, y), at S_TH1DD..S_L2; the caller checks that l1, l2 > 0."""
+    """Core of the model, compiled.
+
+    (th1'', th2'', T1, T2, df/dt, x1, y1, x2, y2, vx1, vy1, vx2, vy2, l1, l2) at (t, y), at
+    S_TH1DD..S_L2; the caller checks that l1, l2 > 0.
+    """
     f, th1, th2, w1, w2 = y[Y_F], y[Y_TH1], y[Y_TH2], y[Y_W1], y[Y_W2]
     gm_mars, gm_phobos, mu, nu = params[P_GM_MARS], params[P_GM_PHOBOS], params[P_MU], params[P_NU]
     anchor, m1, m2 = params[P_ANCHOR], params[P_M1], params[P_M2]
@@ -134,8 +146,10 @@ def solve(t, y, params, law1, law2):
 
 @overload(dop853.derivative)
 def _derivative(t, y, model, out):
-    """dop853's right-hand side for the elevator's model = Elevator.packed; the guard it
-    returns is min(l1, l2)."""
+    """dop853's right-hand side for the elevator's model = Elevator.packed.
+
+    The guard it returns is min(l1, l2).
+    """
     if not (isinstance(model, types.BaseTuple) and len(model) == 3):
         return None
 
@@ -152,8 +166,11 @@ def _derivative(t, y, model, out):
 
 @njit(cache=True)
 def sampled_columns(ts, ys, params, law1, law2):
-    """For states ys (N, 5) at times ts: rows (t, y, l1, l1', l2, l2', T1, T2, x1, y1, x2, y2)
-    and the shortest length met (the caller checks it is > 0)."""
+    """For states ys (N, 5) at times ts.
+
+    Rows (t, y, l1, l1', l2, l2', T1, T2, x1, y1, x2, y2) and the shortest length met (the caller
+    checks it is > 0).
+    """
     out = np.empty((ts.shape[0], 16))
     shortest = np.inf
     for k in range(ts.shape[0]):

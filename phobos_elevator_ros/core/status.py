@@ -23,8 +23,11 @@ class Status(IntEnum):
 
 @unique
 class EventKind(IntEnum):
-    """What an event row reports. The probe's four come first: each is also the index of its
-    event function in `probe_propagator`."""
+    """What an event row reports.
+
+    The probe's four come first: each is also the index of its event function in
+    `probe_propagator`.
+    """
 
     MARS_SURFACE = 0     # probe: distance to Mars's centre down to the surface radius
     PHOBOS_SURFACE = 1   # probe: inside Phobos's bounding sphere

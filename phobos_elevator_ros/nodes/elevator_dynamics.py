@@ -13,36 +13,38 @@ import os
 import sys
 import time
 
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import PoseArray
+from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-from geometry_msgs.msg import PoseArray
-from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Header, String
 from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 import yaml
 
-from .. import cdr
-from .. import conversions as conv
-from .. import interfaces as ifc
-from .. import markers
+from . import diagnostics as diag, domain_lock, lockstep
+from .parameters import declare_scenario
+from .qos import qos_profile
+from .readiness import (
+    check_domain_free,
+    graph_conflict,
+    launcher_name,
+    LONE_DISCOVERY_WINDOW_S,
+    missing_readers,
+)
+from .runner import run
+from .. import cdr, conversions as conv, interfaces as ifc, markers
 from ..core.elevator_model import elevator_model
 from ..core.errors import ElevatorError
-from ..core.reel_command import CommandError, check_points, warm_up
 from ..core.libration import l1_distance_from_phobos, l1_height_above_anchor
+from ..core.reel_command import check_points, CommandError, warm_up
 from ..core.reel_law import SampledLengthLaw
 from ..core.simulation import probe_orbit
-from . import diagnostics as diag
-from . import domain_lock, lockstep
-from .parameters import declare_scenario
-from .readiness import (LONE_DISCOVERY_WINDOW_S, check_domain_free, graph_conflict,
-                        launcher_name, missing_readers)
-from .runner import run
 
 LIVE_PARAMETERS = ('command_timeout_s', 'startup_timeout_s', 'max_reel_speed_mps',
                    'max_reel_accel_mps2', 'diagnostics_rate_hz')
@@ -51,9 +53,11 @@ STARTUP_LOG_PERIOD_S = 5.0
 
 def check_command(command: conv.Trajectory, joint: str, t_ns: int | None, scenario,
                   law) -> list:
-    """The points (t, l, l', l'') of a valid reel command for the period starting at t_ns (any
-    stamp when t_ns is None, as in free run), where `law` is the reeled segment's law in force
-    (its length and rate at the first point must continue); else CommandError (a ValueError)."""
+    """Return the points (t, l, l', l'') of a valid reel command for the period starting at t_ns.
+
+    Any stamp when t_ns is None, as in free run. `law` is the reeled segment's law in force (its
+    length and rate at the first point must continue); else CommandError (a ValueError).
+    """
     if list(command.joint_names) != [joint]:
         raise CommandError(f'joint_names {list(command.joint_names)}: expected [{joint!r}]')
     if not command.points:
@@ -88,9 +92,12 @@ def check_command(command: conv.Trajectory, joint: str, t_ns: int | None, scenar
 
 
 class ElevatorDynamics(Node):
-    """Integrates the elevator (rigid or lumped tether); publishes /clock, the joint states,
-    positions, the tether's shape (lumped), the scene's markers and diagnostics. The stepping
-    protocol is `lockstep.Stepping`: messages in are its events, its actions are done here."""
+    """Integrates the elevator (rigid or lumped tether).
+
+    Publishes /clock, the joint states, positions, the tether's shape (lumped), the scene's markers
+    and diagnostics. The stepping protocol is `lockstep.Stepping`: messages in are its events, its
+    actions are done here.
+    """
 
     def __init__(self, **kwargs):
         super().__init__(ifc.DYNAMICS_NODE, **kwargs)
@@ -118,37 +125,36 @@ class ElevatorDynamics(Node):
         self.published = {ifc.JOINT_STATES: 0, ifc.CLOCK: 0}
         self.rejected = 0
         self.next_diagnostics_ns = 0
-        self._logged = 0
         self.l1_height = l1_height_above_anchor(s.orbit, s.anchor_radius_m)
         self.scene = markers.Scene(s.tether_breaking_load_N, s.mars_radius_m,
                                    l1_distance_from_phobos(s.orbit))
         self.flight_orbit = probe_orbit(s)
         self.release_anomaly = None     # (t_ns, f) at the release: the flight's frame
-        self.clock_pub = self.create_publisher(ClockMsg, ifc.CLOCK, ifc.CLOCK_QOS)
-        self.state_pub = self.create_publisher(JointState, ifc.JOINT_STATES, ifc.RELIABLE)
-        self.pos_pub = self.create_publisher(PoseArray, ifc.POSITIONS, ifc.RELIABLE)
-        self.marker_pub = self.create_publisher(MarkerArray, ifc.MARKERS, ifc.RELIABLE)
+        reliable, latched = qos_profile(ifc.RELIABLE), qos_profile(ifc.LATCHED)
+        self.clock_pub = self.create_publisher(ClockMsg, ifc.CLOCK, qos_profile(ifc.CLOCK_QOS))
+        self.state_pub = self.create_publisher(JointState, ifc.JOINT_STATES, reliable)
+        self.pos_pub = self.create_publisher(PoseArray, ifc.POSITIONS, reliable)
+        self.marker_pub = self.create_publisher(MarkerArray, ifc.MARKERS, reliable)
         self.shape_pubs = ()
         if self.lumped:
-            self.shape_pubs = (self.create_publisher(PoseArray, ifc.TETHER_NODES, ifc.RELIABLE),
-                               self.create_publisher(JointState, ifc.TETHER_ELEMENTS,
-                                                     ifc.RELIABLE))
-        self.diag_pub = self.create_publisher(DiagnosticArray, ifc.DIAGNOSTICS, ifc.RELIABLE)
-        self.term_pub = self.create_publisher(DiagnosticStatus, ifc.TERMINATION, ifc.LATCHED)
-        self.release_pub = self.create_publisher(Odometry, ifc.RELEASE_STATE, ifc.LATCHED)
-        self.scenario_pub = self.create_publisher(String, ifc.SCENARIO, ifc.LATCHED)
+            self.shape_pubs = (self.create_publisher(PoseArray, ifc.TETHER_NODES, reliable),
+                               self.create_publisher(JointState, ifc.TETHER_ELEMENTS, reliable))
+        self.diag_pub = self.create_publisher(DiagnosticArray, ifc.DIAGNOSTICS, reliable)
+        self.term_pub = self.create_publisher(DiagnosticStatus, ifc.TERMINATION, latched)
+        self.release_pub = self.create_publisher(Odometry, ifc.RELEASE_STATE, latched)
+        self.scenario_pub = self.create_publisher(String, ifc.SCENARIO, latched)
         # serialized: read by hand (conversions.trajectory)
         self.create_subscription(JointTrajectory, ifc.REEL_COMMAND, self.command_callback,
-                                 ifc.RELIABLE, raw=True)
+                                 reliable, raw=True)
         self.create_subscription(Header, ifc.SEPARATION_STATUS, self.separation_callback,
-                                 ifc.RELIABLE)
+                                 reliable)
         # volatile: matches a user's plain publisher as well as the controller's latched one
         self.create_subscription(Bool, ifc.MANEUVER_COMPLETE, self.complete_callback,
-                                 ifc.RELIABLE)
+                                 reliable)
         self.create_subscription(DiagnosticStatus, ifc.PROBE_OUTCOME, self.outcome_callback,
-                                 ifc.LATCHED)
+                                 latched)
         self.create_subscription(Odometry, ifc.PROBE_ODOMETRY, self.probe_callback,
-                                 ifc.RELIABLE)
+                                 reliable)
         wall = Clock(clock_type=ClockType.STEADY_TIME)
         self.wall = wall
         self.created = wall.now()
@@ -162,7 +168,7 @@ class ElevatorDynamics(Node):
 
     # -- callbacks: messages and timers in, the protocol's actions out --------------------
     def sim_time_callback(self, params) -> SetParametersResult:
-        """This node owns /clock and runs on wall time: it must not follow /clock itself."""
+        """Refuse use_sim_time: this node owns /clock and runs on wall time, not on /clock."""
         for p in params:
             if p.name == 'use_sim_time' and p.value is True:
                 return SetParametersResult(successful=False, reason=(
@@ -198,8 +204,11 @@ class ElevatorDynamics(Node):
         self._do(self.stepping.start())   # what arrived before the start counts now
 
     def _missing_readers(self) -> str | None:
-        """What the start waits for: the recorder reading and matched on every topic this node
-        publishes; the graph's own nodes and `wait_for_subscribers` more reading the states."""
+        """Return what the start waits for.
+
+        The recorder reading and matched on every topic this node publishes; the graph's own nodes
+        and `wait_for_subscribers` more reading the states.
+        """
         recorder = self.get_parameter('recorder_node').value
         required = [recorder] if recorder else []
         readers = [n for n in self.get_parameter('reader_nodes').value.split(',') if n]
@@ -216,8 +225,10 @@ class ElevatorDynamics(Node):
         return None
 
     def _conflict(self, what: str):
-        """Another elevator graph on this domain: end the run (its bag holds this run only
-        up to here)."""
+        """Another elevator graph on this domain.
+
+        End the run (its bag holds this run only up to here).
+        """
         self.finish('graph_conflict', 'ERROR', f'another elevator graph is on ROS domain '
                     f'{os.environ.get("ROS_DOMAIN_ID", "0")} ({what}); run each graph in its '
                     'own ROS_DOMAIN_ID')
@@ -265,7 +276,7 @@ class ElevatorDynamics(Node):
         self._do(self.stepping.free_run_tick())
 
     def interrupt(self):
-        """Stopped from outside (a signal): end the run here, with its counts and extremes."""
+        """End the run here when stopped from outside (a signal), with its counts and extremes."""
         self.finish('interrupted', 'WARN',
                     f'stopped by a signal at t = {self.stepping.t_ns / 1e9:.3f} s')
 
@@ -345,8 +356,11 @@ class ElevatorDynamics(Node):
             self.exit_status = int(action.reason in ifc.FAILED_TERMINATIONS)
 
     def wind_down(self, timeout_s: float = 5.0):
-        """Before a lone node exits: wait (at most `timeout_s` each) until every matched
-        reliable reader has acknowledged what this node published, the termination last."""
+        """Before a lone node exits.
+
+        Wait (at most `timeout_s` each) until every matched reliable reader has acknowledged what
+        this node published, the termination last.
+        """
         for pub in (self.state_pub, self.clock_pub, self.diag_pub, self.term_pub):
             pub.wait_for_all_acked(Duration(seconds=timeout_s))
 
@@ -380,7 +394,7 @@ class ElevatorDynamics(Node):
             level, message = diag.ERROR, 'station at or below L1'
         elif slack:
             level, message = (diag.WARN if self.lumped else diag.ERROR), f'slack segment {slack}'
-        elif extremes['slack_events'] > self._logged:
+        elif extremes['slack_events']:          # the run has had slack: WARN from then on
             level, message = diag.WARN, f'{extremes["slack_events"]} slack events so far'
         self.diag_pub.publish(diag.array(
             t_ns, 'elevator_dynamics', level, message, t_s=t_ns / 1e9, tension1_N=t1,
@@ -388,10 +402,12 @@ class ElevatorDynamics(Node):
 
 
 def _domain_free():
-    """Before a lone node starts: take the domain's lock (domain_lock) and watch the domain for
-    LONE_DISCOVERY_WINDOW_S (as `launch` does); refuse with GraphConflictError if another
-    elevator graph runs there. A node of a launched graph (its parameters name the graph's
-    recorder) leaves that to the launcher."""
+    """Before a lone node starts.
+
+    Take the domain's lock (domain_lock) and watch the domain for LONE_DISCOVERY_WINDOW_S (as
+    `launch` does); refuse with GraphConflictError if another elevator graph runs there. A node of
+    a launched graph (its parameters name the graph's recorder) leaves that to the launcher.
+    """
     node = Node(launcher_name())
     try:
         if not node.declare_parameter('recorder_node', '').value:

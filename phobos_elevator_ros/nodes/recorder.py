@@ -24,21 +24,20 @@ closes the bag, logs it, then shuts down.
 """
 
 import functools
-import importlib
 import signal
 import sys
 import time
 
+from phobos_elevator_ros import interfaces
+from phobos_elevator_ros.bag.writer import CHUNK_SIZE, RecordingError, Rosbag2McapWriter
+from phobos_elevator_ros.nodes.qos import known_topics, message_class, type_name_of
+from phobos_elevator_ros.nodes.runner import BAD_INPUT, make_executor, refused
 import rclpy
-import rclpy.signals
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy)
-
-from phobos_elevator_ros import interfaces
-from phobos_elevator_ros.bag.writer import CHUNK_SIZE, RecordingError, Rosbag2McapWriter
-from phobos_elevator_ros.nodes.runner import BAD_INPUT, make_executor, refused
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+import rclpy.signals
 
 EXCLUDED_TOPICS = frozenset({'/rosout', '/parameter_events'})
 DISCOVERY_PERIOD_S = 0.1
@@ -47,20 +46,8 @@ DEPTH = 1000
 MIN_FREE_BYTES = CHUNK_SIZE + 256 * 1024
 
 
-def message_class(type_name: str):
-    """The Python class of `pkg/msg/Type`."""
-    pkg, ns, name = type_name.split('/')
-    return getattr(importlib.import_module(f'{pkg}.{ns}'), name)
-
-
-def type_name_of(msg_type) -> str:
-    """`pkg/msg/Type` of a generated message class."""
-    pkg, ns = msg_type.__module__.split('.')[:2]
-    return f'{pkg}/{ns}/{msg_type.__name__}'
-
-
 def adapted_qos(offers) -> QoSProfile:
-    """A subscription QoS compatible with every offered profile (rosbag2's rule)."""
+    """Return a subscription QoS compatible with every offered profile (rosbag2's rule)."""
     offers = list(offers)
     reliable = bool(offers) and all(
         q.reliability == ReliabilityPolicy.RELIABLE for q in offers)
@@ -233,16 +220,18 @@ class BagRecorder(Node):
 
 
 def main(args=None, topics=None):
-    """Entry point: record until SIGINT/SIGTERM, then close the bag. The graph's own topics
-    (`graph.known_topics`) are subscribed at start, so that a short-lived stream (a probe's
+    """Record until SIGINT/SIGTERM, then close the bag (the entry point).
+
+    The graph's own topics
+    (`interfaces.TOPICS`) are subscribed at start, so that a short-lived stream (a probe's
     flight can take 0.1 s of wall time) is not lost to discovery; any other is discovered.
 
     rclpy's own signal handlers are not installed (they would shut the context down under a
     running callback); the first SIGINT/SIGTERM ends the spin loop, the messages already
     delivered are taken, the bag closed and logged, then rclpy shut down. Exit status 0, 1 if
     recording failed, 2 if the recorder could not start (one line: a bag_path that is not a new
-    or empty directory, a bad parameter)."""
-    from phobos_elevator_ros.graph import known_topics
+    or empty directory, a bad parameter).
+    """
     stop = []
     previous = {sig: signal.signal(sig, lambda signum, frame: stop.append(signum))
                 for sig in (signal.SIGINT, signal.SIGTERM)}

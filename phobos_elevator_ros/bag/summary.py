@@ -8,17 +8,17 @@ the series from /elevator/joint_states (states with both segments, before any re
 import numpy as np
 import yaml
 
-from . import interfaces as ifc
-from .bag.reader import read_messages, topic_counts
-from .core import scenario as core_scenario
-from .core.controlled_run import control_summary
-from .core.elevator_model import CHAIN_EVENTS
-from .core.errors import ConfigurationError
-from .core.integrator import RunLog
-from .core.libration import l1_height_above_anchor
-from .core.lumped_simulation import NODE_COLUMNS, slack_intervals
-from .core.simulation import COLUMNS
-from .core.summary import summarize
+from .reader import read_messages, topic_counts
+from .. import interfaces as ifc
+from ..core import scenario as core_scenario
+from ..core.controlled_run import control_summary
+from ..core.elevator_model import CHAIN_EVENTS
+from ..core.errors import ConfigurationError
+from ..core.integrator import RunLog
+from ..core.libration import l1_height_above_anchor
+from ..core.lumped_simulation import NODE_COLUMNS, slack_intervals
+from ..core.simulation import COLUMNS
+from ..core.summary import summarize
 
 _FLOAT_KEYS = ('periapsis_altitude_km', 'time_of_flight_s', 'entry_interface_time_s',
                'shortest_release_to_surface_km', 'shortest_release_to_entry_interface_km')
@@ -93,8 +93,11 @@ def _stamp_ns(msg) -> int:
 
 
 def _node_table(sc, shape: dict, elements: dict) -> dict | None:
-    """A lumped run's node table (core.lumped_simulation.NODE_COLUMNS) from its recorded
-    shape; `arc_m` is the stretched arc here (the bag holds the elements' stretched lengths)."""
+    """Return a lumped run's node table (core.lumped_simulation.NODE_COLUMNS).
+
+    Built from its recorded shape; `arc_m` is the stretched arc here (the bag holds the elements'
+    stretched lengths).
+    """
     rows = []
     for ns in sorted(set(shape) & set(elements)):
         lengths, tensions = elements[ns]
@@ -107,8 +110,10 @@ def _node_table(sc, shape: dict, elements: dict) -> dict | None:
 
 
 def _extremes(values: dict) -> RunLog | None:
-    """The run's slack count, evaluations and extremes inside the integrator's steps, as the
-    dynamics node reports them (termination, else its latest diagnostics), in a RunLog."""
+    """Return the run's slack count, evaluations and extremes inside the integrator's steps.
+
+    As the dynamics node reports them (termination, else its latest diagnostics), in a RunLog.
+    """
     try:
         log = RunLog(slack_events=int(values['slack_events']), nfev=int(values['rhs_evals']))
         for i in (0, 1):
@@ -123,8 +128,10 @@ def _extremes(values: dict) -> RunLog | None:
 
 
 def lumped_block(values: dict, chain_events: list, t_end: float) -> dict:
-    """summary.json's `lumped` block of a recorded run, from the dynamics node's termination
-    (or latest diagnostics) and its slack and snap events."""
+    """summary.json's `lumped` block of a recorded run.
+
+    From the dynamics node's termination (or latest diagnostics) and its slack and snap events.
+    """
     codes = {name: code for code, (_, _, name) in CHAIN_EVENTS.items()}
     events = [(codes[e['event']], float(e['t_s']), int(e['segment']), float(e['tension_N']))
               for e in chain_events if e.get('event') in codes]
@@ -154,8 +161,11 @@ def count_slack(series) -> int:
 
 
 def bag_summary(bag_dir) -> dict:
-    """summary.json's mapping computed from a bag: extremes over the recorded samples and over
-    what the dynamics node found between them (its termination or latest diagnostics)."""
+    """summary.json's mapping computed from a bag.
+
+    Extremes over the recorded samples and over what the dynamics node found between them (its
+    termination or latest diagnostics).
+    """
     run = read_run(bag_dir)
     sc, series, term = run['scenario'], run['series'], run['termination'] or {}
     reason = term.get('reason', 'interrupted')
