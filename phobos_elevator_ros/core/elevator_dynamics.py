@@ -29,13 +29,16 @@ import numpy as np
 from . import dop853
 from .errors import IntegrationError
 from .orbit import (
+    kinematics_kernel,
     MarsPhobosOrbit,
     ORBIT_SIZE,
+    P_ECCENTRICITY,
+    P_GM,
     P_GM_MARS,
     P_GM_PHOBOS,
     P_MU,
     P_NU,
-    packed_kinematics,
+    P_SEMILATUS,
 )
 from .reel_law import law_eval, LengthLaw
 from .rotating_frame import frame_terms, gravity_kernel
@@ -102,7 +105,8 @@ def solve(t, y, params, law1, law2):
     f, th1, th2, w1, w2 = y[Y_F], y[Y_TH1], y[Y_TH2], y[Y_W1], y[Y_W2]
     gm_mars, gm_phobos, mu, nu = params[P_GM_MARS], params[P_GM_PHOBOS], params[P_MU], params[P_NU]
     anchor, m1, m2 = params[P_ANCHOR], params[P_M1], params[P_M2]
-    r, rdot, rddot, fdot, fddot = packed_kinematics(params, f)
+    r, rdot, rddot, fdot, fddot = kinematics_kernel(params[P_SEMILATUS], params[P_ECCENTRICITY],
+                                                    params[P_GM], f)
     l1, l1d, l1dd = law_eval(law1, t)
     l2, l2d, l2dd = law_eval(law2, t)
     c1, s1 = math.cos(th1), math.sin(th1)

@@ -23,7 +23,6 @@ from .dop853 import (
     accepted_step,
     dense,
     dense_coefficients,
-    dense_step,
     derivative,
     initial_step,
     N_STAGES,
@@ -116,13 +115,15 @@ def _length(law, t):
 @njit(cache=True)
 def _tension(t, step, model, i, tmp):
     """T_i (i = 0 or 1) on the interpolant of `step` = (t_old, h, y_old, F)."""
-    dense_step(step, t, tmp)
+    t_old, h, y_old, F = step
+    dense(t_old, h, y_old, F, t, tmp)
     return solve(t, tmp, model[M_PARAMS], model[M_LAW1], model[M_LAW2])[S_T1 + i]
 
 
 @njit(cache=True)
 def _component(t, step, j, tmp):
-    return dense_step(step, t, tmp)[j]
+    t_old, h, y_old, F = step
+    return dense(t_old, h, y_old, F, t, tmp)[j]
 
 
 @njit(cache=True)
