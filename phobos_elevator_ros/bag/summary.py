@@ -132,7 +132,7 @@ def lumped_block(values: dict, chain_events: list, t_end: float) -> dict:
 
     From the dynamics node's termination (or latest diagnostics) and its slack and snap events.
     """
-    codes = {name: code for code, (_, _, name) in CHAIN_EVENTS.items()}
+    codes = {kind.label: kind for kind in CHAIN_EVENTS}
     events = [(codes[e['event']], float(e['t_s']), int(e['segment']), float(e['tension_N']))
               for e in chain_events if e.get('event') in codes]
     block = {'slack_intervals': slack_intervals(events, t_end)}
