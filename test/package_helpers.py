@@ -1,7 +1,9 @@
-"""What setup.py declares, read without running it: shared by the install-tree tests."""
+"""What setup.py declares, read without running it, and a Python without rclpy: shared by tests."""
 
 import ast
 from pathlib import Path
+import subprocess
+import sys
 
 PKG = 'phobos_elevator_ros'
 ROOT = Path(__file__).resolve().parent.parent
@@ -20,3 +22,10 @@ def node_executables() -> list[str]:
 def config_files() -> list[str]:
     """Return the scenario files a ROS install puts in share/<package>/config/."""
     return sorted(p.name for p in (ROOT / 'config').iterdir() if p.is_file())
+
+
+def run_without_rclpy(code: str, timeout: float = 120.0) -> subprocess.CompletedProcess:
+    """Run `code` in a fresh interpreter in which any import of rclpy raises ImportError."""
+    blocked = 'import sys\nsys.modules["rclpy"] = None\n'
+    return subprocess.run([sys.executable, '-c', blocked + code], capture_output=True, text=True,
+                          timeout=timeout)

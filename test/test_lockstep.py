@@ -5,9 +5,8 @@ clock, free run.
 """
 
 from itertools import permutations
-import subprocess
-import sys
 
+from package_helpers import run_without_rclpy
 from phobos_elevator_ros.nodes.lockstep import (
     Advance,
     Detach,
@@ -367,12 +366,9 @@ def test_free_run_releases_and_completes_only_at_control_instants():
 
 
 def test_the_protocol_imports_without_rclpy():
-    code = ('import sys\n'
-            'sys.modules["rclpy"] = None\n'
-            'from phobos_elevator_ros.nodes import lockstep\n'
+    code = ('from phobos_elevator_ros.nodes import lockstep\n'
             'print(sorted(m for m in sys.modules if m.startswith(("rclpy", "rosidl")) '
             'and sys.modules[m] is not None))\n')
-    out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
-                         timeout=60)
+    out = run_without_rclpy(code, timeout=60)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == '[]'

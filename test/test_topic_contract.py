@@ -2,9 +2,8 @@
 
 from pathlib import Path
 import re
-import subprocess
-import sys
 
+from package_helpers import run_without_rclpy
 from phobos_elevator_ros import interfaces as ifc
 from phobos_elevator_ros.nodes.qos import known_topics, message_class, qos_profile, type_name_of
 import pytest
@@ -14,13 +13,10 @@ DOC = Path(__file__).resolve().parents[1] / 'docs' / 'topics.md'
 
 
 def test_the_contract_imports_where_rclpy_is_absent():
-    code = ('import sys\n'
-            'sys.modules["rclpy"] = None\n'      # any import of rclpy now raises ImportError
-            'from phobos_elevator_ros import interfaces\n'
+    code = ('from phobos_elevator_ros import interfaces\n'
             'msgs = sorted(m for m in sys.modules if m.endswith("_msgs"))\n'
             'print(len(interfaces.TOPICS), msgs)\n')
-    out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
-                         timeout=60)
+    out = run_without_rclpy(code, timeout=60)
     assert out.returncode == 0, out.stderr
     assert out.stdout.split() == [str(len(ifc.TOPICS)), '[]']
 

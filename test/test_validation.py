@@ -9,9 +9,8 @@ caches them), so the document test costs nothing beyond the figures' own.
 
 import difflib
 from pathlib import Path
-import subprocess
-import sys
 
+from package_helpers import run_without_rclpy
 from phobos_elevator_ros.validation import document
 from phobos_elevator_ros.validation.checks import FIGURES
 from phobos_elevator_ros.validation.figures import CHECKED
@@ -56,12 +55,9 @@ def test_committed_document_is_the_generators_output():
 
 
 def test_the_validation_package_runs_without_rclpy():
-    code = ('import sys\n'
-            'sys.modules["rclpy"] = None\n'
-            'from phobos_elevator_ros.validation import document, measures\n'
+    code = ('from phobos_elevator_ros.validation import document, measures\n'
             'assert measures.l1_balance() < 1e-12\n'
             'print(sorted(m for m in sys.modules if m.startswith("rclpy") and sys.modules[m]))\n')
-    out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
-                         timeout=120)
+    out = run_without_rclpy(code, timeout=120)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == '[]'
