@@ -4,6 +4,8 @@ VPY := $(VENV)/bin/python
 PIP := $(VPY) -m pip
 STAMP := $(VENV)/.stamp-install
 PYTEST_ARGS ?=
+# pytest-xdist workers for make test (each graph test in a ROS domain of its worker's own)
+TEST_WORKERS ?= 2
 # The project's main job: the default scenario end to end.
 RUN_CMD ?= rm -rf runs/make-run && $(VENV)/bin/phobos-elevator launch classical-ascent --bag runs/make-run/bag && $(VENV)/bin/phobos-elevator plot runs/make-run/bag --out runs/make-run/figures
 
@@ -33,13 +35,14 @@ run: install
 lint: install
 	$(VENV)/bin/ruff check .
 
-# the linter first (seconds), then the whole suite
+# the linter first (seconds), then the whole suite on TEST_WORKERS processes
 test: lint
-	$(VPY) -m pytest -q test $(PYTEST_ARGS)
+	$(VPY) -m pytest -q -n $(TEST_WORKERS) --dist loadgroup test $(PYTEST_ARGS)
 
-# the core and unit tiers without their slow tests (test/conftest.py: tiers)
+# the core and unit tiers without their slow tests (test/conftest.py: tiers): no DDS, no builds
 test-fast: install
-	$(VPY) -m pytest -q test -m "(core or unit) and not slow" $(PYTEST_ARGS)
+	$(VPY) -m pytest -q -n $(TEST_WORKERS) --dist loadgroup test -m "(core or unit) and not slow" \
+		$(PYTEST_ARGS)
 
 # docs/validation.md from runs of the core (phobos_elevator_ros/validation)
 validation: install

@@ -3,14 +3,37 @@ import random
 
 import pytest
 
+DOMAINS = 101          # ROS domains 1-101 are safe on Linux (0 is left to the user's own graph)
+
+
+def pytest_configure(config):
+    """Choose the run's first ROS domain once, in the process that starts the xdist workers.
+
+    The domain given in ROS_DOMAIN_ID, else a random one; the workers inherit it as
+    PHOBOS_TEST_DOMAIN and each takes its own domain from it (`worker_domain`).
+    """
+    if 'PYTEST_XDIST_WORKER' not in os.environ:
+        os.environ.setdefault('PHOBOS_TEST_DOMAIN',
+                              os.environ.get('ROS_DOMAIN_ID') or str(random.randint(1, DOMAINS)))
+
+
+def worker_domain() -> str:
+    """Return this process's ROS domain: the run's first one plus the xdist worker's index.
+
+    Graph tests of two workers then never meet on one domain (nor in its lock file).
+    """
+    first = int(os.environ['PHOBOS_TEST_DOMAIN'])
+    worker = os.environ.get('PYTEST_XDIST_WORKER', 'gw0')
+    return str(1 + (first - 1 + int(worker.removeprefix('gw'))) % DOMAINS)
+
 
 @pytest.fixture(scope='session', autouse=True)
 def ros_test_environment():
-    """Isolate ROS traffic of this test run: random domain, Fast DDS, localhost only.
+    """Isolate ROS traffic of this test run: a domain per worker, Fast DDS, localhost only.
 
     Set before any rclpy.init(); subprocesses inherit os.environ.
     """
-    os.environ.setdefault('ROS_DOMAIN_ID', str(random.randint(1, 100)))
+    os.environ['ROS_DOMAIN_ID'] = worker_domain()
     os.environ.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     yield
@@ -47,8 +70,10 @@ def classical_run(tmp_path_factory):
 #   graph real nodes in separate processes talking over DDS
 # and `slow` marks the tests of the core and unit tiers that take seconds each (listed below,
 # each checked to exist), so that `make test-fast` (core and unit, not slow) stays short.
+#   package  the package built, installed and its executables started (colcon, ament index)
 TIERS = {'test_core_': 'core', 'test_cli_': 'cli', 'test_graph_': 'graph',
-         'test_node_parameters': 'graph', 'test_ros_pubsub_roundtrip': 'graph'}
+         'test_node_parameters': 'graph', 'test_ros_pubsub_roundtrip': 'graph',
+         'test_package_colcon_build': 'package', 'test_package_ament_index': 'package'}
 SLOW = {
     'test_core_determinism.py::test_two_processes_write_identical_outputs',
     'test_core_lumped_energy.py::test_jacobi_integral_of_the_chain_is_conserved_over_ten_orbits',
@@ -70,6 +95,7 @@ SLOW = {
     'line',
     'test_validation.py::test_figure_holds_at_its_stated_tolerance',
     'test_validation.py::test_committed_document_is_the_generators_output',
+    'test_validation.py::test_the_document_holds_on_a_generic_cpu',
 }
 
 
@@ -80,12 +106,22 @@ def _tier(filename: str) -> str:
     return 'unit'
 
 
+# -- parallel runs (make test: pytest-xdist, --dist loadgroup) ----------------------------
+# A test file's tests run on one worker, so that its module fixtures are made once; so do all
+# the readers of the session's recorded classical run. A test may name a group of its own
+# (pytest.mark.xdist_group) to leave its file's worker.
+def _group(item) -> str:
+    return 'classical_run' if 'classical_run' in item.fixturenames else item.path.name
+
+
 @pytest.hookimpl(tryfirst=True)         # before -m and -k deselect by these marks
 def pytest_collection_modifyitems(config, items):
     found = set()
     for item in items:
         filename = item.path.name
         item.add_marker(getattr(pytest.mark, _tier(filename)))
+        if item.get_closest_marker('xdist_group') is None:
+            item.add_marker(pytest.mark.xdist_group(_group(item)))
         key = f'{filename}::{item.originalname}'
         if key in SLOW:
             item.add_marker(pytest.mark.slow)

@@ -10,6 +10,7 @@ import os
 from pathlib import Path
 import subprocess
 import sys
+import time
 
 from graph_helpers import TOOL, wait_for
 from phobos_elevator_ros.core import scenario, simulation
@@ -43,12 +44,13 @@ def as_text(value) -> str:
 @pytest.fixture(scope='module')
 def local_sweep(tmp_path_factory):
     out = tmp_path_factory.mktemp('sweep') / 'local'
+    start = time.monotonic()
     done = run_tool(*RELEASE_SWEEP, '--workers', '2', '--out', str(out))
-    return done, out
+    return done, out, time.monotonic() - start
 
 
 def test_local_sweep_rows_follow_the_physics(local_sweep):
-    done, out = local_sweep
+    done, out, sweep_wall_s = local_sweep
     assert done.returncode == 0, done.stderr
     assert '3 runs, 0 failed' in done.stdout
     rows = read_rows(out)
@@ -86,7 +88,8 @@ def test_local_sweep_rows_follow_the_physics(local_sweep):
     }
     for name, value in expected.items():
         assert row[name] == as_text(value), name
-    assert float(row['wall_s']) > 0.0
+    # one run's own wall time: some work, and less than the whole sweep's (3 runs, start-up)
+    assert 1e-4 < float(row['wall_s']) < sweep_wall_s
 
 
 def test_a_refused_combination_is_a_row_not_a_failed_sweep(tmp_path):
@@ -125,7 +128,7 @@ def test_bad_vary_specs_exit_2_with_one_line(tmp_path, spec, words):
 
 def test_dask_cluster_gives_the_local_rows(local_sweep, tmp_path):
     pytest.importorskip('distributed')
-    local_done, local_out = local_sweep
+    local_done, local_out, _ = local_sweep
     assert local_done.returncode == 0, local_done.stderr
     dask = [sys.executable, '-m', 'dask']
     info = tmp_path / 'scheduler.json'

@@ -13,6 +13,7 @@ from pathlib import Path
 import re
 import subprocess
 import sys
+import time
 
 import numpy as np
 from phobos_elevator_ros.core import scenario
@@ -26,6 +27,7 @@ WALL = re.compile(r'"wall_s": [^,\n}]+')
 
 def test_two_processes_write_identical_outputs(tmp_path):
     runs = []
+    start = time.monotonic()
     for name, hash_seed in (('a', '1'), ('b', '12345')):
         cwd = tmp_path / f'cwd-{name}'
         cwd.mkdir()
@@ -38,13 +40,14 @@ def test_two_processes_write_identical_outputs(tmp_path):
         stdout, stderr = process.communicate(timeout=300)
         assert process.returncode == 0, stderr
         assert f'outputs in {out}' in stdout
+    elapsed = time.monotonic() - start
     (a, _), (b, _) = runs
     text_a, text_b = ((d / 'summary.json').read_text() for d in (a, b))
     # bit-identical but for the wall time: as text, and as numbers (JSON floats round-trip)
     assert WALL.sub('"wall_s": X', text_a) == WALL.sub('"wall_s": X', text_b)
     sa, sb = json.loads(text_a), json.loads(text_b)
-    for s in (sa, sb):
-        assert s['solver'].pop('wall_s') >= 0.0
+    for s in (sa, sb):             # the integration's own time: within the processes' lives
+        assert 0.0 < s['solver'].pop('wall_s') < elapsed
     assert sa == sb
     assert sa['termination']['reason'] == 'completed' and sa['l1_m']['final'] == 5000.0
     assert 'seed' not in text_a                # nothing random: nothing to record

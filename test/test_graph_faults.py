@@ -48,7 +48,11 @@ def test_a_controller_that_dies_ends_the_run_cleanly(tmp_path):
     assert 'command_timeout' in done.stdout
     run = read_run(bag)
     assert run['termination']['reason'] == 'command_timeout'
-    assert float(run['termination']['t_s']) > 0.0
+    end = run['termination']
+    # it ended at the state it awaited a command for, command_timeout_s (2 s) of wall time on
+    t_s = float(end['t_s'])
+    assert t_s == run['series']['t_s'][-1] > 0.0
+    assert f't = {t_s:.3f} s within 2 s of wall time' in end['detail'], end['detail']
     assert len(run['series']['t_s']) == int(run['termination']['joint_states'])
     assert any(level(s) == 2 and 'no reel command' in s.message for s in diagnostics(bag))
     left = subprocess.run(['pgrep', '-f', str(bag)], capture_output=True, text=True)

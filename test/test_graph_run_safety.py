@@ -134,6 +134,8 @@ def test_a_plain_volatile_publisher_reaches_the_dynamics_node(tmp_path):
         user.received(JointState, ifc.JOINT_STATES, 10)     # the reader the run waits for
         ended = user.received(DiagnosticStatus, ifc.TERMINATION, qos_profile(ifc.LATCHED))
 
+        sent = []
+
         def complete():
             # once the dynamics and the recorder read the topic, and again until the run ends:
             # a match on this side does not say theirs has matched (the pass waits on the end)
@@ -141,6 +143,7 @@ def test_a_plain_volatile_publisher_reaches_the_dynamics_node(tmp_path):
                        user.node.get_subscriptions_info_by_topic(ifc.MANEUVER_COMPLETE)}
             if not ended and {ifc.DYNAMICS_NODE, ifc.RECORDER_NODE} <= readers:
                 pub.publish(Bool(data=True))
+                sent.append(True)
         user.node.create_timer(0.2, complete)
         with user.spinning():
             done = launch(tmp_path / 'bag', 'classical-ascent', '--no-controller', timeout=120)
@@ -149,7 +152,8 @@ def test_a_plain_volatile_publisher_reaches_the_dynamics_node(tmp_path):
     assert run['termination']['reason'] == 'completed'
     recorded = [msg.data for *_, msg in read_messages(tmp_path / 'bag',
                                                       ['/elevator/maneuver_complete'])]
-    assert True in recorded
+    # what the user sent, as sent: some of the completions (the run ends at the first it takes)
+    assert recorded and set(recorded) == {True} and len(recorded) <= len(sent)
 
 
 def _children(pid):

@@ -305,17 +305,17 @@ add('slack.shortest_ramp', 'shortest t_v that keeps segment 2 taut', shortest_ta
 # == the project's own checks =====================================================================
 add('own.jacobi', 'Jacobi integral, 10 orbits: drift / |H|',
     lambda: measures.jacobi_drift()['relative'], sci(1), reference=1e-12,
-    source='round-off', relation='max', diff_fmt=sci(1))
+    source='round-off', relation='max', noise=True)
 add('own.jacobi_swing', "the same drift / the swing's own energy",
     lambda: measures.jacobi_drift()['of_swing'], sci(1), reference=1e-8, relation='max',
-    source='round-off', diff_fmt=sci(1))
+    source='round-off', noise=True)
 add('own.jacobi_range', 'range of th1 over the run', lambda: measures.jacobi_drift()
     ['theta1_range'], fixed(2), 'rad', reference=0.1, source='not a rest state',
     relation='min', diff_fmt=fixed(2))
 for _c in ('classical', 'hovering'):
     add(f'own.work_{_c}', f'{_c}: largest residual of H - H0 + work / total work',
         lambda c=_c: measures.reel_work_residual(c)['residual'], sci(1), reference=1e-8,
-        source='round-off', relation='max', diff_fmt=sci(1))
+        source='round-off', relation='max', noise=True)
     add(f'own.work_{_c}_J', f"{_c}: the reel's work", lambda c=_c: measures.reel_work_residual(c)
         ['work_J'], fixed(0), 'J', reference=1e3, source='real work', relation='min',
         diff_fmt=fixed(0))
@@ -324,7 +324,7 @@ for _key, _label, _tol in (('angle', 'th1, th2: largest difference', 5e-7),
                            ('tension', 'T1, T2: largest difference / largest |T|', 2e-7)):
     add(f'own.second_{_key}', _label, lambda k=_key: measures.second_formulation_errors()[k],
         sci(1), 'rad' if _key == 'angle' else '', reference=0.0, source='same physics',
-        relation='abs', tolerance=_tol, diff_fmt=sci(1))
+        relation='abs', tolerance=_tol, diff_fmt=sci(1), noise=True)
 OMEGA_LENGTHS_KM = (0.5, 2, 20, 200, 1500)
 for _km in OMEGA_LENGTHS_KM:
     add(f'own.omega_{_km:g}km', f'l2 = {_km:g} km: measured omega',
@@ -353,10 +353,10 @@ add('own.adiabatic_short', 'that end: l2', lambda: measures.adiabatic_invariant(
     ['shortest_m'] / 1e3, fixed(0), 'km')
 add('own.statics', 'T1, T2 at rest on the primary line, 3 cases: largest relative difference',
     measures.statics_error, sci(1), reference=0.0, source='net pull by hand', relation='abs',
-    tolerance=1e-12, diff_fmt=sci(1))
+    tolerance=1e-12, diff_fmt=sci(1), noise=True)
 add('own.l1_balance', 'L1: relative residual of the balance of forces', measures.l1_balance,
     sci(1), reference=0.0, source='equilibrium', relation='abs', tolerance=1e-12,
-    diff_fmt=sci(1))
+    diff_fmt=sci(1), noise=True)
 for _km in (600, 1000, 1300):
     add(f'own.vis_viva_{_km}', f'l2 = {_km} km: flown periapsis - vis-viva periapsis',
         lambda km=_km: measures.probe_periapsis_error(km * 1e3), fixed(2), 'm', reference=0.0,
@@ -366,7 +366,7 @@ add('own.reel_end', 'four built-in laws: |l(t_f) - target|',
     relation='equal')
 add('own.reel_jump', "largest change of l' across a phase boundary (+-1e-7 s)",
     lambda: measures.reel_law_errors()['jump_v'], sci(1), 'm/s', reference=1e-6,
-    source='continuous', relation='max', diff_fmt=sci(1))
+    source='continuous', relation='max', noise=True)
 add('own.station_mode', "station's own swing on its 10 km segment, eq. (64) about the anchor",
     lambda: measures.station_swing_frequency() / measures.CIRCULAR.mean_motion, fixed(2), 'n')
 add('own.resonance', "l2 where the end segment's frequency equals it",
@@ -400,7 +400,7 @@ add('sampling.gap', 'classical runs: integrator maximum - largest 0.1 s sample, 
     lambda: max(_sampling_gaps()), sci(1), 'N')
 add('sampling.never_above', "the same, smallest (no sample above the integrator's extreme)",
     lambda: min(_sampling_gaps()), sci(1), 'N', reference=0.0, source='extreme',
-    relation='min', diff_fmt=sci(1))
+    relation='min', diff_fmt=sci(1), spread=1.0)       # a difference of two nearby maxima
 
 # == feedback reel control (issue 13) =============================================================
 RETRIEVAL = 'hovering-retrieval-controlled'
@@ -684,7 +684,7 @@ def _three_phase_outcome(speed: float) -> str:
     end = su['termination']
     if end['reason'] == 'completed':
         return f'{days(2)(end["t_s"])} / completed'
-    return f'{end["reason"].replace("_", " ")} at t = {sci(2)(end["t_s"])} s'
+    return f'{end["reason"].replace("_", " ")} at t = {fixed(0)(end["t_s"])} s'
 
 
 KAPPAS = tuple(float(v) for v in np.linspace(0.0, 4.0, 9))
@@ -1011,21 +1011,21 @@ for _m in ELEMENTS_M:
 
 # the lumped model's own checks
 add('lc.energy', 'drift of H / |H| (10 orbits, no damping)', lambda: lumped.chain_energy(0.0)
-    ['drift'], sci(1), reference=1e-13, source='round-off', relation='max', diff_fmt=sci(1))
+    ['drift'], sci(1), reference=1e-13, source='round-off', relation='max', noise=True)
 add('lc.energy_swing', "the same / the swing's own energy", lambda: lumped.chain_energy(0.0)
     ['drift_of_swing'], sci(1), reference=1e-8, source='round-off', relation='max',
-    diff_fmt=sci(1))
+    noise=True)
 add('lc.energy_nodes', 'nodes', lambda: lumped.chain_energy(0.0)['nodes'], fixed(0))
 add('lc.damped_rise', 'damping ratio 0.2: largest rise of H between samples / |H|',
     lambda: lumped.chain_energy(0.2)['largest_rise'], sci(1), reference=1e-13,
-    source='never rises', relation='max', diff_fmt=sci(1))
+    source='never rises', relation='max', noise=True)
 add('lc.damped_fall', "damping ratio 0.2: fall of H over 2 orbits / the swing's energy",
     lambda: lumped.chain_energy(0.2)['fall_of_swing'], percent(0))
 for _d in ('axial', 'transverse'):
     add(f'lc.{_d}_chain', f'{_d} mode: measured / chain frequency - 1',
         lambda d=_d: lumped.wave_mode(d)['chain'], sci(1), reference=0.0,
         source='analytic chain', relation='abs', tolerance=1e-9 if _d == 'axial' else 2e-5,
-        diff_fmt=sci(1))
+        diff_fmt=sci(1), noise=_d == 'axial')
     add(f'lc.{_d}_string', f'{_d} mode: measured / string frequency - 1',
         lambda d=_d: lumped.wave_mode(d)['string'], percent(2), reference=lambda: (
             math.sin(math.pi / (2 * lumped.WAVE_ELEMENTS)) * 2 * lumped.WAVE_ELEMENTS / math.pi
@@ -1046,15 +1046,15 @@ add('lc.slack_never_pushes', 'hovering ascent: smallest element tension',
     source='slack, never pushing', relation='equal')
 add('lc.mass', 'tether mass to each node / (rho x arc) - 1, largest',
     lambda: lumped.tether_mass_error()['error'], sci(1), reference=1e-12, source='round-off',
-    relation='max', diff_fmt=sci(1))
+    relation='max', noise=True)
 add('lc.mass_changes', 'splits and merges seen', lambda: '{splits} and {merges}'.format(
     **lumped.tether_mass_error()), text)
 add('lc.split_mass', 'split and merge: relative change of the mass',
     lambda: lumped.split_merge_conservation()['mass'], sci(1), reference=1e-14,
-    source='round-off', relation='max', diff_fmt=sci(1))
+    source='round-off', relation='max', noise=True)
 add('lc.split_momentum', 'split and merge: relative change of the momentum',
     lambda: lumped.split_merge_conservation()['momentum'], sci(1), reference=1e-12,
-    source='round-off', relation='max', diff_fmt=sci(1))
+    source='round-off', relation='max', noise=True)
 
 # == machine figures: wall times, measured by `make validation`, neither asserted nor compared ====
 for _name in TIMED:

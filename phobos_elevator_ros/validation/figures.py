@@ -7,18 +7,32 @@ analytic value, another model's run or a target) with a relation that must hold:
     max      value <= reference         (a bound or target: reference is the largest allowed)
     min      value >= reference
     equal    value == reference          (outcomes, counts)
-A figure without a reference is a measured value stated to the digits printed; the document
-test regenerates it and requires the same digits. `kind` says whether the tests assert it
-(CHECKED), or it is a machine figure (MACHINE: wall times) or a long run (LONG, minutes) that
-only `make validation` measures: those two are neither asserted nor compared.
+A figure without a reference is a measured value stated to the digits printed. `kind` says
+whether the tests assert it (CHECKED), or it is a machine figure (MACHINE: wall times) or a long
+run (LONG, minutes) that only `make validation` measures: those two are neither asserted nor
+compared.
+
+Numba and BLAS pick their instructions by CPU (fused multiply-add, vector width), so a figure's
+last bits differ from one machine to the next. Each figure states how far: `spread`, relative to
+its value (default `SPREAD`), widened to the figure's noise floor. The document test accepts a
+committed figure when each printed number lies within the numbers printed for the regenerated
+value moved by its spread, give or take half a unit of its last digit (`Figure.accepts`). A
+figure that is itself at rounding level (`noise=True`: a round-off residual, the difference of
+two formulations of the same physics) is printed as its bound, "below 5e-7 rad", not as its
+noise: the tolerance of an `abs` relation to 0, the reference of a `max` relation.
 """
 
 from dataclasses import dataclass
 import math
+import re
 from typing import Callable
 
 CHECKED, MACHINE, LONG = 'checked', 'machine', 'long'
 RELATIONS = ('abs', 'rel', 'max', 'min', 'equal')
+SPREAD = 1e-6      # default spread of a figure across machines, relative to its value
+# a printed number: sign, digits with thousands commas, decimals, exponent (the formats below)
+NUMBER = re.compile('[+\N{MINUS SIGN}-]?[0-9][0-9,]*(?:\\.([0-9]+))?'
+                    '(?:e([+\N{MINUS SIGN}-]?[0-9]+))?')
 
 
 def _plain(value: float, decimals: int) -> str:
@@ -100,12 +114,21 @@ class Figure:
     tolerance: float = 0.0
     kind: str = CHECKED
     diff_fmt: Callable[[float], str] = sig(2)
+    spread: float = SPREAD            # across machines, relative to the value
+    noise: bool = False               # a value at rounding level: printed as its bound
 
     def __post_init__(self):
         if (self.relation is None) != (self.reference is None):
             raise ValueError(f'{self.key}: a reference needs a relation and vice versa')
         if self.relation is not None and self.relation not in RELATIONS:
             raise ValueError(f'{self.key}: relation {self.relation!r} not in {RELATIONS}')
+        if self.noise and not (self.relation == 'max' or (self.relation == 'abs'
+                                                          and self.reference == 0.0)):
+            raise ValueError(f'{self.key}: a noise figure needs a max relation or abs to 0')
+
+    def bound(self) -> float:
+        """Return the bound a noise figure prints: the reference of `max`, else the tolerance."""
+        return self.reference_value() if self.relation == 'max' else self.tolerance
 
     def reference_value(self):
         return self.reference() if callable(self.reference) else self.reference
@@ -127,15 +150,24 @@ class Figure:
 
     def show(self, value) -> str:
         """Return the value as the document prints it, with its unit."""
+        if self.noise and self.holds(value):
+            return f'below {self.fmt(self.bound())}' + (f' {self.unit}' if self.unit else '')
         return self.fmt(value) + (f' {self.unit}' if self.unit else '')
 
-    def cells(self, value) -> tuple[str, str, str, str]:
-        """(measured, reference, difference, tolerance) as the tables print them."""
+    def cells(self, value, ref=None) -> tuple[str, str, str, str]:
+        """(measured, reference, difference, tolerance) as the tables print them.
+
+        `ref` stands for the reference's value when given.
+        """
         measured = self.show(value)
         if self.relation is None:
             return measured, '\N{EM DASH}', '\N{EM DASH}', 'as printed'
-        ref = self.reference_value()
+        ref = self.reference_value() if ref is None else ref
         reference = self.show(ref) + (f' ({self.source})' if self.source else '')
+        if self.noise and self.holds(value):
+            return (measured, reference, '\N{EM DASH}', '\N{PLUS-MINUS SIGN}' +
+                    self.diff_fmt(self.tolerance) + (f' {self.unit}' if self.unit else '')
+                    if self.relation == 'abs' else 'at most the reference')
         if self.relation == 'rel':
             return (measured, reference, _signed(sci(2)(value / ref - 1.0)),
                     f'\N{PLUS-MINUS SIGN}{_relative(self.tolerance)} relative')
@@ -158,3 +190,58 @@ def _signed(number: str) -> str:
 def _relative(tolerance: float) -> str:
     return percent(1 if tolerance < 0.1 else 0)(tolerance) if tolerance >= 1e-3 else \
         sci(1)(tolerance)
+
+
+def _moved(value, by: float, spread: float):
+    """Value (a number, or each number of a sequence) moved by `by` times its spread."""
+    if isinstance(value, bool) or not isinstance(value, (float, list, tuple)):
+        return value
+    if isinstance(value, (list, tuple)):
+        return type(value)(_moved(v, by, spread) for v in value)
+    return value + by * spread * abs(value)
+
+
+def _numbers(text: str) -> list[tuple[float, float]]:
+    """Each number printed in `text`, with half a unit of its last printed digit."""
+    found = []
+    for match in NUMBER.finditer(text):
+        token = match.group(0).replace('\N{MINUS SIGN}', '-').replace(',', '')
+        decimals = len(match.group(1) or '')
+        exponent = int((match.group(2) or '0').replace('\N{MINUS SIGN}', '-'))
+        found.append((float(token), 0.5 * 10.0 ** (exponent - decimals)))
+    return found
+
+
+def printed_within(text: str, renderings) -> bool:
+    """Whether `text` is shaped as the renderings, each number within theirs.
+
+    Within the smallest and largest of the renderings' numbers at that place, give or take half
+    a unit of each one's last digit.
+    """
+    shape = NUMBER.sub('#', text)
+    if any(NUMBER.sub('#', r) != shape for r in renderings):
+        return False
+    columns = zip(_numbers(text), *(_numbers(r) for r in renderings))
+    for (number, _), *ours in columns:
+        if not min(n - h for n, h in ours) <= number <= max(n + h for n, h in ours):
+            return False
+    return True
+
+
+def accepts(figure: Figure, part, value, text: str) -> bool:
+    """Whether `text` is what `part` of the figure (None: the prose; 0-3: a table cell) prints.
+
+    For the regenerated `value` moved by the figure's spread, and a measured (callable)
+    reference moved by its own, in the directions that move the difference most.
+    """
+    ref = figure.reference_value() if figure.relation is not None else None
+    moves = (-1.0, 0.0, 1.0)
+    renderings = []
+    for by in moves:
+        moved = _moved(value, by, figure.spread)
+        if part is None:
+            renderings.append(figure.show(moved))
+        else:
+            moved_ref = _moved(ref, -by, figure.spread) if callable(figure.reference) else ref
+            renderings.append(figure.cells(moved, moved_ref)[part])
+    return printed_within(text, renderings)
