@@ -6,6 +6,7 @@ STAMP := $(VENV)/.stamp-install
 PYTEST_ARGS ?=
 # pytest-xdist workers for make test (each graph test in a ROS domain of its worker's own)
 TEST_WORKERS ?= 2
+XDIST := -n $(TEST_WORKERS) --dist loadgroup --no-loadscope-reorder
 # The project's main job: the default scenario end to end.
 RUN_CMD ?= rm -rf runs/make-run && $(VENV)/bin/phobos-elevator launch classical-ascent --bag runs/make-run/bag && $(VENV)/bin/phobos-elevator plot runs/make-run/bag --out runs/make-run/figures
 
@@ -37,11 +38,11 @@ lint: install
 
 # the linter first (seconds), then the whole suite on TEST_WORKERS processes
 test: lint
-	$(VPY) -m pytest -q -n $(TEST_WORKERS) --dist loadgroup test $(PYTEST_ARGS)
+	$(VPY) -m pytest -q $(XDIST) test $(PYTEST_ARGS)
 
 # the core and unit tiers without their slow tests (test/conftest.py: tiers): no DDS, no builds
 test-fast: install
-	$(VPY) -m pytest -q -n $(TEST_WORKERS) --dist loadgroup test -m "(core or unit) and not slow" \
+	$(VPY) -m pytest -q $(XDIST) test -m "(core or unit) and not slow" \
 		$(PYTEST_ARGS)
 
 # docs/validation.md from runs of the core (phobos_elevator_ros/validation)

@@ -110,8 +110,21 @@ def _tier(filename: str) -> str:
 # A test file's tests run on one worker, so that its module fixtures are made once; so do all
 # the readers of the session's recorded classical run. A test may name a group of its own
 # (pytest.mark.xdist_group) to leave its file's worker.
+# The groups go out in the order of the collection (--no-loadscope-reorder): the longest first,
+# so that no worker is left alone with one at the end.
+LONGEST_FIRST = ('test_the_document_holds_on_a_generic_cpu', 'test_validation.py', 'classical_run')
+
+
 def _group(item) -> str:
     return 'classical_run' if 'classical_run' in item.fixturenames else item.path.name
+
+
+def _rank(item) -> int:
+    marker = item.get_closest_marker('xdist_group')
+    names = (item.originalname, item.path.name, marker.args[0] if marker else '')
+    ranks = [k for k, name in enumerate(LONGEST_FIRST) if name in names]
+    graph = _tier(item.path.name) == 'graph'
+    return ranks[0] if ranks else len(LONGEST_FIRST) + (0 if graph else 1)
 
 
 @pytest.hookimpl(tryfirst=True)         # before -m and -k deselect by these marks
@@ -126,6 +139,7 @@ def pytest_collection_modifyitems(config, items):
         if key in SLOW:
             item.add_marker(pytest.mark.slow)
             found.add(key)
+    items.sort(key=_rank)                # stable: each file's own order kept
     if any('::' in arg for arg in config.args):
         return                           # single tests chosen: the rest of a file is absent
     collected = {item.path.name for item in items}
