@@ -151,7 +151,10 @@ class Figure:
     def show(self, value) -> str:
         """Return the value as the document prints it, with its unit."""
         if self.noise and self.holds(value):
-            return f'below {self.fmt(self.bound())}' + (f' {self.unit}' if self.unit else '')
+            return f'below {self._with_unit(self.bound())}'
+        return self._with_unit(value)
+
+    def _with_unit(self, value) -> str:
         return self.fmt(value) + (f' {self.unit}' if self.unit else '')
 
     def cells(self, value, ref=None) -> tuple[str, str, str, str]:
@@ -163,7 +166,7 @@ class Figure:
         if self.relation is None:
             return measured, '\N{EM DASH}', '\N{EM DASH}', 'as printed'
         ref = self.reference_value() if ref is None else ref
-        reference = self.show(ref) + (f' ({self.source})' if self.source else '')
+        reference = self._with_unit(ref) + (f' ({self.source})' if self.source else '')
         if self.noise and self.holds(value):
             return (measured, reference, '\N{EM DASH}', '\N{PLUS-MINUS SIGN}' +
                     self.diff_fmt(self.tolerance) + (f' {self.unit}' if self.unit else '')
