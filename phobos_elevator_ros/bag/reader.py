@@ -1,91 +1,54 @@
-"""Read a rosbag2 MCAP bag: messages decoded by rosbags with the Jazzy typestore.
+"""Read a rosbag2 MCAP bag: messages decoded by rosbags with the bag's own message definitions.
 
-rosbags' AnyReader opens the bag (metadata.yaml, types from the bag's schemas, the Jazzy
-typestore for the rest) and decodes; the records are iterated with the mcap library, because
-AnyReader yields only the log time and the MCAP message also holds the publish time.
-
-Both readers first check that the bag was closed (`check_closed`): a bag whose recorder was
-killed has no metadata.yaml and an MCAP file without its footer; it is refused with one line
-pointing to `phobos-elevator recover BAG`.
+The bag is opened by `layout.open_bag`: closed (metadata.yaml, every MCAP file with its footer;
+a bag whose recorder was killed is refused with one line pointing to `phobos-elevator recover
+BAG`) and read whole first, every chunk checked against its CRC. The types come from the bag's
+`ros2msg` schemas, checked against the channels' RIHS01 type hashes, as rosbags' AnyReader
+does; the records are iterated with the mcap library, because the MCAP message also holds the
+publish time.
 """
 
-from pathlib import Path, PurePath
+from pathlib import Path
 from typing import Dict, Iterable, Iterator, Optional, Tuple
 
-from mcap.reader import make_reader
-from rosbags.highlevel import AnyReader
-import yaml
+from rosbags.typesys import get_types_from_msg, get_typestore, Stores
 
-from .types import typestore
+from .layout import Bag, open_bag
 from ..core.errors import ConfigurationError
 
-MCAP_MAGIC = b'\x89MCAP0\r\n'      # the first and the last 8 bytes of a complete MCAP file
 
-
-def check_closed(bag_dir) -> list:
-    """Return the bag's storage files in order, as metadata.yaml lists them.
-
-    ConfigurationError('BAG', ...) for a folder that is not a bag, or a bag that was not closed
-    (its recorder killed).
-    """
-    bag_dir = Path(bag_dir)
-
-    def refuse(reason):
-        raise ConfigurationError('BAG', str(bag_dir), reason)
-
-    recover = f': `phobos-elevator recover {bag_dir}` rebuilds a closed bag from it'
-    if not bag_dir.is_dir():
-        refuse('no such folder' if not bag_dir.exists() else 'is not a folder')
-    if not (bag_dir / 'metadata.yaml').is_file():
-        if any(bag_dir.glob('*.mcap')):
-            refuse('has no metadata.yaml, the bag was not closed (its recorder killed?)'
-                   + recover)
-        refuse('is not a bag (no metadata.yaml)')
+def bag_typestore(bag: Bag):
+    """Return a type store of the bag's schemas (rosbags), each checked against its type hash."""
+    store = get_typestore(Stores.EMPTY)
+    topics = bag.topics()
     try:
-        info = yaml.safe_load((bag_dir / 'metadata.yaml').read_text())
-        names = info['rosbag2_bagfile_information']['relative_file_paths']
-    except (OSError, UnicodeDecodeError, yaml.YAMLError, TypeError, KeyError):
-        refuse('metadata.yaml is not rosbag2 metadata')
-    files = [bag_dir / PurePath(name).name for name in names]
-    for path in files:
-        try:
-            with open(path, 'rb') as stream:
-                size = stream.seek(0, 2)
-                stream.seek(max(0, size - len(MCAP_MAGIC)))
-                complete = size >= 2 * len(MCAP_MAGIC) and stream.read() == MCAP_MAGIC
-        except OSError as error:
-            refuse(f'{path.name}: {error.strerror}')
-        if not complete:
-            refuse(f'{path.name} has no MCAP footer, the bag was not closed (its recorder '
-                   'killed?)' + recover)
-    return files
+        for info in topics.values():
+            store.register(get_types_from_msg(info['schema'].decode(), info['type']))
+        for topic, info in topics.items():
+            if info['hash'] and store.hash_rihs01(info['type']) != info['hash']:
+                raise ValueError(f'the schema of {topic} does not give its type hash')
+    except Exception as error:      # rosbags' parser raises its own kinds on a bad definition
+        raise ConfigurationError('BAG', str(bag.path), f'message definitions not understood '
+                                 f'({error.__class__.__name__}: {error})') from None
+    return store
 
 
-def read_messages(bag_dir, topics: Optional[Iterable[str]] = None
+def read_messages(bag_dir, topics: Optional[Iterable[str]] = None, *, bag: Bag = None
                   ) -> Iterator[Tuple[str, str, int, int, object]]:
-    """Yield (topic, type_name, log_time_ns, publish_time_ns, msg) in log-time order per file."""
-    bag_dir = Path(bag_dir)
-    files = check_closed(bag_dir)
-    wanted = None if topics is None else set(topics)
-    with AnyReader([bag_dir], default_typestore=typestore()) as reader:
-        types = {c.topic: c.msgtype for c in reader.connections}
-        for path in files:
-            with open(path, 'rb') as stream:
-                mcap = make_reader(stream)
-                for _schema, channel, message in mcap.iter_messages(
-                        topics=None if wanted is None else sorted(wanted)):
-                    type_name = types.get(channel.topic)
-                    if type_name is None:
-                        continue
-                    yield (channel.topic, type_name, message.log_time, message.publish_time,
-                           reader.deserialize(message.data, type_name))
+    """Yield (topic, type_name, log_time_ns, publish_time_ns, msg) in log-time order per file.
+
+    `bag`: the bag already opened (`layout.open_bag(bag_dir)`), else it is opened here.
+    """
+    bag = open_bag(Path(bag_dir)) if bag is None else bag
+    store = bag_typestore(bag)
+    types = {topic: info['type'] for topic, info in bag.topics().items()}
+    for channel, message in bag.messages(topics):
+        type_name = types.get(channel.topic)
+        if type_name is not None:
+            yield (channel.topic, type_name, message.log_time, message.publish_time,
+                   store.deserialize_cdr(message.data, type_name))
 
 
 def topic_counts(bag_dir) -> Dict[str, int]:
-    """Return {topic: message count} of the bag (from its metadata)."""
-    check_closed(bag_dir)
-    counts: Dict[str, int] = {}
-    with AnyReader([Path(bag_dir)], default_typestore=typestore()) as reader:
-        for connection in reader.connections:
-            counts[connection.topic] = counts.get(connection.topic, 0) + connection.msgcount
-    return counts
+    """Return {topic: message count} of the bag, counted in its chunks."""
+    return open_bag(Path(bag_dir)).counts()

@@ -1,6 +1,8 @@
 """Replay a rosbag2 MCAP bag over ROS 2 with its recorded timing, as `ros2 bag play` does.
 
-The messages are read as raw CDR bytes with the mcap library (in log-time order, file after
+The bag is opened by `layout.open_bag` (a folder with metadata.yaml, or one .mcap file), which
+reads it whole and checks every chunk against its CRC before anything is published. The
+messages are read as raw CDR bytes with the mcap library (in log-time order, file after
 file as metadata.yaml lists them) and published unchanged: rclpy 7.1's ``Publisher.publish()``
 takes ``bytes`` and hands them to ``publish_raw`` -- no decode/encode round trip.
 
@@ -31,13 +33,14 @@ takes ``bytes`` and hands them to ``publish_raw`` -- no decode/encode round trip
 """
 
 from functools import partial
-from pathlib import Path, PurePath
 import sys
 import time
-from typing import Dict, Iterable, Iterator, List, Optional, Tuple
+from typing import Dict, Iterable, Iterator, Optional, Tuple
 
 from phobos_elevator_ros.core.errors import ConfigurationError, ElevatorError
 import yaml
+
+from .layout import Bag, open_bag
 
 CLOCK_TOPIC = '/clock'
 _STEP_S = 0.005           # longest single sleep while waiting for the next message or readers
@@ -46,38 +49,6 @@ _ACK_TIMEOUT_S = 1.0      # at the end: time given to reliable publishers to be 
 
 class ReplayTimeoutError(ElevatorError):
     """The readers a replay was told to wait for did not come in time (exit status 1)."""
-
-
-def _bad_bag(path, reason: str) -> ConfigurationError:
-    return ConfigurationError('BAG', str(path), reason)
-
-
-def bag_files(bag) -> List[Path]:
-    """Return the MCAP files of a bag directory (as metadata.yaml lists them) or a single .mcap."""
-    bag = Path(bag)
-    if bag.is_file():
-        if bag.suffix != '.mcap':
-            raise _bad_bag(bag, 'not a rosbag2 bag (a directory with metadata.yaml) '
-                                'nor an .mcap file')
-        return [bag]
-    if not bag.is_dir():
-        raise _bad_bag(bag, 'no such file or directory')
-    meta_path = bag / 'metadata.yaml'
-    if not meta_path.is_file():
-        raise _bad_bag(bag, 'not a rosbag2 bag: no metadata.yaml')
-    try:
-        info = yaml.safe_load(meta_path.read_text())['rosbag2_bagfile_information']
-        names = list(info['relative_file_paths'])
-        storage = info.get('storage_identifier', 'mcap')
-    except (yaml.YAMLError, KeyError, TypeError) as exc:
-        raise _bad_bag(bag, f'metadata.yaml not understood ({exc.__class__.__name__}: {exc})')
-    if storage != 'mcap':
-        raise _bad_bag(bag, f'storage {storage!r} not supported (only mcap)')
-    files = [bag / PurePath(name).name for name in names]
-    missing = [f.name for f in files if not f.is_file()]
-    if not files or missing:
-        raise _bad_bag(bag, f'storage file(s) missing: {", ".join(missing) or "none listed"}')
-    return files
 
 
 def _enum_from(enum_cls, value, default):
@@ -122,53 +93,11 @@ def clock_qos():
                       durability=DurabilityPolicy.VOLATILE)
 
 
-def _open(path):
-    from mcap.reader import make_reader
-    stream = open(path, 'rb')
-    return stream, make_reader(stream)
-
-
-def bag_channels(bag) -> Tuple[Dict[str, dict], Optional[int]]:
-    """({topic: {'type', 'qos'}}, earliest log time) of a bag, from the MCAP summaries."""
-    topics: Dict[str, dict] = {}
-    start = None
-    for path in bag_files(bag):
-        try:
-            stream, reader = _open(path)
-            with stream:
-                summary = reader.get_summary()
-                if summary is None:
-                    raise ValueError('no summary section')
-                for channel in summary.channels.values():
-                    schema = summary.schemas.get(channel.schema_id)
-                    if channel.message_encoding != 'cdr' or schema is None:
-                        continue
-                    topics.setdefault(channel.topic, {
-                        'type': schema.name,
-                        'qos': channel.metadata.get('offered_qos_profiles', '')})
-                stats = summary.statistics
-                if stats is not None and stats.message_count:
-                    start = (stats.message_start_time if start is None
-                             else min(start, stats.message_start_time))
-        except (OSError, ValueError, KeyError, EOFError) as exc:
-            raise _bad_bag(path, f'not a readable MCAP file ({exc.__class__.__name__}: {exc})')
-        except Exception as exc:   # the mcap library's own errors (InvalidMagic, ...)
-            if exc.__class__.__module__.startswith('mcap'):
-                raise _bad_bag(path, f'not a readable MCAP file ({exc.__class__.__name__})')
-            raise
-    return topics, start
-
-
-def iter_raw_messages(bag, topics: Optional[Iterable[str]] = None
+def iter_raw_messages(bag: Bag, topics: Optional[Iterable[str]] = None
                       ) -> Iterator[Tuple[str, int, bytes]]:
     """Yield (topic, log_time_ns, raw CDR bytes) in log-time order, file after file."""
-    wanted = None if topics is None else sorted(set(topics))
-    for path in bag_files(bag):
-        stream, reader = _open(path)
-        with stream:
-            for _schema, channel, message in reader.iter_messages(
-                    topics=wanted, log_time_order=True):
-                yield channel.topic, message.log_time, bytes(message.data)
+    for channel, message in bag.messages(topics):
+        yield channel.topic, message.log_time, bytes(message.data)
 
 
 def _validate(name, value, minimum):
@@ -308,7 +237,8 @@ def replay(bag_dir, rate: float = 1.0, clock: bool = False, clock_rate: float = 
     if not isinstance(wait_for_subscribers, int) or wait_for_subscribers < 0:
         raise ConfigurationError('--wait-for-subscribers', wait_for_subscribers,
                                  'must be a whole number >= 0')
-    channels, bag_start = bag_channels(bag_dir)
+    bag = open_bag(bag_dir, lone_file=True)      # read whole and checked before any publish
+    channels, bag_start = bag.topics(), bag.start_ns
     if topics is not None:
         topics = list(dict.fromkeys(topics))
         unknown = [t for t in topics if t not in channels]
@@ -320,9 +250,7 @@ def replay(bag_dir, rate: float = 1.0, clock: bool = False, clock_rate: float = 
         selected = list(channels)
     if clock:
         selected = [t for t in selected if t != CLOCK_TOPIC]
-    if bag_start is None:          # no statistics: the first message's log time
-        first = next(iter_raw_messages(bag_dir), None)
-        bag_start = first[1] if first else 0
+    bag_start = 0 if bag_start is None else bag_start         # a bag without messages
 
     from phobos_elevator_ros.nodes.qos import message_class
     import rclpy
@@ -359,7 +287,7 @@ def replay(bag_dir, rate: float = 1.0, clock: bool = False, clock_rate: float = 
         try:
             started = wait_for_subscribers == 0 or \
                 player.wait_for_readers(wait_for_subscribers, wait_timeout)
-            messages = partial(iter_raw_messages, bag_dir, topics=sorted(publishers))
+            messages = partial(iter_raw_messages, bag, topics=sorted(publishers))
             while started and player.play(messages()) and loop:
                 pass
             from rclpy.duration import Duration

@@ -3,12 +3,22 @@
 The scenario comes from the latched /elevator/scenario message the dynamics node publishes;
 the series from /elevator/joint_states (states with both segments, before any release) and
 /elevator/positions; the end from /elevator/termination; the probe from /probe/outcome.
+
+A bag without a termination message says so (`not_recorded`, at its last state) rather than
+guessing why it ended. What only the launcher knows (the graph's wall time, a reason it imposed:
+a signal, `recording_failed`) is taken from the summary.json `launch` wrote beside the bag, when
+that file describes this bag (its message counts are the bag's); without it the wall time is
+None.
 """
+
+import json
+from pathlib import Path
 
 import numpy as np
 import yaml
 
-from .reader import read_messages, topic_counts
+from .layout import open_bag
+from .reader import read_messages
 from .. import interfaces as ifc
 from ..core import scenario as core_scenario
 from ..core.controlled_run import control_summary
@@ -24,15 +34,23 @@ _FLOAT_KEYS = ('periapsis_altitude_km', 'time_of_flight_s', 'entry_interface_tim
                'shortest_release_to_surface_km', 'shortest_release_to_entry_interface_km')
 
 
+NOT_RECORDED = 'not_recorded'     # the termination reason of a bag without a termination message
+_LAUNCHER_KEYS = ('reason', 'signal', 'failure')   # what `launch` may set in the termination
+
+
 def read_run(bag_dir) -> dict:
-    """{'scenario', 'series', 'termination', 'probe', 'counts'} of a recorded run."""
+    """Return {'scenario', 'series', 'termination', 'probe', 'counts', ...} of a recorded run.
+
+    `counts`: the messages read per topic; 'messages': every topic's count; 'path': the bag.
+    """
+    bag = open_bag(bag_dir)
     topics = [ifc.SCENARIO, ifc.JOINT_STATES, ifc.POSITIONS, ifc.TERMINATION,
               ifc.PROBE_OUTCOME, ifc.DIAGNOSTICS, ifc.TETHER_NODES, ifc.TETHER_ELEMENTS]
     rows, xy, counts = [], {}, {}
     sc, termination, probe, progress = None, None, None, None
     chain_events = []
     shape, elements = {}, {}
-    for topic, _, _, _, msg in read_messages(bag_dir, topics):
+    for topic, _, _, _, msg in read_messages(bag_dir, topics, bag=bag):
         counts[topic] = counts.get(topic, 0) + 1
         if topic == ifc.SCENARIO:
             params = yaml.safe_load(msg.data)['/**']['ros__parameters']
@@ -85,7 +103,8 @@ def read_run(bag_dir) -> dict:
     series = {c: series[c] for c in COLUMNS}
     return {'scenario': sc, 'series': series, 'termination': termination, 'probe': probe,
             'counts': counts, 'extremes': _extremes(termination or progress or {}),
-            'chain_events': chain_events, 'nodes': _node_table(sc, shape, elements)}
+            'chain_events': chain_events, 'nodes': _node_table(sc, shape, elements),
+            'messages': bag.counts(), 'path': Path(bag_dir)}
 
 
 def _stamp_ns(msg) -> int:
@@ -160,24 +179,41 @@ def count_slack(series) -> int:
     return total
 
 
-def bag_summary(bag_dir) -> dict:
-    """summary.json's mapping computed from a bag.
+def launcher_summary(bag_dir, messages: dict) -> dict:
+    """Return the summary.json `launch` wrote in the bag's folder, or {}.
+
+    {} too when it does not describe this bag: its `messages` are not the bag's counts.
+    """
+    try:
+        written = json.loads((Path(bag_dir) / 'summary.json').read_text())
+    except (OSError, UnicodeDecodeError, ValueError):
+        return {}
+    return written if isinstance(written, dict) and written.get('messages') == messages else {}
+
+
+def bag_summary(bag_dir, run: dict | None = None) -> dict:
+    """summary.json's mapping computed from a bag (`run`: its `read_run`, if read already).
 
     Extremes over the recorded samples and over what the dynamics node found between them (its
     termination or latest diagnostics).
     """
-    run = read_run(bag_dir)
+    run = read_run(bag_dir) if run is None else run
     sc, series, term = run['scenario'], run['series'], run['termination'] or {}
-    reason = term.get('reason', 'interrupted')
     log = run['extremes']
-    summary = summarize(sc, series, log, reason,
+    launched = launcher_summary(bag_dir, run['messages'])
+    wall_s = launched.get('solver', {}).get('wall_s')
+    summary = summarize(sc, series, log, term.get('reason', NOT_RECORDED),
                         l1_height_above_anchor(sc.orbit, sc.anchor_radius_m), run['probe'],
                         {}, 0.0)
+    summary['solver']['wall_s'] = float(wall_s) if isinstance(wall_s, (int, float)) else None
     if log is None:
         summary['slack_events'] = count_slack(series)
     if 't_s' in term:
         summary['termination']['t_s'] = float(term['t_s'])
-    summary['messages'] = topic_counts(bag_dir)
+    summary['termination'].update({key: value for key, value in
+                                   launched.get('termination', {}).items()
+                                   if key in _LAUNCHER_KEYS})
+    summary['messages'] = run['messages']
     if sc.tether_model == 'lumped':
         summary['lumped'] = lumped_block(term or {}, run['chain_events'],
                                          float(term.get('t_s', series['t_s'][-1])))

@@ -1,7 +1,7 @@
 """`phobos-elevator plot BAG --out DIR`: the figures of `simulate`, drawn from a bag.
 
 DIR may exist (its figures are replaced); it is checked as `outputs.check_output_path` says, and
-BAG as `bag.reader.check_closed` says, before anything is drawn.
+BAG as `bag.layout.open_bag` says (closed, every chunk intact), before anything is drawn.
 """
 
 from pathlib import Path
@@ -15,7 +15,7 @@ def handle(args) -> int:
     check_output_path(args.out, '--out', MIN_FREE_BYTES, 'the figures need', non_empty=None)
     run = read_run(args.bag)
     result = SimpleNamespace(series=run['series'], envelope={}, scenario=run['scenario'],
-                             summary=bag_summary(args.bag), probe=None, nodes=run['nodes'])
+                             summary=bag_summary(args.bag, run), probe=None, nodes=run['nodes'])
     for path in plotting.write_figures(result, args.out):
         print(path)
     return 0

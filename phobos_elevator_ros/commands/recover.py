@@ -1,8 +1,10 @@
-"""`phobos-elevator recover BAG`: a complete bag rebuilt from one whose recorder was killed.
+"""`phobos-elevator recover BAG`: a complete bag rebuilt from the intact chunks of a damaged one.
 
-Reads BAG's MCAP file(s) sequentially up to the first incomplete chunk and writes every message
-found, unchanged, into a new bag (default `BAG-recovered` next to BAG) with metadata.yaml and a
-finalised MCAP file; prints how many messages it recovered per topic. BAG is not modified.
+BAG's recorder was killed (no metadata.yaml, no footer) or its files are damaged (chunks that do
+not match their CRC). Reads BAG's MCAP file(s) whole, keeps every intact chunk, writes its
+messages, unchanged, into a new bag (default `BAG-recovered` next to BAG) with metadata.yaml and a
+finalised MCAP file; prints per file how it ends, each chunk it left out and why, how many
+messages it kept and dropped, and the count per topic. BAG is not modified.
 """
 
 from pathlib import Path
@@ -19,13 +21,20 @@ def handle(args) -> int:
     if out.exists() and (not out.is_dir() or any(out.iterdir())):
         raise ConfigurationError('--out', str(out), 'exists and is not an empty folder')
     result = recover_bag(bag, out)
-    for name, scan in result['files']:
-        state = 'complete' if scan.complete else \
-            f'cut short ({scan.stopped_by or "ends without a footer"})'
-        print(f'{bag / name}: {state}; {scan.chunks} whole chunks, '
-              f'{len(scan.messages)} messages')
+    dropped, exact = 0, True
+    for name, found in result['files']:
+        state = 'ends with its footer' if found.complete else \
+            f'cut short ({found.end or "ends without its footer"})'
+        print(f'{bag / name}: {state}; {len(found.chunks)} intact chunks, '
+              f'{len(found.messages)} messages kept')
+        for defect in found.defects:
+            held = '' if defect.messages is None else f' ({defect.messages} messages)'
+            print(f'  left out {defect.where()}{held}: {defect.reason}')
+        lost, known = found.dropped()
+        dropped, exact = dropped + lost, exact and known
     total = sum(result['counts'].values())
-    print(f'recovered {total} messages into {result["out"]}:')
+    lost = f'{dropped} messages dropped' if exact else f'at least {dropped} messages dropped'
+    print(f'recovered {total} messages into {result["out"]} ({lost}):')
     for topic, count in sorted(result['counts'].items()):
         print(f'  {topic}: {count}')
     return 0
@@ -33,9 +42,9 @@ def handle(args) -> int:
 
 def register(subparsers) -> None:
     parser = subparsers.add_parser(
-        'recover', help='rebuild a complete bag from a cut-short one (recorder killed)',
-        description="Read the whole chunks of BAG's MCAP file and write them into a new, "
-                    'finalised bag (metadata.yaml, summary, indexes).')
+        'recover', help='rebuild a complete bag from a cut-short (recorder killed) or damaged one',
+        description="Read BAG's MCAP files, keep every chunk that matches its CRC and write "
+                    'them into a new, finalised bag (metadata.yaml, summary, indexes).')
     parser.add_argument('bag', type=Path, metavar='BAG')
     parser.add_argument('--out', type=Path, default=None, metavar='DIR',
                         help='bag folder to create (default BAG-recovered next to BAG)')

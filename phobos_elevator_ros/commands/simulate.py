@@ -97,11 +97,15 @@ def probe_family(result: SimulationResult) -> list:
     return flights
 
 
+_REASON_TEXT = {'not_recorded': 'no termination recorded, last state'}   # bag.summary's
+
+
 def format_summary(summary: dict) -> str:
     """Return a few human lines of the summary."""
     term = summary['termination']
     lines = [
-        f"scenario {summary['scenario']} ({summary['configuration']}): {term['reason']} at "
+        f"scenario {summary['scenario']} ({summary['configuration']}): "
+        f"{_REASON_TEXT.get(term['reason'], term['reason'])} at "
         f"t = {term['t_s']:.1f} s ({term['t_s'] / 86400.0:.2f} d), "
         f"l1 = {term['l1_m'] / 1e3:.3f} km, l2 = {term['l2_m'] / 1e3:.3f} km",
         f"  theta1 [{summary['theta1_rad']['min']:+.4f}, {summary['theta1_rad']['max']:+.4f}] "
@@ -134,8 +138,9 @@ def format_summary(summary: dict) -> str:
                      f"reeled segment {control['max_abs_theta_rad']:.4f} rad, final swing "
                      f"amplitude {control['final_amplitude_rad']:.3g} rad")
     solver = summary['solver']
+    wall = '' if solver['wall_s'] is None else f", {solver['wall_s']:.2f} s wall"   # None: a bag's
     lines.append(f"  solver {solver['method']} rtol {solver['rtol']:g}: {solver['rhs_evals']} "
-                 f"right-hand-side evaluations, {solver['wall_s']:.2f} s wall")
+                 f'right-hand-side evaluations{wall}')
     return '\n'.join(lines)
 
 
