@@ -154,7 +154,7 @@ def raw_messages(bag, topic):
     from mcap.reader import make_reader
     path = next(bag.glob('*.mcap'))
     with open(path, 'rb') as stream:
-        reader = make_reader(stream)
+        reader = make_reader(stream, validate_crcs=True)
         return [(m.log_time, m.data) for _, c, m in reader.iter_messages(topics=[topic])]
 
 
@@ -169,7 +169,7 @@ def flushed_messages(path, topics) -> dict:
     channels = {}
     try:
         with open(path, 'rb') as stream:
-            for record in StreamReader(stream).records:
+            for record in StreamReader(stream, validate_crcs=True).records:
                 if isinstance(record, Channel) and record.topic in found:
                     channels[record.id] = record.topic
                 elif isinstance(record, Message) and record.channel_id in channels:

@@ -32,7 +32,7 @@ def _channels_and_schemas(path):
     schemas, found = {}, {}
     with open(path, 'rb') as stream:
         try:
-            for record in StreamReader(stream).records:
+            for record in StreamReader(stream, validate_crcs=True).records:
                 if isinstance(record, Schema):
                     schemas[record.id] = record
                 elif isinstance(record, Channel):

@@ -95,7 +95,7 @@ def test_files_and_metadata_yaml(bag):
 
 def test_mcap_records(bag):
     with open(bag / 'run_bag_0.mcap', 'rb') as stream:
-        reader = make_reader(stream)
+        reader = make_reader(stream, validate_crcs=True)
         assert reader.get_header().profile == 'ros2'
         summary = reader.get_summary()
         assert summary.statistics.message_count == 2 * N
