@@ -96,3 +96,62 @@ def test_plot_into_a_file_is_one_line(tmp_path):
     assert refused_line(tmp_path, 'plot', 'thing', '--out', 'a-file') == \
         "phobos-elevator: error: --out = 'a-file': exists and is not a folder"
     assert (tmp_path / 'a-file').read_text() == 'keep me'
+
+
+def _chunk_messages(path: Path) -> list:
+    """Return [(chunk start offset, its message count)] of an MCAP file (the mcap library)."""
+    from mcap.records import Chunk, Message
+    from mcap.stream_reader import breakup_chunk, StreamReader
+    found, offset = [], 8
+    with open(path, 'rb') as stream:
+        for record in StreamReader(stream, emit_chunks=True, validate_crcs=True).records:
+            if isinstance(record, Chunk):
+                found.append((offset, sum(isinstance(r, Message) for r in
+                                          breakup_chunk(record, validate_crc=True))))
+            offset = stream.tell()      # unbuffered enough: StreamReader reads record by record
+    return found
+
+
+def test_a_real_run_s_bag_damaged_in_its_middle_chunk(classical_run, tmp_path, capsys):
+    """The launch's bag: its wall time and reason from summary.json; a changed chunk refused.
+
+    `recover` keeps every other chunk (issue 19: it kept 8,972 of 17,008, all after the bad one
+    dropped).
+    """
+    import json
+    import shutil
+
+    from phobos_elevator_ros.cli import main
+    done, bag, _ = classical_run
+    assert done.returncode == 0, done.stderr[-3000:]
+    written = json.loads((bag / 'summary.json').read_text())
+    assert main(['summarize', str(bag)]) == 0
+    out = capsys.readouterr().out
+    assert f"{written['termination']['reason']} at t = " in out.splitlines()[0], out
+    assert out.rstrip().endswith(f"evaluations, {written['solver']['wall_s']:.2f} s wall"), out
+    assert written['solver']['wall_s'] > 0.0
+
+    copy = tmp_path / 'bag'
+    shutil.copytree(bag, copy)
+    path = next(copy.glob('*.mcap'))
+    chunks = _chunk_messages(path)
+    assert len(chunks) >= 3, chunks
+    start, lost = chunks[len(chunks) // 2]
+    with open(path, 'r+b') as stream:           # a byte of its records, 200 bytes in
+        stream.seek(start + 200)
+        byte = stream.read(1)
+        stream.seek(start + 200)
+        stream.write(bytes([byte[0] ^ 0xFF]))
+    assert main(['summarize', str(copy)]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == '' and len(captured.err.splitlines()) == 1, captured
+    assert f'{path.name}, chunk {len(chunks) // 2 + 1} at byte {start}: CRC mismatch' \
+        in captured.err, captured.err
+
+    assert main(['recover', str(copy), '--out', str(tmp_path / 'saved')]) == 0
+    out = capsys.readouterr().out
+    total = sum(n for _, n in chunks)
+    assert f'recovered {total - lost} messages into {tmp_path / "saved"} ({lost} messages ' \
+           'dropped)' in out, out
+    assert main(['summarize', str(tmp_path / 'saved')]) == 0
+    assert 'interrupted' not in capsys.readouterr().out

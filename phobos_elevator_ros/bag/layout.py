@@ -6,7 +6,9 @@ is used, `open_bag` reads every file whole (`scan`), as mcap's `validate_crcs` a
 "Chunk": `uncompressed_crc` is the CRC-32 of the chunk's records; "Footer": `summary_crc` covers
 the summary section and the footer's own fields):
 
-- each chunk: its records against its CRC, then parsed to the chunk's end;
+- each chunk: its records against its CRC (0: none computed, as the spec allows), then parsed
+  to the chunk's end; every record header outside the chunks;
+- the data section against DataEnd's CRC, when the writer computed one;
 - the summary against the footer's CRC; the chunks found against its chunk indexes, the
   messages found against its statistics, and against metadata.yaml's counts.
 
@@ -29,7 +31,7 @@ from mcap import records as rec
 from mcap.data_stream import ReadDataStream
 from mcap.opcode import Opcode
 from mcap.reader import make_reader
-from mcap.stream_reader import breakup_chunk, get_chunk_data_stream
+from mcap.stream_reader import breakup_chunk, CRCValidationError, get_chunk_data_stream
 import yaml
 
 from ..core.errors import ConfigurationError
@@ -167,20 +169,23 @@ _RECORDS = {
 _KNOWN = {int(opcode) for opcode in Opcode}
 
 
-def _chunk_records(body) -> list:
-    """Return the records of a chunk record's body, CRC checked; raise on any defect."""
+def _chunk_records(body, need_crc: bool = False) -> list:
+    """Return the records of a chunk record's body, CRC checked; raise on any defect.
+
+    A CRC of 0 means none was computed (MCAP spec): accepted unless `need_crc`.
+    """
     chunk = rec.Chunk.read(_stream(body))
-    data, length = get_chunk_data_stream(chunk, validate_crc=True)
+    _, length = get_chunk_data_stream(chunk, validate_crc=True)
     if length != chunk.uncompressed_size:
         raise ValueError(f'{length} bytes of records where its header says '
                          f'{chunk.uncompressed_size}')
-    if chunk.uncompressed_crc == 0:
+    if need_crc and chunk.uncompressed_crc == 0:
         raise ValueError('no CRC to check its records against')
     return breakup_chunk(chunk, validate_crc=False)      # the CRC was checked above
 
 
 def _reason(error: Exception) -> str:
-    if error.__class__.__name__ == 'CRCValidationError':
+    if isinstance(error, CRCValidationError):
         return 'CRC mismatch (its bytes changed after they were written)'
     return f'unreadable ({error.__class__.__name__}: {error})'.replace(': )', ')')
 
@@ -193,7 +198,7 @@ def _next_chunk(data, start: int) -> int:
         (length,) = struct.unpack_from('<Q', data, pos + 1)
         if pos + _HEADER + length <= size:
             try:
-                _chunk_records(data[pos + _HEADER:pos + _HEADER + length])
+                _chunk_records(data[pos + _HEADER:pos + _HEADER + length], need_crc=True)
                 return pos
             except Exception:           # any parse failure: not a chunk here
                 pass
@@ -272,6 +277,11 @@ def _scan(data, found: FileScan, keep: bool, salvage: bool) -> None:
             _take(found, [record], keep)
         elif isinstance(record, rec.DataEnd):
             in_summary = True
+            if record.data_section_crc and record.data_section_crc != zlib.crc32(data[:pos]):
+                found.defects.append(Defect(pos, 'the data section does not match its CRC (its '
+                                            'bytes changed after they were written)'))
+                if not salvage:
+                    return
         elif isinstance(record, rec.ChunkIndex):
             found.summary.setdefault('chunk_offsets', []).append(record.chunk_start_offset)
         elif isinstance(record, rec.Statistics):
@@ -317,7 +327,7 @@ def _footer(data, found: FileScan, pos: int, footer: rec.Footer, end: int) -> No
 def verify(bag, found: FileScan) -> None:
     """Raise DamagedBagError for the first defect of a file that a closed bag needs whole."""
     name = found.path.name
-    recover = _RECOVER.format(bag=bag)
+    recover = _RECOVER.format(bag=bag if Path(bag).is_dir() else Path(bag).parent)
 
     def damaged(reason):
         raise DamagedBagError('BAG', str(bag), f'{name}, {reason}{recover}')

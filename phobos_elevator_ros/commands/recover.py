@@ -13,10 +13,10 @@ from ..core.errors import ConfigurationError
 
 
 def handle(args) -> int:
+    from ..bag.layout import mcap_files
     from ..bag.recover import default_output, recover_bag
     bag = args.bag
-    if not bag.is_dir() or not any(bag.glob('*.mcap')):
-        raise ConfigurationError('BAG', str(bag), 'is not a bag folder with an .mcap file')
+    mcap_files(bag, closed=False)          # a folder with .mcap files, else one line
     out = args.out or default_output(bag)
     if out.exists() and (not out.is_dir() or any(out.iterdir())):
         raise ConfigurationError('--out', str(out), 'exists and is not an empty folder')
