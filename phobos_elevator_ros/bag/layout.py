@@ -24,14 +24,14 @@ import io
 import mmap
 from pathlib import Path, PurePath
 import struct
-from typing import Iterable, Iterator, Optional
+from typing import Iterable, Iterator, NamedTuple, Optional
 import zlib
 
 from mcap import records as rec
 from mcap.data_stream import ReadDataStream
 from mcap.opcode import Opcode
 from mcap.reader import make_reader
-from mcap.stream_reader import breakup_chunk, CRCValidationError, get_chunk_data_stream
+from mcap.stream_reader import CRCValidationError, get_chunk_data_stream
 import yaml
 
 from ..core.errors import ConfigurationError
@@ -160,7 +160,6 @@ _RECORDS = {
     Opcode.SCHEMA: lambda body, length: rec.Schema.read(_stream(body)),
     Opcode.CHANNEL: lambda body, length: rec.Channel.read(_stream(body)),
     Opcode.MESSAGE: lambda body, length: rec.Message.read(_stream(body), length),
-    Opcode.MESSAGE_INDEX: lambda body, length: rec.MessageIndex.read(_stream(body)),
     Opcode.DATA_END: lambda body, length: rec.DataEnd.read(_stream(body)),
     Opcode.CHUNK_INDEX: lambda body, length: rec.ChunkIndex.read(_stream(body)),
     Opcode.STATISTICS: lambda body, length: rec.Statistics.read(_stream(body)),
@@ -169,19 +168,49 @@ _RECORDS = {
 _KNOWN = {int(opcode) for opcode in Opcode}
 
 
-def _chunk_records(body, need_crc: bool = False) -> list:
+class _Stamp(NamedTuple):
+    """A message counted, not kept: its channel and log time."""
+
+    channel_id: int
+    log_time: int
+
+
+_MESSAGE_HEAD = struct.Struct('<HIQQ')   # channel_id, sequence, log_time, publish_time
+
+
+def _chunk_records(body, keep: bool = True, need_crc: bool = False) -> list:
     """Return the records of a chunk record's body, CRC checked; raise on any defect.
 
-    A CRC of 0 means none was computed (MCAP spec): accepted unless `need_crc`.
+    Messages as Message records if `keep`, else as _Stamp. A CRC of 0 means none was computed
+    (MCAP spec): accepted unless `need_crc`.
     """
     chunk = rec.Chunk.read(_stream(body))
-    _, length = get_chunk_data_stream(chunk, validate_crc=True)
-    if length != chunk.uncompressed_size:
-        raise ValueError(f'{length} bytes of records where its header says '
+    stream, size = get_chunk_data_stream(chunk, validate_crc=True)
+    if size != chunk.uncompressed_size:
+        raise ValueError(f'{size} bytes of records where its header says '
                          f'{chunk.uncompressed_size}')
     if need_crc and chunk.uncompressed_crc == 0:
         raise ValueError('no CRC to check its records against')
-    return breakup_chunk(chunk, validate_crc=False)      # the CRC was checked above
+    data, inner, pos = stream.read(size), [], 0
+    while pos < size:
+        if size - pos < _HEADER:
+            raise ValueError(f'its last record is cut at byte {pos} of its records')
+        opcode = data[pos]
+        (length,) = struct.unpack_from('<Q', data, pos + 1)
+        start, pos = pos + _HEADER, pos + _HEADER + length
+        if pos > size:
+            raise ValueError(f'a record runs {pos - size} bytes past its end')
+        if opcode == Opcode.MESSAGE:
+            if length < _MESSAGE_HEAD.size:
+                raise ValueError(f'a message record of {length} bytes')
+            channel_id, sequence, log_time, publish_time = _MESSAGE_HEAD.unpack_from(data, start)
+            inner.append(rec.Message(channel_id=channel_id, sequence=sequence, log_time=log_time,
+                                     publish_time=publish_time,
+                                     data=data[start + _MESSAGE_HEAD.size:pos]) if keep
+                         else _Stamp(channel_id, log_time))
+        elif opcode in (Opcode.SCHEMA, Opcode.CHANNEL):
+            inner.append(_RECORDS[opcode](data[start:pos], length))
+    return inner
 
 
 def _reason(error: Exception) -> str:
@@ -198,7 +227,7 @@ def _next_chunk(data, start: int) -> int:
         (length,) = struct.unpack_from('<Q', data, pos + 1)
         if pos + _HEADER + length <= size:
             try:
-                _chunk_records(data[pos + _HEADER:pos + _HEADER + length], need_crc=True)
+                _chunk_records(data[pos + _HEADER:pos + _HEADER + length], False, True)
                 return pos
             except Exception:           # any parse failure: not a chunk here
                 pass
@@ -250,7 +279,7 @@ def _scan(data, found: FileScan, keep: bool, salvage: bool) -> None:
         if opcode == Opcode.CHUNK:
             number += 1
             try:
-                inner = _chunk_records(body)
+                inner = _chunk_records(body, keep)
             except Exception as error:     # the parsers raise many kinds on damaged bytes
                 last_bad = Defect(pos, _reason(error), number)
                 found.defects.append(last_bad)
@@ -262,6 +291,12 @@ def _scan(data, found: FileScan, keep: bool, salvage: bool) -> None:
                 _take(found, inner, keep)
             pos = end
             continue
+        if opcode == Opcode.MESSAGE_INDEX:       # after its chunk: (log time, offset) entries
+            if last_bad is not None and length >= 6:
+                entries = struct.unpack_from('<I', body, 2)[0] // 16
+                last_bad.messages = (last_bad.messages or 0) + entries
+            pos = end
+            continue
         try:
             record = _RECORDS.get(opcode, lambda body, length: None)(body, length)
         except Exception as error:         # as above
@@ -270,10 +305,7 @@ def _scan(data, found: FileScan, keep: bool, salvage: bool) -> None:
                 return
             pos, last_bad = _next_chunk(data, pos + 1), None
             continue
-        if isinstance(record, rec.MessageIndex):
-            if last_bad is not None:
-                last_bad.messages = (last_bad.messages or 0) + len(record.records)
-        elif isinstance(record, (rec.Schema, rec.Channel, rec.Message)) and not in_summary:
+        if isinstance(record, (rec.Schema, rec.Channel, rec.Message)) and not in_summary:
             _take(found, [record], keep)
         elif isinstance(record, rec.DataEnd):
             in_summary = True
@@ -289,19 +321,17 @@ def _scan(data, found: FileScan, keep: bool, salvage: bool) -> None:
         elif isinstance(record, rec.Footer):
             _footer(data, found, pos, record, end)
             return
-        if not isinstance(record, rec.MessageIndex):
-            last_bad = None
-        pos = end
+        pos, last_bad = end, None
     found.end = 'ends without its footer'
 
 
 def _take(found: FileScan, inner, keep: bool) -> None:
     for record in inner:
-        if isinstance(record, rec.Message):
+        if isinstance(record, (rec.Message, _Stamp)):
             found.counts[record.channel_id] = found.counts.get(record.channel_id, 0) + 1
             found.start_ns = record.log_time if found.start_ns is None \
                 else min(found.start_ns, record.log_time)
-            if keep:
+            if keep and isinstance(record, rec.Message):
                 found.messages.append(record)
         elif isinstance(record, rec.Schema):
             found.schemas[record.id] = record
