@@ -251,3 +251,19 @@ def test_one_module_knows_which_mcap_files_make_up_a_bag():
                    s in p.read_text() for s in ('relative_file_paths', "glob('*.mcap')"))]
     # the writer writes the list; launch asks whether anything was recorded at all
     assert sorted(readers) == ['bag/writer.py', 'commands/launch.py']
+
+
+def test_a_message_that_does_not_decode_in_a_chunk_without_crc_is_one_line(bag, capsys):
+    """A chunk whose writer computed no CRC (0, as the spec allows): the decoder's error."""
+    def change(data):
+        first = chunks(bag)[0].chunk_start_offset
+        data[first + 9 + 24:first + 9 + 28] = bytes(4)        # its uncompressed_crc: none
+        text = data.find(b'/**:')                            # the scenario's YAML text
+        assert first < text < chunks(bag)[1].chunk_start_offset
+        data[text - 4:text] = struct.pack('<I', 0xFFFFFFF0)  # its CDR string length
+    copy = damaged(bag, 'nocrc', change)
+    status, out, err = run_cli(capsys, 'summarize', copy)
+    assert (status, out) == (2, ''), err
+    assert len(err.splitlines()) == 1 and err.startswith(
+        f"phobos-elevator: error: BAG = '{copy}': a std_msgs/msg/String message on "
+        f'{ifc.SCENARIO} (log time 0 ns) does not decode ('), err

@@ -13,7 +13,7 @@ from typing import Dict, Iterable, Iterator, Optional, Tuple
 
 from rosbags.typesys import get_types_from_msg, get_typestore, Stores
 
-from .layout import Bag, open_bag
+from .layout import Bag, DamagedBagError, open_bag
 from ..core.errors import ConfigurationError
 
 
@@ -44,9 +44,15 @@ def read_messages(bag_dir, topics: Optional[Iterable[str]] = None, *, bag: Bag =
     types = {topic: info['type'] for topic, info in bag.topics().items()}
     for channel, message in bag.messages(topics):
         type_name = types.get(channel.topic)
-        if type_name is not None:
-            yield (channel.topic, type_name, message.log_time, message.publish_time,
-                   store.deserialize_cdr(message.data, type_name))
+        if type_name is None:
+            continue
+        try:         # checked bytes decode; this catches a chunk written without a CRC
+            msg = store.deserialize_cdr(message.data, type_name)
+        except Exception as error:     # rosbags' decoders raise many kinds on bad bytes
+            raise DamagedBagError('BAG', str(bag.path), f'a {type_name} message on '
+                                  f'{channel.topic} (log time {message.log_time} ns) does not '
+                                  f'decode ({error.__class__.__name__})') from None
+        yield channel.topic, type_name, message.log_time, message.publish_time, msg
 
 
 def topic_counts(bag_dir) -> Dict[str, int]:
