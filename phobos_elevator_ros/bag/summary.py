@@ -41,7 +41,7 @@ _LAUNCHER_KEYS = ('reason', 'signal', 'failure')   # what `launch` may set in th
 def read_run(bag_dir) -> dict:
     """Return {'scenario', 'series', 'termination', 'probe', 'counts', ...} of a recorded run.
 
-    `counts`: the messages read per topic; 'messages': every topic's count; 'path': the bag.
+    `counts`: the messages read per topic; 'messages': every topic's count.
     """
     bag = open_bag(bag_dir)
     topics = [ifc.SCENARIO, ifc.JOINT_STATES, ifc.POSITIONS, ifc.TERMINATION,
@@ -104,7 +104,7 @@ def read_run(bag_dir) -> dict:
     return {'scenario': sc, 'series': series, 'termination': termination, 'probe': probe,
             'counts': counts, 'extremes': _extremes(termination or progress or {}),
             'chain_events': chain_events, 'nodes': _node_table(sc, shape, elements),
-            'messages': bag.counts(), 'path': Path(bag_dir)}
+            'messages': bag.counts()}
 
 
 def _stamp_ns(msg) -> int:
@@ -191,6 +191,11 @@ def launcher_summary(bag_dir, messages: dict) -> dict:
     return written if isinstance(written, dict) and written.get('messages') == messages else {}
 
 
+def _block(summary: dict, key: str) -> dict:
+    block = summary.get(key)
+    return block if isinstance(block, dict) else {}
+
+
 def bag_summary(bag_dir, run: dict | None = None) -> dict:
     """summary.json's mapping computed from a bag (`run`: its `read_run`, if read already).
 
@@ -201,7 +206,7 @@ def bag_summary(bag_dir, run: dict | None = None) -> dict:
     sc, series, term = run['scenario'], run['series'], run['termination'] or {}
     log = run['extremes']
     launched = launcher_summary(bag_dir, run['messages'])
-    wall_s = launched.get('solver', {}).get('wall_s')
+    wall_s = _block(launched, 'solver').get('wall_s')
     summary = summarize(sc, series, log, term.get('reason', NOT_RECORDED),
                         l1_height_above_anchor(sc.orbit, sc.anchor_radius_m), run['probe'],
                         {}, 0.0)
@@ -211,7 +216,7 @@ def bag_summary(bag_dir, run: dict | None = None) -> dict:
     if 't_s' in term:
         summary['termination']['t_s'] = float(term['t_s'])
     summary['termination'].update({key: value for key, value in
-                                   launched.get('termination', {}).items()
+                                   _block(launched, 'termination').items()
                                    if key in _LAUNCHER_KEYS})
     summary['messages'] = run['messages']
     if sc.tether_model == 'lumped':
