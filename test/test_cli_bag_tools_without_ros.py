@@ -105,4 +105,6 @@ def test_summarize_plot_and_recover_run_without_rclpy(classical_run, tmp_path):
     assert 'cut short' in recover_out and f'recovered {sum(counts.values())} messages' \
         in recover_out, recover_out
     assert topic_counts(recovered) == counts
-    assert again == as_json
+    # but the wall time: `launch` recorded it in the summary.json beside the original only
+    assert again == json.dumps({**summary, 'solver': {**summary['solver'], 'wall_s': None}},
+                               indent=2) + '\n'
