@@ -9,6 +9,7 @@ from pathlib import Path
 import resource
 import subprocess
 import sys
+import time
 
 from phobos_elevator_ros.commands.simulate import output_estimate
 from phobos_elevator_ros.core import scenario
@@ -111,4 +112,28 @@ def test_a_malformed_count_is_refused(tmp_path, count):
 def test_a_number_of_workers_out_of_range_is_refused(tmp_path, workers):
     assert refused(tmp_path, 'sweep', 'classical-ascent', '--vary', 'm1_kg=5:50:100000',
                    '--workers', workers) == (
-        f"phobos-elevator: error: --workers = '{workers}': must be a whole number in [1, 256]")
+        f"phobos-elevator: error: --workers: '{workers}' is not a whole number in [1, 256]")
+
+
+def _laughs() -> str:
+    """Return a billion laughs: 9 levels of 9 aliases, 9**9 strings expanded (issue 19, 4)."""
+    lines = ['laughs:', '  a0: &a0 [lol, lol, lol, lol, lol, lol, lol, lol, lol]']
+    lines += [f'  a{i}: &a{i} [' + ', '.join([f'*a{i - 1}'] * 9) + ']' for i in range(1, 9)]
+    return '\n'.join(lines + ['/**:', '  ros__parameters:', '    scenario: *a8']) + '\n'
+
+
+@pytest.mark.parametrize('text, reason', [
+    (_laughs(), 'refused: YAML line 3 has an alias (*a0); ROS 2 parameter files have none'),
+    ('/**:\n  ros__parameters:\n    scenario: ' + '[' * 250_000 + ']' * 250_000 + '\n',
+     'refused: YAML line 3 has collections nested more than 32 deep'),
+    ('/**:\n  ros__parameters:\n    m1_kg: 1' + '0' * 5000 + '\n',
+     'refused: YAML line 3 has an integer of more than 4300 digits'),
+], ids=['billion-laughs', 'nested-250000-deep', 'integer-of-5001-digits'])
+def test_a_scenario_file_that_expands_or_nests_without_bound_is_refused(tmp_path, text, reason):
+    path = tmp_path / 'bomb.yaml'
+    path.write_text(text)
+    assert path.stat().st_size < 1024 * 1024           # below the file size limit
+    started = time.monotonic()
+    assert refused(tmp_path, 'simulate', str(path)) == (
+        f"phobos-elevator: error: scenario file = '{path}': {reason}")
+    assert time.monotonic() - started < 60               # before: 50 s and 3 GB, or a traceback

@@ -1,6 +1,17 @@
 """The package's exceptions: one base class and a subclass per kind of failure."""
 
+import reprlib
+
 SHOWN_CHARS = 256     # the longest value a message repeats whole
+_SHORT = reprlib.Repr()        # containers: a few items of a few levels, never the whole
+_SHORT.maxlist = _SHORT.maxtuple = _SHORT.maxdict = _SHORT.maxset = 16
+_SHORT.maxstring = _SHORT.maxother = SHOWN_CHARS
+
+
+def shown(value) -> str:
+    """Return repr(value) cut to SHOWN_CHARS characters, made from a bounded part of `value`."""
+    text = repr(value[:SHOWN_CHARS]) if isinstance(value, str) else _SHORT.repr(value)
+    return text if len(text) <= SHOWN_CHARS else text[:SHOWN_CHARS - 16] + '...'
 
 
 class ElevatorError(Exception):
@@ -14,10 +25,7 @@ class ConfigurationError(ElevatorError, ValueError):
         self.parameter = parameter
         self.value = value
         self.allowed = allowed
-        shown = repr(value)
-        if len(shown) > SHOWN_CHARS:            # a long value is not echoed whole
-            shown = shown[:SHOWN_CHARS - 16] + '...'
-        super().__init__(f'{parameter} = {shown}: {allowed}')
+        super().__init__(f'{parameter} = {shown(value)}: {allowed}')
 
 
 class IntegrationError(ElevatorError):

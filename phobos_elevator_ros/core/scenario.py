@@ -380,10 +380,48 @@ def planned_duration_s(s: Scenario) -> float:
             + 2.0 * s.ramp_time_s * (1.0 - 2.0 / math.pi) + s.hold_time_s)
 
 
+MAX_YAML_DEPTH = 32     # nested collections in a scenario file (the built-ins nest 3 deep)
+
+
+class _Refused(yaml.composer.ComposerError):
+    """A scenario file's YAML that is well formed but not read (`problem` says why)."""
+
+
 class _Loader(yaml.SafeLoader):
-    """YAML 1.2 floats as ROS 2's parameter parser reads them: 1.5e6 is a number, not text."""
+    """YAML as ROS 2's parameter parser (rcl_yaml_param_parser) reads it, in bounded work.
+
+    YAML 1.2 floats: 1.5e6 is a number, not text. No aliases (`*name`, which rcl refuses too: a
+    file of nested aliases expands exponentially), at most MAX_YAML_DEPTH nested collections (the
+    composer recurses per level), integers of at most `sys.get_int_max_str_digits()` digits.
+    """
+
+    def __init__(self, stream):
+        super().__init__(stream)
+        self._depth = 0
+
+    def compose_node(self, parent, index):
+        event = self.peek_event()
+        if isinstance(event, yaml.AliasEvent):
+            raise _Refused(None, None, f'an alias (*{event.anchor}); ROS 2 parameter files have '
+                           'none', event.start_mark)
+        if self._depth >= MAX_YAML_DEPTH:
+            raise _Refused(None, None, f'collections nested more than {MAX_YAML_DEPTH} deep',
+                           event.start_mark)
+        self._depth += 1
+        try:
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+
+    def construct_yaml_int(self, node):
+        try:
+            return super().construct_yaml_int(node)
+        except ValueError:          # past the int/str conversion limit (CPython 3.11+)
+            raise _Refused(None, None, f'an integer of more than {sys.get_int_max_str_digits()} '
+                           'digits', node.start_mark) from None
 
 
+_Loader.add_constructor('tag:yaml.org,2002:int', _Loader.construct_yaml_int)
 _Loader.add_implicit_resolver(
     'tag:yaml.org,2002:float',
     re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
@@ -404,7 +442,9 @@ def _parse_yaml(text: str, source: str) -> dict:
     except yaml.YAMLError as exc:
         mark = getattr(exc, 'problem_mark', None)
         where = f' line {mark.line + 1}' if mark is not None else ''
-        raise ConfigurationError('scenario file', source, f'malformed YAML{where}') from None
+        reason = (f'refused: YAML{where} has {exc.problem}' if isinstance(exc, _Refused)
+                  else f'malformed YAML{where}')
+        raise ConfigurationError('scenario file', source, reason) from None
     block = document.get('/**') if isinstance(document, dict) else None
     params = block.get('ros__parameters') if isinstance(block, dict) else None
     if not isinstance(params, dict):
