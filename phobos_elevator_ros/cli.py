@@ -4,9 +4,25 @@ Each sub-command lives in its own module exposing ``register(subparsers)``,
 which adds a parser and calls ``parser.set_defaults(func=handler)``; the
 handler receives the parsed ``argparse.Namespace`` and returns an exit code.
 Add such modules to ``_COMMANDS``.
+
+Every command answers the same way to:
+
+- a bad option (argparse's own checks and `commands.bounded`): one line
+  ``phobos-elevator: error: ...`` naming the option and what is allowed, exit status 2;
+- SIGINT or SIGTERM: `Interrupted` (a KeyboardInterrupt carrying the signal's number) is raised
+  in the main thread, once; a further signal while the command stops is ignored (the stop is
+  bounded: worker processes are terminated, not waited for). The command removes what it was
+  writing (the run's own ``.partial``, `outputs.OutputFolder`), then one line
+  ``phobos-elevator: interrupted by SIGTERM`` and exit status 128 + the number (130, 143), as a
+  shell reports it. `launch` and `replay` have their own, documented answer (a closed bag and its
+  summary; the counts replayed so far);
+- a reader that closes stdout early (``| head``): the tool ends quietly with status 141
+  (128 + SIGPIPE, as a program killed by SIGPIPE).
 """
 
 import argparse
+import os
+import select
 import signal
 import sys
 
@@ -31,10 +47,34 @@ from phobos_elevator_ros.core.errors import ElevatorError  # noqa: E402
 
 # Sub-command modules, each exposing register(subparsers).
 _COMMANDS = [simulate, launch, summarize, plot, scenarios, replay, recover, sweep]
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+_STOPPING = []          # the signal being answered
+
+
+class Interrupted(KeyboardInterrupt):
+    """SIGINT or SIGTERM received (`signum`); raised in the main thread by `_interrupt`."""
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.signum = signum
+
+
+def _interrupt(signum, frame) -> None:
+    if not _STOPPING:            # a second signal must not break off the clean-up of the first
+        _STOPPING.append(signum)
+        raise Interrupted(signum)
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with the tool's one-line errors, exit status 2 (usage: --help)."""
+
+    def error(self, message):
+        text = message[len('argument '):] if message.startswith('argument ') else message
+        self.exit(2, f'phobos-elevator: error: {text}\n')
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog='phobos-elevator',
         description='Phobos space elevator simulation and telemetry tools.')
     parser.add_argument('--version', action='version',
@@ -46,13 +86,40 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _stdout_closed() -> bool:
+    """Tell whether stdout is a pipe whose reader has gone (poll reports POLLERR)."""
+    try:
+        poller = select.poll()
+        poller.register(sys.stdout.fileno(), select.POLLOUT)
+        return any(event & select.POLLERR for _, event in poller.poll(0))
+    except (OSError, ValueError):
+        return False
+
+
 def main(argv=None) -> int:
-    signal.signal(signal.SIGINT, signal.default_int_handler)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    for sig in STOP_SIGNALS:
+        signal.signal(sig, _interrupt)
     if _EARLY_SIGNALS:
         print('phobos-elevator: interrupted while starting; nothing was started',
               file=sys.stderr)
         return 128 + _EARLY_SIGNALS[0]
+    try:
+        status = _run(argv)
+        sys.stdout.flush()
+        return status
+    except KeyboardInterrupt as stop:
+        signum = getattr(stop, 'signum', signal.SIGINT)
+        print(f'phobos-elevator: interrupted by {signal.Signals(signum).name}', file=sys.stderr)
+        return 128 + signum
+    except BrokenPipeError:
+        if not _stdout_closed():
+            raise
+        # the Python recipe (docs: signal, "Note on SIGPIPE"): no further write to the pipe
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 128 + signal.SIGPIPE
+
+
+def _run(argv) -> int:
     parser = build_parser()
     args_list = sys.argv[1:] if argv is None else list(argv)
     if not args_list:
@@ -61,9 +128,6 @@ def main(argv=None) -> int:
     args = parser.parse_args(args_list)
     try:
         return int(args.func(args) or 0)
-    except KeyboardInterrupt:
-        print('phobos-elevator: interrupted', file=sys.stderr)
-        return 128 + signal.SIGINT
     except ElevatorError as exc:
         print(f'phobos-elevator: error: {exc}', file=sys.stderr)
         return 2 if isinstance(exc, ValueError) else 1

@@ -166,3 +166,71 @@ def test_simulate_and_launch_give_the_same_line(workdir):
     one = refuse(workdir, 'simulate', '--out', 'classical-ascent', extra, ['reel_speed_mps'])
     other = refuse(workdir, 'launch', '--bag', 'classical-ascent', extra, ['reel_speed_mps'])
     assert one == other
+
+
+# every number option of every command has a range, checked while the command line is parsed:
+# (arguments, the line); nothing starts, nothing is created (issue 19, 4)
+OPTION_CASES = [
+    (['launch', 'classical-ascent', '--wait-for-subscribers', '9223372036854775808'],
+     "--wait-for-subscribers: '9223372036854775808' is not a whole number in [0, 120]"),
+    (['launch', 'classical-ascent', '--wait-for-subscribers', '-1'],
+     "--wait-for-subscribers: '-1' is not a whole number in [0, 120]"),
+    (['replay', 'bag', '--wait-for-subscribers', '1.5'],
+     "--wait-for-subscribers: '1.5' is not a whole number in [0, 120]"),
+    (['replay', 'bag', '--rate', 'nan'], "--rate: 'nan' is not a number in (0, 1000]"),
+    (['replay', 'bag', '--rate', '0'], "--rate: '0' is not a number in (0, 1000]"),
+    (['replay', 'bag', '--clock-rate', '1e400'],
+     "--clock-rate: '1e400' is not a number in (0, 1000]"),
+    (['replay', 'bag', '--wait-timeout', '-1'],
+     "--wait-timeout: '-1' is not a number in (0, 86400]"),
+    (['sweep', 'classical-ascent', '--vary', 'm1_kg=5:50:2', '--workers', 'two'],
+     "--workers: 'two' is not a whole number in [1, 256]"),
+    (['sweep', 'classical-ascent', '--vary', 'm1_kg=5:50:2', '--worker-timeout', 'inf'],
+     "--worker-timeout: 'inf' is not a number in (0, 86400]"),
+    (['sweep', 'classical-ascent', '--vary', 'm1_kg=5:50:2', '--workers', '9' * 5000],
+     "--workers: '" + '9' * 239 + '... is not a whole number in [1, 256]'),
+]
+
+
+@pytest.mark.parametrize('args, expected', OPTION_CASES,
+                         ids=[f'{a[0]}{a[-2]}={a[-1][:20]}' for a, _ in OPTION_CASES])
+def test_a_number_option_out_of_its_range_is_refused_in_one_line(tmp_path, args, expected):
+    target = '--out' if args[0] == 'sweep' else '--bag'
+    argv = [*args, target, 'W'] if args[0] != 'replay' else args
+    done = subprocess.run([*TOOL, *argv], capture_output=True, text=True, timeout=120,
+                          cwd=tmp_path, env={**os.environ, 'MPLBACKEND': 'Agg'})
+    assert done.stderr.splitlines() == [f'phobos-elevator: error: {expected}'], done.stderr
+    assert done.returncode == 2 and done.stdout == ''
+    assert list(tmp_path.iterdir()) == []                # no W/, no runs/
+
+
+def test_every_number_option_of_every_command_has_a_range():
+    from phobos_elevator_ros.cli import build_parser
+    parser = build_parser()
+    commands = next(a for a in parser._actions if a.dest == 'command').choices
+    unbounded = [f'{name} {action.option_strings[0]}'
+                 for name, sub in commands.items() for action in sub._actions
+                 if action.type in (int, float)]
+    assert unbounded == []
+    bounded = [f'{name} {action.option_strings[0]}'
+               for name, sub in commands.items() for action in sub._actions
+               if getattr(action.type, '__qualname__', '') == 'bounded.<locals>.check']
+    assert len(bounded) == 7, bounded
+
+
+@pytest.mark.parametrize('args', [['scenarios'],
+                                  ['simulate', 'classical-ascent', '--set', 'reel_target_m=500.0',
+                                   '--out', 'run']], ids=['scenarios', 'simulate'])
+def test_a_reader_closing_stdout_early_ends_the_tool_quietly(tmp_path, args):
+    """As `phobos-elevator scenarios | head -1`, made certain: the reader has gone already."""
+    read, write = os.pipe()
+    os.close(read)
+    try:
+        done = subprocess.run([*TOOL, *args], stdout=write, stderr=subprocess.PIPE, text=True,
+                              timeout=300, cwd=tmp_path, env={**os.environ, 'MPLBACKEND': 'Agg'})
+    finally:
+        os.close(write)
+    assert done.stderr == ''
+    assert done.returncode == 141               # 128 + SIGPIPE, as a shell reports `head`'s writer
+    if args[0] == 'simulate':                   # the outputs were complete before the summary
+        assert (tmp_path / 'run' / 'summary.json').is_file()

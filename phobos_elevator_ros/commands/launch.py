@@ -22,7 +22,7 @@ import shutil
 import signal
 import sys
 
-from . import add_scenario_arguments
+from . import add_scenario_arguments, bounded, MAX_READERS
 from .simulate import format_summary
 from ..core import scenario
 from ..core.errors import ConfigurationError
@@ -182,8 +182,9 @@ def register(subparsers) -> None:
                         help='leave /elevator/reel_command to an external controller')
     parser.add_argument('--processes', action='store_true',
                         help='run each node in its own process')
-    parser.add_argument('--wait-for-subscribers', type=int, default=0, metavar='N',
-                        help='start only when N more nodes (your tools) read the joint states')
+    parser.add_argument('--wait-for-subscribers', type=bounded(int, 0, MAX_READERS), default=0,
+                        metavar='N', help='start only when N more nodes (your tools) read the '
+                                          f'joint states (0 to {MAX_READERS})')
     parser.add_argument('--discovery-range', choices=DISCOVERY_RANGES, default='localhost',
                         help='ROS_AUTOMATIC_DISCOVERY_RANGE of every node (default localhost: '
                              'no other host can see or drive the graph; subnet opens it to the '

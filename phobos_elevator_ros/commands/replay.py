@@ -10,6 +10,11 @@ has matched the readers it can reach; at most ``--wait-timeout`` seconds, then e
 from pathlib import Path
 import sys
 
+from . import bounded, MAX_READERS
+
+MAX_RATE = 1000.0          # playback rate factor, /clock rate (Hz)
+MAX_WAIT_S = 86400.0       # --wait-timeout
+
 
 def handle(args) -> int:
     from ..bag.replay import replay
@@ -36,22 +41,25 @@ def register(subparsers) -> None:
                     'then misses the first messages.')
     parser.add_argument('bag', type=Path, metavar='BAG',
                         help='bag directory (with metadata.yaml) or .mcap file')
-    parser.add_argument('--rate', type=float, default=1.0, metavar='R',
-                        help='playback rate factor (default 1.0)')
+    parser.add_argument('--rate', type=bounded(float, 0.0, MAX_RATE, True), default=1.0,
+                        metavar='R', help='playback rate factor in (0, 1000] (default 1.0)')
     parser.add_argument('--clock', action='store_true',
                         help='publish /clock from the bag time (recorded /clock is skipped)')
-    parser.add_argument('--clock-rate', type=float, default=40.0, metavar='HZ',
-                        help='/clock publish rate in Hz of wall time (default 40)')
+    parser.add_argument('--clock-rate', type=bounded(float, 0.0, MAX_RATE, True), default=40.0,
+                        metavar='HZ', help='/clock publish rate in Hz of wall time, in (0, 1000] '
+                                           '(default 40)')
     parser.add_argument('--topics', nargs='+', metavar='T', default=None,
                         help='replay only these topics')
-    parser.add_argument('--wait-for-subscribers', type=int, default=0, metavar='N',
+    parser.add_argument('--wait-for-subscribers', type=bounded(int, 0, MAX_READERS), default=0,
+                        metavar='N',
                         help='start playback only once N nodes (your tools, started first) '
                              'read the replayed topics and every publisher has matched each '
                              'reader it can reach, so they get the first message; default 0: '
                              'start at once, as ros2 bag play')
-    parser.add_argument('--wait-timeout', type=float, default=60.0, metavar='S',
+    parser.add_argument('--wait-timeout', type=bounded(float, 0.0, MAX_WAIT_S, True),
+                        default=60.0, metavar='S',
                         help='wall seconds to wait for those readers before giving up with '
-                             'exit status 1 (default 60)')
+                             'exit status 1, in (0, 86400] (default 60)')
     parser.add_argument('--loop', action='store_true', help='replay again at the end, until '
                         'interrupted')
     parser.set_defaults(func=handle)

@@ -7,7 +7,11 @@ scenario's parameters, the --set overrides, the varied values, package version a
 and sweep.png, written as `outputs.OutputFolder` says. At most `sweep.MAX_RUNS` combinations.
 A combination that is refused or whose run fails is a row with its message in `error`; the
 command still exits 0. Unknown or malformed `--vary` / `--set` specs exit 2. The logic lives in
-`phobos_elevator_ros.sweep`.
+`phobos_elevator_ros.sweep`, with how a sweep stops: SIGINT/SIGTERM end it (no worker left,
+no DIR.partial, exit 130/143); on a Dask cluster (`--scheduler`) a lost worker's runs go to
+another worker, and while there is none a line says so; after `--worker-timeout` seconds
+(default 60) without any worker the runs not done are error rows (none done and no worker ever
+seen: refused, one line, exit 2).
 """
 
 from pathlib import Path
@@ -15,22 +19,11 @@ import sys
 
 from tqdm import tqdm
 
-from . import add_scenario_arguments
+from . import add_scenario_arguments, bounded
 from .. import sweep
 from ..core import scenario
 from ..core.errors import ConfigurationError
 from ..outputs import default_folder, OutputFolder
-
-
-def _workers(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        value = None
-    if value is None or not 1 <= value <= sweep.MAX_WORKERS:
-        raise ConfigurationError('--workers', text,
-                                 f'must be a whole number in [1, {sweep.MAX_WORKERS}]')
-    return value
 
 
 def handle(args) -> int:
@@ -38,7 +31,6 @@ def handle(args) -> int:
     if not varied:
         raise ConfigurationError('--vary', None, 'give at least one name=start:stop:count')
     fixed = dict(scenario.parse_override(item) for item in args.set)
-    workers = None if args.workers is None else _workers(args.workers)
     parameters = sweep.scenario_parameters(args.scenario)
     sweep.check_fixed(fixed, varied)
     total = sweep.check_run_count(varied)
@@ -50,8 +42,10 @@ def handle(args) -> int:
                 bar.update(done - bar.n)
                 if row['error']:
                     bar.set_postfix_str('failures in sweep.csv', refresh=False)
-            result = sweep.run_sweep(args.scenario, fixed, varied, workers=workers,
-                                     scheduler=args.scheduler, progress=progress)
+            result = sweep.run_sweep(args.scenario, fixed, varied, workers=args.workers,
+                                     scheduler=args.scheduler, progress=progress,
+                                     worker_timeout=args.worker_timeout,
+                                     notify=lambda text: bar.write(text, file=sys.stderr))
         sweep.write_files(result, folder.work)
     print(sweep.format_table(result))
     print(f'outputs in {out}')
@@ -74,10 +68,16 @@ def register(subparsers) -> None:
     parser.add_argument('--force', action='store_true',
                         help='write into an existing, non-empty --out: replace the files this '
                              'command writes, keep every other file')
-    parser.add_argument('--workers', default=None, metavar='N',
-                        help='local worker processes (default: the number of CPUs); '
-                             'ignored with --scheduler')
+    parser.add_argument('--workers', type=bounded(int, 1, sweep.MAX_WORKERS), default=None,
+                        metavar='N', help='local worker processes, 1 to '
+                                          f'{sweep.MAX_WORKERS} (default: the number of CPUs); '
+                                          'ignored with --scheduler')
     parser.add_argument('--scheduler', default=None, metavar='ADDRESS',
                         help='run on an existing Dask distributed cluster, e.g. '
                              'tcp://127.0.0.1:8786, instead of local processes')
+    parser.add_argument('--worker-timeout', type=bounded(float, 0.0, 86400.0, True),
+                        default=sweep.WORKER_TIMEOUT_S, metavar='S',
+                        help='with --scheduler: seconds the cluster may have no worker before '
+                             'the runs not done become error rows, in (0, 86400] (default '
+                             f'{sweep.WORKER_TIMEOUT_S:g})')
     parser.set_defaults(func=handle)
