@@ -17,7 +17,16 @@ travel with the task, so remote workers need the package but not the file) and r
 
 Execution: local processes (`concurrent.futures.ProcessPoolExecutor`, one task per combination,
 collected with `as_completed`), or an existing Dask distributed cluster (`distributed.Client`,
-`client.map` + `distributed.as_completed`) when `scheduler` is given.
+`client.map`, collected with `distributed.wait`) when `scheduler` is given.
+
+Stopping: the local workers ignore SIGINT (a Ctrl-C reaches the whole process group) and leave
+the answer to the sweep's process; when `run_sweep` is left by an exception (KeyboardInterrupt,
+the CLI's SIGTERM) it cancels the runs not started, terminates the workers and reaps them, at
+most STOP_S seconds, then kills what is left: no worker outlives the sweep. On a Dask cluster
+the scheduler resubmits the runs of a lost worker to another one (a run that loses
+`distributed.scheduler.allowed-failures` workers is an error row, KilledWorker); while the
+cluster has no worker at all, a message says so, and after `worker_timeout` seconds without one
+the runs not done become error rows (none done yet, and no worker ever seen: ConfigurationError).
 """
 
 from concurrent.futures import as_completed, ProcessPoolExecutor
@@ -28,6 +37,8 @@ import json
 import math
 import os
 from pathlib import Path
+import signal
+import sys
 import time
 
 import numpy as np
@@ -49,6 +60,10 @@ PROBE_OUTCOMES = ('orbit', 'entry_interface', 'mars_impact', 'phobos_impact')
 MAX_RUNS = 100_000        # combinations of one sweep
 MAX_WORKERS = 256         # local worker processes (each loads the compiled core)
 OUTPUT_NAMES = ('sweep.csv', 'sweep.json', 'sweep.png')
+WORKER_TIMEOUT_S = 60.0   # default wait for a Dask worker while the cluster has none
+STOP_S = 5.0              # a terminated local worker is killed after this long
+_POLL_S = 1.0             # how often a Dask sweep looks at the cluster's workers
+_STOP_SIGNALS = {signal.SIGINT, signal.SIGTERM}
 _OUTCOME_STYLE = {'orbit': ('tab:blue', 'o'), 'entry_interface': ('tab:orange', 's'),
                   'mars_impact': ('tab:red', 'v'), 'phobos_impact': ('tab:gray', 'x')}
 
@@ -189,8 +204,16 @@ def run_case(task) -> dict:
 _WORKER_BASE = {}
 
 
-def _set_worker_base(base: dict) -> None:
-    """Pool initializer: the parameters every task of the sweep shares, sent once per worker."""
+def _start_worker(base: dict) -> None:
+    """Pool initializer: the parameters every task of the sweep shares, sent once per worker.
+
+    Signals are the sweep process's to answer: SIGINT is ignored, SIGTERM (`_stop_workers`)
+    ends the worker at once. The worker was forked with both blocked (`run_sweep`), so that none
+    reaches it before this: a pending SIGINT is dropped, a pending SIGTERM ends it.
+    """
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, _STOP_SIGNALS)
     _WORKER_BASE.clear()
     _WORKER_BASE.update(base)
 
@@ -235,11 +258,14 @@ def _error_row(message: str) -> dict:
 
 
 def run_sweep(name_or_path: str, fixed: dict, varied, workers: int | None = None,
-              scheduler: str | None = None, progress=None) -> SweepResult:
+              scheduler: str | None = None, progress=None,
+              worker_timeout: float = WORKER_TIMEOUT_S, notify=None) -> SweepResult:
     """Run every combination; `progress(done, total, row)` after each finished run.
 
     `workers`: local processes (default os.cpu_count()); `scheduler`: the address of an
-    existing Dask distributed scheduler instead (e.g. tcp://127.0.0.1:8786).
+    existing Dask distributed scheduler instead (e.g. tcp://127.0.0.1:8786), `worker_timeout`
+    the seconds it may have no worker, `notify(text)` the message that it has none (default:
+    a line on stderr).
     """
     if not varied:
         raise ConfigurationError('--vary', None, 'at least one parameter must be varied')
@@ -258,7 +284,8 @@ def run_sweep(name_or_path: str, fixed: dict, varied, workers: int | None = None
             progress(sum(r is not None for r in rows), len(rows), rows[index])
 
     if scheduler:
-        where = _run_dask(scheduler, tasks, collect)
+        where = _run_dask(scheduler, tasks, collect, worker_timeout,
+                          notify or (lambda text: print(text, file=sys.stderr)))
     else:
         if workers is None:
             workers = os.cpu_count() or 1
@@ -270,9 +297,16 @@ def run_sweep(name_or_path: str, fixed: dict, varied, workers: int | None = None
         size = max(1, len(tasks) // (25 * workers))
         batches = [[(i, combo) for i, _, combo in tasks[k:k + size]]
                    for k in range(0, len(tasks), size)]
-        with ProcessPoolExecutor(max_workers=workers, initializer=_set_worker_base,
-                                 initargs=(base,)) as pool:
-            futures = {pool.submit(_run_batch, batch): batch for batch in batches}
+        pool = ProcessPoolExecutor(max_workers=workers, initializer=_start_worker,
+                                   initargs=(base,))
+        try:
+            # the workers are forked by submit(): with SIGINT and SIGTERM blocked until they
+            # have their own handlers; here a signal is answered once the submits are done
+            previous = signal.pthread_sigmask(signal.SIG_BLOCK, _STOP_SIGNALS)
+            try:
+                futures = {pool.submit(_run_batch, batch): batch for batch in batches}
+            finally:
+                signal.pthread_sigmask(signal.SIG_SETMASK, previous)
             for future in as_completed(futures):
                 try:
                     for done in future.result():
@@ -280,13 +314,31 @@ def run_sweep(name_or_path: str, fixed: dict, varied, workers: int | None = None
                 except Exception as exc:   # noqa: BLE001 - e.g. a worker process killed
                     for index, _ in futures[future]:
                         collect(index, _error_row(f'{type(exc).__name__}: {exc}'))
+        except BaseException:              # interrupted (a signal), or the sweep itself failed
+            _stop_workers(pool)
+            raise
+        pool.shutdown()
     return SweepResult(scenario_name(parameters, fixed, Path(name_or_path).stem), list(varied),
                        rows, time.perf_counter() - wall0, where, base, fixed)
 
 
-def _run_dask(address: str, tasks, collect) -> str:
+def _stop_workers(pool: ProcessPoolExecutor) -> None:
+    """Cancel the runs not started, terminate the pool's processes and reap them (STOP_S)."""
+    processes = list((pool._processes or {}).values())   # public only from Python 3.14
+    pool.shutdown(wait=False, cancel_futures=True)
+    for process in processes:
+        process.terminate()
+    deadline = time.monotonic() + STOP_S
+    for process in processes:
+        process.join(max(0.0, deadline - time.monotonic()))
+        if process.is_alive():
+            process.kill()
+            process.join()
+
+
+def _run_dask(address: str, tasks, collect, worker_timeout: float, notify) -> str:
     try:
-        from distributed import as_completed as dask_completed, Client
+        from distributed import Client, wait
     except ImportError:
         raise ConfigurationError('--scheduler', address, 'needs the `distributed` package '
                                  '(pip install distributed)') from None
@@ -299,13 +351,37 @@ def _run_dask(address: str, tasks, collect) -> str:
     with client:
         futures = client.map(run_case, tasks, pure=False)
         index_of = {future.key: task[0] for future, task in zip(futures, tasks)}
-        for future in dask_completed(futures):
+        pending, seen, idle_since = set(futures), False, None
+        while pending:
             try:
-                done = future.result()
-                collect(done['index'], done['row'])
-            except Exception as exc:   # noqa: BLE001 - e.g. a worker lost
-                collect(index_of[future.key], _error_row(f'{type(exc).__name__}: {exc}'))
-            future.release()
+                done, pending = wait(pending, timeout=_POLL_S, return_when='FIRST_COMPLETED')
+            except TimeoutError:
+                done = ()
+            for future in done:
+                try:
+                    row = future.result()['row']
+                except Exception as exc:   # noqa: BLE001 - e.g. KilledWorker
+                    row = _error_row(f'{type(exc).__name__}: {exc}')
+                collect(index_of[future.key], row)
+                future.release()
+            if not pending:
+                break
+            if client.nthreads():           # a worker: lost runs are the scheduler's to resubmit
+                seen, idle_since = True, None
+                continue
+            if idle_since is None:
+                idle_since = time.monotonic()
+                notify(f'phobos-elevator: no Dask worker at {address}: {len(pending)} runs wait '
+                       f'for one, at most {worker_timeout:g} s (--worker-timeout)')
+            elif time.monotonic() - idle_since >= worker_timeout:
+                if not seen:
+                    raise ConfigurationError('--scheduler', address, 'no Dask worker joined in '
+                                             f'{worker_timeout:g} s (--worker-timeout)')
+                client.cancel(list(pending))
+                for future in pending:
+                    collect(index_of[future.key], _error_row(
+                        f'lost: no Dask worker at {address} for {worker_timeout:g} s'))
+                break
     return address
 
 

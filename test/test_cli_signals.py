@@ -1,0 +1,143 @@
+"""SIGTERM and SIGINT to `simulate` and `sweep` (local workers), sent for real (issue 19, 3).
+
+Each signal is sent once the run is under way (its `.partial` folder made, its workers started)
+and must end the tool with one line `phobos-elevator: interrupted by SIG...`, status 128 + the
+signal, no `.partial` and no output folder left (the next run into the same --out is not
+refused), and no worker process alive. A second Ctrl-C while the tool stops must not hang it.
+"""
+
+import os
+from pathlib import Path
+import select
+import signal
+import subprocess
+import time
+
+from graph_helpers import TOOL, wait_for
+import pytest
+
+# long runs (minutes): the signal lands mid-run, whatever the machine's speed
+LONG_SIMULATE = ('simulate', 'classical-ascent')
+LUMPED_SWEEP = ('sweep', 'hovering-ascent', '--set', 'tether_model=lumped',
+                '--vary', 'm2_kg=50:150:8', '--workers', '2')
+EXIT_S = 30.0          # generous: the machine is shared; a clean stop takes about 2 s
+
+
+def start(out: Path, *args) -> subprocess.Popen:
+    """Start the tool in its own session (a process group, as a shell job), writing `out`."""
+    return subprocess.Popen([*TOOL, *args, '--out', str(out)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True,
+                            env={**os.environ, 'MPLBACKEND': 'Agg'})
+
+
+def children(pid: int) -> list[int]:
+    """Return the processes `pid` has started and not yet reaped (Linux /proc)."""
+    found = []
+    for task in Path(f'/proc/{pid}/task').iterdir():
+        found += [int(p) for p in (task / 'children').read_text().split()]
+    return found
+
+
+def running(pid: int) -> bool:
+    try:
+        with open(f'/proc/{pid}/stat') as stat:   # a zombie is not running
+            return stat.read().rsplit(')', 1)[1].split()[0] != 'Z'
+    except FileNotFoundError:
+        return False
+
+
+def partial(out: Path) -> Path:
+    return out.with_name(out.name + '.partial')
+
+
+def stopped(proc: subprocess.Popen, out: Path, signum: int) -> str:
+    """Wait for the end; assert the one line, the status and nothing left; return the line."""
+    stdout, stderr = proc.communicate(timeout=EXIT_S)
+    assert 'Traceback' not in stderr, stderr[-3000:]
+    assert stderr.splitlines() == [f'phobos-elevator: interrupted by '
+                                   f'{signal.Signals(signum).name}'], stderr[-3000:]
+    assert proc.returncode == 128 + signum
+    assert stdout == ''
+    assert not partial(out).exists() and not out.exists()
+    return stderr.strip()
+
+
+def wait_for_line(proc: subprocess.Popen, text: str, timeout: float) -> None:
+    """Read stderr until a line holds `text` (the tool still running or not)."""
+    deadline = time.monotonic() + timeout
+    seen = ''
+    while text not in seen:
+        left = deadline - time.monotonic()
+        assert left > 0, f'no line with {text!r} in {timeout:g} s; stderr so far: {seen!r}'
+        if select.select([proc.stderr], [], [], left)[0]:
+            line = proc.stderr.readline()
+            assert line, f'stderr closed without {text!r}: {seen!r}'
+            seen += line
+
+
+def test_sigterm_to_simulate_leaves_no_partial_folder(tmp_path):
+    signum = signal.SIGTERM
+    out = tmp_path / 'run'
+    proc = start(out, *LONG_SIMULATE)
+    try:
+        wait_for(lambda: partial(out).is_dir() or proc.poll() is not None, 120,
+                 'the working folder')
+        assert proc.poll() is None, proc.communicate()
+        proc.send_signal(signum)
+        stopped(proc, out, signum)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+
+
+def _sweep_under_way(tmp_path):
+    out = tmp_path / 'sweep'
+    proc = start(out, *LUMPED_SWEEP)
+    wait_for(lambda: proc.poll() is not None or len(children(proc.pid)) >= 2, 120,
+             'the two worker processes')
+    assert proc.poll() is None, proc.communicate()
+    return out, proc, children(proc.pid)
+
+
+def test_sigterm_to_sweep_stops_and_reaps_its_workers(tmp_path):
+    out, proc, workers = _sweep_under_way(tmp_path)
+    try:
+        proc.send_signal(signal.SIGTERM)           # to the sweep's process only, as `kill` does
+        stopped(proc, out, signal.SIGTERM)
+        assert [pid for pid in workers if running(pid)] == []
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+        for pid in workers:
+            if running(pid):
+                os.kill(pid, signal.SIGKILL)
+
+
+@pytest.mark.parametrize('second', ['at-once', 'after-the-line'])
+def test_two_ctrl_c_to_sweep_do_not_hang_it(tmp_path, second):
+    """Ctrl-C reaches the whole process group: the sweep and its workers."""
+    out, proc, workers = _sweep_under_way(tmp_path)
+    try:
+        os.killpg(proc.pid, signal.SIGINT)
+        if second == 'after-the-line':
+            wait_for_line(proc, 'interrupted', EXIT_S)
+        os.killpg(proc.pid, signal.SIGINT)
+        try:
+            stdout, stderr = proc.communicate(timeout=EXIT_S)
+        except subprocess.TimeoutExpired:
+            pytest.fail(f'the sweep still runs {EXIT_S:g} s after two Ctrl-C')
+        assert 'Traceback' not in stderr, stderr[-3000:]
+        if second == 'at-once':
+            assert stderr.splitlines() == ['phobos-elevator: interrupted by SIGINT']
+        assert proc.returncode == 128 + signal.SIGINT
+        assert not partial(out).exists() and not out.exists()
+        assert [pid for pid in workers if running(pid)] == []
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+        for pid in workers:
+            if running(pid):
+                os.kill(pid, signal.SIGKILL)
