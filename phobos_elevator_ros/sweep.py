@@ -351,7 +351,7 @@ def _run_dask(address: str, tasks, collect, worker_timeout: float, notify) -> st
     with client:
         futures = client.map(run_case, tasks, pure=False)
         index_of = {future.key: task[0] for future, task in zip(futures, tasks)}
-        pending, seen, idle_since = set(futures), False, None
+        pending, seen, idle_since = set(futures), bool(client.nthreads()), None
         while pending:
             try:
                 done, pending = wait(pending, timeout=_POLL_S, return_when='FIRST_COMPLETED')

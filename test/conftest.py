@@ -70,6 +70,12 @@ SLOW = {
     'line',
     'test_validation.py::test_figure_holds_at_its_stated_tolerance',
     'test_validation.py::test_committed_document_is_the_generators_output',
+    # real signals to real processes: the tool and its workers start (3-5 s), then stop (~2 s)
+    'test_cli_signals.py::test_sigterm_to_simulate_leaves_no_partial_folder',
+    'test_cli_signals.py::test_sigterm_to_sweep_stops_and_reaps_its_workers',
+    'test_cli_signals.py::test_two_ctrl_c_to_sweep_do_not_hang_it',
+    'test_cli_signals_dask.py::test_a_cluster_without_workers_is_refused_after_the_timeout',
+    'test_cli_signals_dask.py::test_the_runs_of_a_lost_only_worker_are_error_rows',
 }
 
 

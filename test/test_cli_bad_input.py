@@ -192,15 +192,33 @@ OPTION_CASES = [
 ]
 
 
-@pytest.mark.parametrize('args, expected', OPTION_CASES,
-                         ids=[f'{a[0]}{a[-2]}={a[-1][:20]}' for a, _ in OPTION_CASES])
-def test_a_number_option_out_of_its_range_is_refused_in_one_line(tmp_path, args, expected):
-    target = '--out' if args[0] == 'sweep' else '--bag'
-    argv = [*args, target, 'W'] if args[0] != 'replay' else args
-    done = subprocess.run([*TOOL, *argv], capture_output=True, text=True, timeout=120,
-                          cwd=tmp_path, env={**os.environ, 'MPLBACKEND': 'Agg'})
+def _with_output(args):
+    return [*args, '--out' if args[0] == 'sweep' else '--bag', 'W'] if args[0] != 'replay' \
+        else args
+
+
+@pytest.mark.parametrize('args, expected', OPTION_CASES[:2], ids=['too-large', 'negative'])
+def test_launch_refuses_a_wait_for_subscribers_out_of_range(tmp_path, args, expected):
+    """The issue's two cases, as a user runs them: before, a SystemError traceback and W/ left."""
+    done = subprocess.run([*TOOL, *_with_output(args)], capture_output=True, text=True,
+                          timeout=120, cwd=tmp_path, env={**os.environ, 'MPLBACKEND': 'Agg'})
     assert done.stderr.splitlines() == [f'phobos-elevator: error: {expected}'], done.stderr
     assert done.returncode == 2 and done.stdout == ''
+    assert list(tmp_path.iterdir()) == []                # no W/, no runs/
+
+
+@pytest.mark.parametrize('args, expected', OPTION_CASES,
+                         ids=[f'{a[0]}{a[-2]}={a[-1][:20]}' for a, _ in OPTION_CASES])
+def test_a_number_option_out_of_its_range_is_refused_in_one_line(tmp_path, monkeypatch, capsys,
+                                                                 args, expected):
+    """The same check for every option, in this process (the parser refuses before any run)."""
+    from phobos_elevator_ros.cli import build_parser
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(SystemExit) as stop:
+        build_parser().parse_args(_with_output(args))
+    out, err = capsys.readouterr()
+    assert err.splitlines() == [f'phobos-elevator: error: {expected}']
+    assert stop.value.code == 2 and out == ''
     assert list(tmp_path.iterdir()) == []                # no W/, no runs/
 
 

@@ -26,7 +26,8 @@ LUMPED = ('sweep', 'hovering-ascent', '--set', 'tether_model=lumped', '--vary',
 @pytest.fixture
 def cluster():
     with distributed.LocalCluster(n_workers=0, host='127.0.0.1', scheduler_port=0,
-                                  dashboard_address=None, processes=False) as local:
+                                  dashboard_address=None, processes=False,
+                                  protocol='tcp') as local:
         with distributed.Client(local) as client:
             yield local.scheduler_address, client
 
