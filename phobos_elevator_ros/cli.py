@@ -10,9 +10,10 @@ Every command answers the same way to:
 - a bad option (argparse's own checks and `commands.bounded`): one line
   ``phobos-elevator: error: ...`` naming the option and what is allowed, exit status 2;
 - SIGINT or SIGTERM: `Interrupted` (a KeyboardInterrupt carrying the signal's number) is raised
-  in the main thread, once; a further signal while the command stops is ignored (the stop is
-  bounded: worker processes are terminated, not waited for). The command removes what it was
-  writing (the run's own ``.partial``, `outputs.OutputFolder`), then one line
+  in the main thread, once; a further signal while the command stops, or once `main` has
+  returned, is ignored (the stop is bounded: worker processes are terminated, not waited for).
+  The command removes what it was writing (the run's own ``.partial``, `outputs.OutputFolder`),
+  then one line
   ``phobos-elevator: interrupted by SIGTERM`` and exit status 128 + the number (130, 143), as a
   shell reports it. `launch` and `replay` have their own, documented answer (a closed bag and its
   summary; the counts replayed so far);
@@ -117,6 +118,11 @@ def main(argv=None) -> int:
         # the Python recipe (docs: signal, "Note on SIGPIPE"): no further write to the pipe
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 128 + signal.SIGPIPE
+    finally:
+        # answered: the interpreter's own end (a second or two) must not die of a late signal
+        # (Python restores SIG_DFL for its handlers when it finalises, not for SIG_IGN)
+        for sig in STOP_SIGNALS:
+            signal.signal(sig, signal.SIG_IGN)
 
 
 def _run(argv) -> int:

@@ -27,7 +27,7 @@ def start(out: Path, *args) -> subprocess.Popen:
     """Start the tool in its own session (a process group, as a shell job), writing `out`."""
     return subprocess.Popen([*TOOL, *args, '--out', str(out)], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, start_new_session=True,
-                            env={**os.environ, 'MPLBACKEND': 'Agg'})
+                            cwd=out.parent, env={**os.environ, 'MPLBACKEND': 'Agg'})
 
 
 def children(pid: int) -> list[int]:
