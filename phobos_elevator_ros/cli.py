@@ -100,11 +100,11 @@ def _stdout_closed() -> bool:
 def main(argv=None) -> int:
     for sig in STOP_SIGNALS:
         signal.signal(sig, _interrupt)
-    if _EARLY_SIGNALS:
-        print('phobos-elevator: interrupted while starting; nothing was started',
-              file=sys.stderr)
-        return 128 + _EARLY_SIGNALS[0]
     try:
+        if _EARLY_SIGNALS:
+            print('phobos-elevator: interrupted while starting; nothing was started',
+                  file=sys.stderr)
+            return 128 + _EARLY_SIGNALS[0]
         status = _run(argv)
         sys.stdout.flush()
         return status
