@@ -47,7 +47,12 @@ def test_a_cluster_without_workers_is_refused_after_the_timeout(cluster, tmp_pat
     address, _ = cluster
     out = tmp_path / 'sweep'
     proc = sweep(address, out)
-    stdout, stderr = proc.communicate(timeout=120)
+    try:
+        stdout, stderr = proc.communicate(timeout=120)     # before: no output, forever
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
     assert stderr.splitlines() == [
         waiting_line(address),
         f"phobos-elevator: error: --scheduler = '{address}': no Dask worker joined in "
