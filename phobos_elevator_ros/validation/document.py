@@ -105,7 +105,7 @@ def differences(values: Values, committed: str) -> list[str]:
     found = []
     for group, slot in enumerate(order, start=1):
         key, part = slots.slots[slot]
-        text = match.group(group)
+        text = match.group(group).replace('&#124;', '|')      # as `_escape` wrote it
         if not accepts(FIGURES[key], part, values.value(key), text):
             line = committed.count('\n', 0, match.start(group)) + 1
             where = 'prose' if part is None else f'cell {part + 1}'
