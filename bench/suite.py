@@ -643,7 +643,8 @@ class Suite:
         probe = np.linspace(*SWEEP_RANGE, 5)
         t0 = time.perf_counter()
         for length in probe:
-            sweep.run_case((0, params, {**SWEEP_FIXED, 'release_length_m': float(length)}))
+            sweep.run_case((0, params, {**SWEEP_FIXED, 'release_length_m': float(length)},
+                            None))
         per_run = (time.perf_counter() - t0) / len(probe)
         estimate_200 = per_run * 200 * (1.0 + 0.6)   # workers=1 plus workers=2
         remaining = self.args.budget_s - self.elapsed() - (40.0 if 4 in self.args.rows else 0.0)

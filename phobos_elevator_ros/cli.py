@@ -67,6 +67,10 @@ def main(argv=None) -> int:
     except ElevatorError as exc:
         print(f'phobos-elevator: error: {exc}', file=sys.stderr)
         return 2 if isinstance(exc, ValueError) else 1
+    except MemoryError:
+        print('phobos-elevator: error: out of memory; nothing was kept (a smaller run, or one '
+              'without --allow-large, fits)', file=sys.stderr)
+        return 1
 
 
 if __name__ == '__main__':

@@ -15,10 +15,15 @@ when complete; and what every output records of its making.
   (`names`) left there by an earlier run are removed, and nothing else is touched;
 - on any failure the run removes what it created (the working folder, the parent folders it
   made); a failed write (a full disk, EFBIG, EIO) is `OutputError`: one line, exit status 1.
+
+`estimate` bounds what a run will write and hold before it starts (`check_size` refuses a run
+above SIZE_LIMIT_BYTES, for `simulate`, each run of a `sweep` and `launch`).
 """
 
+from dataclasses import dataclass
 from datetime import datetime, timezone
 import errno
+import math
 import os
 from pathlib import Path
 import re
@@ -30,6 +35,95 @@ from . import __version__
 from .core.errors import ConfigurationError, OutputError
 
 MIN_FREE_BYTES = 1024 * 1024       # what `simulate`/`sweep` need free to start writing
+
+# the probe's flight: time since release, rotating barycentric frame, Mars-centred inertial axes
+PROBE_COLUMNS = ('t_s', 'x_rot_m', 'y_rot_m', 'vx_rot_mps', 'vy_rot_mps',
+                 'x_mars_inertial_m', 'y_mars_inertial_m', 'vx_mars_inertial_mps',
+                 'vy_mars_inertial_mps')
+SIZE_LIMIT_BYTES = 2 * 1024 ** 3   # a run's files plus its memory
+CELL_BYTES = 19                    # '%.12g' is at most 18 characters, then , or newline
+# memory, measured and rounded up: per sample (series, dense output, CSV table: about 700), per
+# node and sample (the logged state 48, the node table 56, its figures), per node of the chain
+# (the integrator's stages and work arrays: about 1600), per second of probe flight (its steps)
+MEMORY_BYTES_PER_SAMPLE = 800
+MEMORY_BYTES_PER_NODE_SAMPLE = 200
+MEMORY_BYTES_PER_NODE = 2048
+MEMORY_BYTES_PER_FLIGHT_S = 8
+PROBE_ROWS = 2000                  # probe_propagator.ProbeOptions.samples
+
+
+@dataclass(frozen=True)
+class SizeEstimate:
+    """Upper bounds of a run: samples, the chain's nodes (0: rigid), files (name -> bytes).
+
+    `memory` in bytes; `parameters` names the settings behind the largest share.
+    """
+
+    samples: int
+    nodes: int
+    files: dict
+    memory: int
+    parameters: tuple
+
+    @property
+    def file_bytes(self) -> int:
+        return sum(self.files.values())
+
+    @property
+    def total(self) -> int:
+        return self.file_bytes + self.memory
+
+
+def estimate(sc) -> SizeEstimate:
+    """Bound the outputs and the memory of a run of scenario `sc` before it starts."""
+    from .core import scenario
+    from .core.lumped_simulation import node_bound, NODE_COLUMNS
+    from .core.simulation import COLUMNS
+    # the telemetry instants, t = 0, the law's phase boundaries (at most 4) and the end
+    samples = int(scenario.planned_duration_s(sc) * sc.telemetry_rate_hz) + 6
+    nodes = node_bound(sc) if sc.tether_model == 'lumped' else 0
+    files = {'timeseries.csv': samples * len(COLUMNS) * CELL_BYTES}
+    if nodes:
+        files['tether_nodes.csv'] = samples * nodes * len(NODE_COLUMNS) * CELL_BYTES
+    flight_s = sc.probe_max_time_s if sc.release_length_m > 0.0 else 0.0
+    if flight_s:
+        files['probe_trajectory.csv'] = PROBE_ROWS * len(PROBE_COLUMNS) * CELL_BYTES
+    rate, element = ('telemetry_rate_hz',), ('telemetry_rate_hz', 'tether_max_element_m')
+    held = {rate: samples * MEMORY_BYTES_PER_SAMPLE,
+            element: samples * nodes * MEMORY_BYTES_PER_NODE_SAMPLE,
+            ('tether_max_element_m',): nodes * MEMORY_BYTES_PER_NODE,
+            ('probe_max_time_s',): math.ceil(flight_s * MEMORY_BYTES_PER_FLIGHT_S)}
+    shares = {**held, rate: held[rate] + files['timeseries.csv'],
+              element: held[element] + files.get('tether_nodes.csv', 0)}
+    memory = sum(held.values())
+    return SizeEstimate(samples, nodes, files, memory, max(shares, key=shares.get))
+
+
+def check_size(sc, limit: int = SIZE_LIMIT_BYTES, files: bool = True, per: str = '') -> None:
+    """Refuse (ConfigurationError) a run whose estimated files and memory exceed `limit`.
+
+    `files` False counts the memory only (a sweep's run writes no files); `per` says how the
+    limit was shared (e.g. ' per run (2 GiB over 4 workers)').
+    """
+    est = estimate(sc)
+    size = est.total if files else est.memory
+    if size <= limit:
+        return
+    names = est.parameters
+    value = getattr(sc, names[0]) if len(names) == 1 else tuple(getattr(sc, n) for n in names)
+    what = f'{est.samples:.3g} samples'
+    if est.nodes:
+        what += f' of up to {est.nodes} nodes'
+    listed = ', '.join(f'{name} {size / 1e9:.2g} GB' for name, size in est.files.items())
+    held = (f'about {est.file_bytes / 1e9:.2g} GB of files ({listed}) and {est.memory / 1e9:.2g}'
+            ' GB of memory' if files else f'about {est.memory / 1e9:.2g} GB of memory')
+    hints = {'telemetry_rate_hz': 'lower telemetry_rate_hz or shorten the run',
+             'tether_max_element_m': 'raise tether_max_element_m',
+             'probe_max_time_s': 'lower probe_max_time_s'}
+    raise ConfigurationError(
+        ', '.join(names), value,
+        f'{what} take {held}, above the limit of {limit / 1024 ** 3:.3g} GiB{per}; '
+        + ', '.join(hints[name] for name in names) + ', or pass --allow-large')
 
 
 def default_folder(name: str) -> Path:

@@ -13,7 +13,9 @@ that local worker processes and Dask workers can import it. A task validates its
 `scenario.load(name, overrides)` does (the scenario file is read once, here, and its parameters
 travel with the task, so remote workers need the package but not the file) and runs
 `simulation.run`. A combination that is refused or whose run raises is a row with its message in
-`error`, not a failed sweep. Rows come back in the order of the combinations.
+`error`, not a failed sweep. Rows come back in the order of the combinations. A run whose memory
+(`outputs.estimate`) exceeds its share of `size_limit` (the limit over the local workers running
+at once; on Dask the limit per run) is refused so, unless `size_limit` is None (--allow-large).
 
 Execution: local processes (`concurrent.futures.ProcessPoolExecutor`, one task per combination,
 collected with `as_completed`), or an existing Dask distributed cluster (`distributed.Client`,
@@ -35,7 +37,7 @@ import numpy as np
 from .core import scenario as scenario_mod
 from .core.errors import ConfigurationError, ElevatorError
 from .core.simulation import run
-from .outputs import OutputFolder, provenance
+from .outputs import check_size, OutputFolder, provenance, SIZE_LIMIT_BYTES
 
 # The summary's key figures, after the varied parameters, in this order.
 SUMMARY_COLUMNS = ('termination_reason', 't_end_s', 'tension1_N_max', 'tension2_N_max',
@@ -164,18 +166,21 @@ def summary_row(summary: dict) -> dict:
 
 
 def run_case(task) -> dict:
-    """One combination: task = (index, parameters, overrides) -> {'index', 'row'}.
+    """One combination: task = (index, parameters, overrides, budget) -> {'index', 'row'}.
 
     `parameters` are the scenario file's, `overrides` the fixed --set values and this
-    combination's; validated together as `scenario.load` does. Never raises: a refusal or a
-    failed run gives a row with `error` set.
+    combination's; validated together as `scenario.load` does. `budget` (None: any size) is
+    (bytes, ' per run (...)') the run's memory may take. Never raises: a refusal or a failed run
+    gives a row with `error` set.
     """
-    index, parameters, overrides = task
+    index, parameters, overrides, budget = task
     wall0 = time.perf_counter()
     row = dict.fromkeys(SUMMARY_COLUMNS)
     error = ''
     try:
         sc = scenario_mod.from_parameters({**parameters, **overrides})
+        if budget is not None:
+            check_size(sc, budget[0], files=False, per=budget[1])
         row.update(summary_row(run(sc).summary))
     except ElevatorError as exc:
         error = str(exc)
@@ -189,15 +194,27 @@ def run_case(task) -> dict:
 _WORKER_BASE = {}
 
 
-def _set_worker_base(base: dict) -> None:
-    """Pool initializer: the parameters every task of the sweep shares, sent once per worker."""
+def _set_worker_base(base: dict, budget) -> None:
+    """Pool initializer: what every task of the sweep shares, sent once per worker."""
     _WORKER_BASE.clear()
-    _WORKER_BASE.update(base)
+    _WORKER_BASE.update(base=base, budget=budget)
 
 
 def _run_batch(batch) -> list:
     """`run_case` of each (index, overrides) in a worker, with the shared parameters."""
-    return [run_case((index, _WORKER_BASE, overrides)) for index, overrides in batch]
+    base, budget = _WORKER_BASE['base'], _WORKER_BASE['budget']
+    return [run_case((index, base, overrides, budget)) for index, overrides in batch]
+
+
+def _budget(size_limit, workers: int | None):
+    """(bytes, how they were shared) of one run: the limit over the runs at once."""
+    if size_limit is None:
+        return None
+    gib = f'{size_limit / 1024 ** 3:.3g} GiB'
+    if workers is None:
+        return size_limit, f' per run of a Dask worker ({gib} each)'
+    return size_limit // workers, (f' per run ({gib} over {workers} worker'
+                                   f'{"s" if workers > 1 else ""} at once)')
 
 
 def scenario_parameters(name_or_path: str) -> dict:
@@ -235,11 +252,13 @@ def _error_row(message: str) -> dict:
 
 
 def run_sweep(name_or_path: str, fixed: dict, varied, workers: int | None = None,
-              scheduler: str | None = None, progress=None) -> SweepResult:
+              scheduler: str | None = None, progress=None,
+              size_limit: int | None = SIZE_LIMIT_BYTES) -> SweepResult:
     """Run every combination; `progress(done, total, row)` after each finished run.
 
     `workers`: local processes (default os.cpu_count()); `scheduler`: the address of an
-    existing Dask distributed scheduler instead (e.g. tcp://127.0.0.1:8786).
+    existing Dask distributed scheduler instead (e.g. tcp://127.0.0.1:8786). `size_limit`:
+    the memory of the runs at once (None: unbounded).
     """
     if not varied:
         raise ConfigurationError('--vary', None, 'at least one parameter must be varied')
@@ -248,7 +267,7 @@ def run_sweep(name_or_path: str, fixed: dict, varied, workers: int | None = None
     check_run_count(varied)
     combos = combinations(varied)
     base = {**parameters, **fixed}
-    tasks = [(i, base, combo) for i, combo in enumerate(combos)]
+    tasks = [(i, combo) for i, combo in enumerate(combos)]
     rows = [None] * len(tasks)
     wall0 = time.perf_counter()
 
@@ -258,7 +277,8 @@ def run_sweep(name_or_path: str, fixed: dict, varied, workers: int | None = None
             progress(sum(r is not None for r in rows), len(rows), rows[index])
 
     if scheduler:
-        where = _run_dask(scheduler, tasks, collect)
+        budget = _budget(size_limit, None)
+        where = _run_dask(scheduler, [(i, base, combo, budget) for i, combo in tasks], collect)
     else:
         if workers is None:
             workers = os.cpu_count() or 1
@@ -268,10 +288,9 @@ def run_sweep(name_or_path: str, fixed: dict, varied, workers: int | None = None
         where = f'{workers} local process{"es" if workers > 1 else ""}'
         # the shared parameters go once to each worker, the combinations in small batches
         size = max(1, len(tasks) // (25 * workers))
-        batches = [[(i, combo) for i, _, combo in tasks[k:k + size]]
-                   for k in range(0, len(tasks), size)]
+        batches = [tasks[k:k + size] for k in range(0, len(tasks), size)]
         with ProcessPoolExecutor(max_workers=workers, initializer=_set_worker_base,
-                                 initargs=(base,)) as pool:
+                                 initargs=(base, _budget(size_limit, workers))) as pool:
             futures = {pool.submit(_run_batch, batch): batch for batch in batches}
             for future in as_completed(futures):
                 try:

@@ -8,8 +8,9 @@ PNG figures, written as `outputs.OutputFolder` says (DIR.partial, moved to DIR w
 summary.json also records what made it (`outputs.provenance`): the resolved `parameters`, the
 `--set` `overrides`, `package_version` and `git_revision`.
 
-Before the run, its size is estimated from its samples (OUTPUT_LIMIT_BYTES: timeseries.csv
-plus the memory of the run); above the limit it is refused unless `--allow-large`.
+Before the run, its size is estimated (`outputs.estimate`: every file above and the memory of
+the run, from its samples, the chain's nodes and the probe's flight); above
+`outputs.SIZE_LIMIT_BYTES` it is refused unless `--allow-large`.
 """
 
 import json
@@ -21,41 +22,21 @@ from tqdm import tqdm
 
 from . import add_scenario_arguments
 from ..core import scenario
-from ..core.errors import ConfigurationError
 from ..core.simulation import COLUMNS, run, SimulationResult
-from ..outputs import default_folder, OutputFolder, provenance
+from ..outputs import (
+    check_size,
+    default_folder,
+    OutputFolder,
+    PROBE_COLUMNS,
+    provenance,
+    SIZE_LIMIT_BYTES,
+)
 
 FIG7_RELEASE_LENGTHS_M = (500e3, 1000e3, 1400e3)
-# the probe's flight: time since release, rotating barycentric frame, Mars-centred inertial axes
-PROBE_COLUMNS = ('t_s', 'x_rot_m', 'y_rot_m', 'vx_rot_mps', 'vy_rot_mps',
-                 'x_mars_inertial_m', 'y_mars_inertial_m', 'vx_mars_inertial_mps',
-                 'vy_mars_inertial_mps')
-
-
-OUTPUT_NAMES = ('summary.json', 'timeseries.csv', 'probe_trajectory.csv', 'angles.png',
-                'tensions.png', 'lengths.png', 'probe.png', 'probe_family.png')
-CSV_ROW_BYTES = len(COLUMNS) * 19         # '%.12g' is at most 18 characters, then , or newline
-MEMORY_BYTES_PER_SAMPLE = 800             # measured about 700: series, dense output, CSV table
-OUTPUT_LIMIT_BYTES = 2 * 1024 ** 3        # timeseries.csv plus the run's memory
-
-
-def output_estimate(sc: scenario.Scenario) -> tuple[int, int, int]:
-    """Return (samples, bytes of timeseries.csv, bytes of memory) of a run: upper bounds."""
-    # the telemetry instants, t = 0, the law's phase boundaries (at most 4) and the end
-    samples = int(scenario.planned_duration_s(sc) * sc.telemetry_rate_hz) + 6
-    return samples, samples * CSV_ROW_BYTES, samples * MEMORY_BYTES_PER_SAMPLE
-
-
-def check_output_size(sc: scenario.Scenario) -> None:
-    """Refuse a run whose estimated CSV and memory exceed OUTPUT_LIMIT_BYTES together."""
-    samples, csv_bytes, memory = output_estimate(sc)
-    if csv_bytes + memory > OUTPUT_LIMIT_BYTES:
-        raise ConfigurationError(
-            'telemetry_rate_hz', sc.telemetry_rate_hz,
-            f'{samples:.3g} samples take about {csv_bytes / 1e9:.2g} GB of timeseries.csv and '
-            f'{memory / 1e9:.2g} GB of memory, above the limit of '
-            f'{OUTPUT_LIMIT_BYTES / 1024 ** 3:g} GiB for both; lower the rate, shorten the run '
-            'or pass --allow-large')
+# every file `write_files` can write (`--force` replaces or removes each of them)
+OUTPUT_NAMES = ('summary.json', 'timeseries.csv', 'tether_nodes.csv', 'probe_trajectory.csv',
+                'angles.png', 'tensions.png', 'lengths.png', 'tether_shape.png',
+                'tether_tension.png', 'probe.png', 'probe_family.png')
 
 
 def write_files(result: SimulationResult, folder: Path) -> None:
@@ -67,10 +48,7 @@ def write_files(result: SimulationResult, folder: Path) -> None:
     np.savetxt(folder / 'timeseries.csv', table, delimiter=',', header=','.join(COLUMNS),
                comments='', fmt='%.12g')
     if result.nodes:
-        from ..core.lumped_simulation import NODE_COLUMNS
-        np.savetxt(folder / 'tether_nodes.csv',
-                   np.column_stack([result.nodes[c] for c in NODE_COLUMNS]), delimiter=',',
-                   header=','.join(NODE_COLUMNS), comments='', fmt='%.12g')
+        write_nodes(result.nodes, folder / 'tether_nodes.csv')
     plotting.write_figures(result, folder)
     if result.probe is not None:
         fl = result.probe
@@ -80,6 +58,16 @@ def write_files(result: SimulationResult, folder: Path) -> None:
         plotting.plot_probe_trajectories(
             probe_family(result), folder / 'probe_family.png', result.scenario.mars_radius_m,
             result.scenario.semi_major_axis_m, 'Probe trajectories by release length l2')
+
+
+def write_nodes(nodes: dict, path: Path, rows: int = 65536) -> None:
+    """tether_nodes.csv (lumped_simulation.NODE_COLUMNS), `rows` rows at a time."""
+    from ..core.lumped_simulation import NODE_COLUMNS
+    with path.open('w') as handle:
+        handle.write(','.join(NODE_COLUMNS) + '\n')
+        for k in range(0, len(nodes['t_s']), rows):
+            np.savetxt(handle, np.column_stack([nodes[c][k:k + rows] for c in NODE_COLUMNS]),
+                       delimiter=',', fmt='%.12g')
 
 
 def probe_family(result: SimulationResult) -> list:
@@ -143,7 +131,7 @@ def handle(args) -> int:
     overrides = dict(scenario.parse_override(item) for item in args.set)
     sc = scenario.load(args.scenario, overrides)
     if not args.allow_large:
-        check_output_size(sc)
+        check_size(sc)
     out = args.out or default_folder(sc.scenario)
     with OutputFolder(out, OUTPUT_NAMES, args.force) as folder:
         with tqdm(total=100.0, delay=2.0, file=sys.stderr, disable=None,
@@ -170,6 +158,6 @@ def register(subparsers) -> None:
                         help='write into an existing, non-empty --out: replace the files this '
                              'command writes, keep every other file')
     parser.add_argument('--allow-large', action='store_true',
-                        help='run even if the estimated timeseries.csv plus memory exceed '
-                             f'{OUTPUT_LIMIT_BYTES / 1024 ** 3:g} GiB')
+                        help='run even if the estimated files plus memory exceed '
+                             f'{SIZE_LIMIT_BYTES / 1024 ** 3:g} GiB')
     parser.set_defaults(func=handle)

@@ -6,7 +6,9 @@ every combination of them (the cartesian product) is one run of `simulation.run`
 scenario's parameters, the --set overrides, the varied values, package version and git revision)
 and sweep.png, written as `outputs.OutputFolder` says. At most `sweep.MAX_RUNS` combinations.
 A combination that is refused or whose run fails is a row with its message in `error`; the
-command still exits 0. Unknown or malformed `--vary` / `--set` specs exit 2. The logic lives in
+command still exits 0. A run whose estimated memory exceeds its share of
+`outputs.SIZE_LIMIT_BYTES` (the limit over the workers running at once) is refused so, unless
+`--allow-large`. Unknown or malformed `--vary` / `--set` specs exit 2. The logic lives in
 `phobos_elevator_ros.sweep`.
 """
 
@@ -19,7 +21,7 @@ from . import add_scenario_arguments
 from .. import sweep
 from ..core import scenario
 from ..core.errors import ConfigurationError
-from ..outputs import default_folder, OutputFolder
+from ..outputs import default_folder, OutputFolder, SIZE_LIMIT_BYTES
 
 
 def _workers(text: str) -> int:
@@ -51,7 +53,8 @@ def handle(args) -> int:
                 if row['error']:
                     bar.set_postfix_str('failures in sweep.csv', refresh=False)
             result = sweep.run_sweep(args.scenario, fixed, varied, workers=workers,
-                                     scheduler=args.scheduler, progress=progress)
+                                     scheduler=args.scheduler, progress=progress,
+                                     size_limit=None if args.allow_large else SIZE_LIMIT_BYTES)
         sweep.write_files(result, folder.work)
     print(sweep.format_table(result))
     print(f'outputs in {out}')
@@ -80,4 +83,8 @@ def register(subparsers) -> None:
     parser.add_argument('--scheduler', default=None, metavar='ADDRESS',
                         help='run on an existing Dask distributed cluster, e.g. '
                              'tcp://127.0.0.1:8786, instead of local processes')
+    parser.add_argument('--allow-large', action='store_true',
+                        help='run every combination even if the estimated memory of the runs '
+                             f'at once exceeds {SIZE_LIMIT_BYTES / 1024 ** 3:g} GiB (refused '
+                             'runs are rows with their error otherwise)')
     parser.set_defaults(func=handle)

@@ -20,6 +20,7 @@ in-plane angles (where their rate changes sign, at the vertex of the parabola th
 two observations' rates), as the rigid integrator keeps them for the summary.
 """
 
+from contextlib import nullcontext
 from dataclasses import dataclass, field
 import math
 from typing import NamedTuple
@@ -39,6 +40,7 @@ from .dop853 import (
     records_array,
 )
 from .errors import IntegrationError
+from .interrupts import deferred_signals
 from .lumped_tether import (
     Chain,
     chain_forces,
@@ -84,6 +86,7 @@ ST_TMAX_SEG = 18             # the segment (1 or 2) of ST_TMAX
 ST_RATE = 19                 # per segment: the chord's in-plane angle rate, rad/s
 ST_OBS_T = 21                # the time of the last observation, s
 N_STATS = 22
+CHUNK_WORK = 200_000         # node-steps of one call of the compiled loop (about 0.1-0.5 s)
 
 
 class ChainEvent(NamedTuple):
@@ -184,28 +187,30 @@ def _observe(t, y, model, scratch, stats, events):
 
 
 @njit(cache=True)
-def _run(t, y0, t_stop, h_abs, model, rtol, atol, max_step, samples, stats):
-    """Integrate from (t, y0) to t_stop.
+def _run(t, y0, t_stop, h_abs, model, rtol, atol, max_step, samples, stats, K, resume,
+         max_steps):
+    """Integrate from (t, y0) towards t_stop, at most `max_steps` steps.
 
     Returns (status, t, y, next step size, evaluations, steps, sampled states, their count, events,
     detail): the detail is the guard for GUARD, the step size for STEP_TOO_SMALL, the event kind
-    for STOPPED (the last event's).
+    for STOPPED (the last event's). DONE with t < t_stop after `max_steps` steps: a call with
+    `resume` continues from there, K[0] still holding f(t, y).
     """
     n = y0.shape[0]
     out = np.empty((samples.shape[0], n))
     events = List.empty_list(_EVENT)
     y = y0.copy()
-    K = np.zeros((16, n))
     F = np.zeros((7, n))
     y_new, tmp, mid, scratch = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
-    k, steps = 0, 0
-    guard = derivative(t, y, model, K[0])
-    nfev = 1
-    if not guard > 0.0:
-        return GUARD, t, y, h_abs, nfev, steps, out, k, records_array(events, 4), guard
-    if not h_abs > 0.0:
-        h_abs = initial_step(t, y, K[0], t_stop, max_step, rtol, atol, model)
-        nfev += 1
+    k, steps, nfev = 0, 0, 0
+    if not resume:
+        guard = derivative(t, y, model, K[0])
+        nfev = 1
+        if not guard > 0.0:
+            return GUARD, t, y, h_abs, nfev, steps, out, k, records_array(events, 4), guard
+        if not h_abs > 0.0:
+            h_abs = initial_step(t, y, K[0], t_stop, max_step, rtol, atol, model)
+            nfev += 1
     h_next = h_abs
     while True:
         status, t_new, h_abs, evaluations, detail = accepted_step(
@@ -236,7 +241,7 @@ def _run(t, y0, t_stop, h_abs, model, rtol, atol, max_step, samples, stats):
         t = t_new
         y[:] = y_new
         K[0, :] = K[N_STAGES, :]
-        if t >= t_stop:
+        if t >= t_stop or steps >= max_steps:
             return DONE, t, y, h_next, nfev, steps, out, k, records_array(events, 4), 0.0
 
 
@@ -273,10 +278,15 @@ class ChainOptions:
 
 
 class ChainIntegrator:
-    """Advances the lumped-mass tether across topology changes."""
+    """Advances the lumped-mass tether across topology changes.
+
+    `progress(t)`, if set, is called between chunks of the compiled loop; `defer_signals`
+    holds SIGINT/SIGTERM back while it runs (for a command's process, not a ROS node's).
+    """
 
     def __init__(self, orbit_packed, anchor_radius: float, tether: TetherProperties,
-                 law1, law2, start: ChainStart, options: ChainOptions = ChainOptions()):
+                 law1, law2, start: ChainStart, options: ChainOptions = ChainOptions(),
+                 defer_signals: bool = False):
         self.orbit_packed = np.asarray(orbit_packed, dtype=float)
         self.anchor_radius = float(anchor_radius)
         self.tether = tether
@@ -290,6 +300,8 @@ class ChainIntegrator:
         self.log = ChainLog()
         self.ended: ChainEvent | None = None     # what ended the run
         self._step = 0.0
+        self.defer_signals = defer_signals
+        self.progress = None
         events = List.empty_list(_EVENT)             # the start counts for the extremes too
         _observe(self.t, self.y, self.model, np.empty_like(self.y), self.stats, events)
         self._log_events(events)
@@ -441,22 +453,42 @@ class ChainIntegrator:
 
         False when the tether broke or hit Phobos (see `ended`).
         """
+        times = np.asarray(sample_times, dtype=float)
         while self.t < t_stop and self.ended is None:
             change = self.next_change(self.t, t_stop)
             t_seg = t_stop if change is None else max(change[0], self.t)
             if t_seg > self.t:
-                self._integrate(t_seg, sample_times)
+                self._integrate(t_seg, times)
             if change is not None and self.ended is None:
                 (self.split if change[2] == 'split' else self.merge)(change[1])
                 self._step = 0.0 if self._step == 0.0 else 0.5 * self._step
         return self.ended is None
 
-    def _integrate(self, t_stop: float, sample_times):
-        samples = np.array([s for s in sample_times if self.t < s <= t_stop], dtype=float)
+    def _integrate(self, t_stop: float, times: np.ndarray):
+        """Integrate on one topology to t_stop, in chunks of about CHUNK_WORK node-steps.
+
+        Between chunks `progress(t)` is called and a signal is answered (`deferred_signals`
+        while the compiled loop runs, if `defer_signals`); the chunks join exactly (the step
+        size and f(t, y) carry over), so the result does not depend on them.
+        """
         o = self.options
-        status, t, y, h_next, nfev, steps, out, k, events, detail = _run(
-            self.t, self.y, float(t_stop), self._step, self.model, o.rtol,
-            self._atol(self.chain.nodes), o.max_step, samples, self.stats)
+        K = np.zeros((16, self.y.shape[0]))
+        atol = self._atol(self.chain.nodes)
+        max_steps = max(1, CHUNK_WORK // self.chain.nodes)
+        resume = False
+        while self.t < t_stop and self.ended is None:
+            first, last = np.searchsorted(times, (self.t, t_stop), side='right')
+            with deferred_signals() if self.defer_signals else nullcontext():
+                done = _run(self.t, self.y, float(t_stop), self._step, self.model, o.rtol, atol,
+                            o.max_step, times[first:last], self.stats, K, resume, max_steps)
+            self._take(done, times[first:last])
+            resume = True
+            if self.progress is not None:
+                self.progress(self.t)
+
+    def _take(self, done, samples):
+        """Log what one call of `_run` returned; raise IntegrationError for a failure."""
+        status, t, y, h_next, nfev, steps, out, k, events, detail = done
         log = self.log
         log.nfev += nfev
         log.steps += steps

@@ -83,6 +83,24 @@ def initial_chain(s: Scenario, el):
                           tether_properties(s), y0[0])
 
 
+def node_bound(s: Scenario) -> int:
+    """Return the most nodes the chain of `s` can reach in the run (an upper bound).
+
+    Each segment starts as `lumped_tether.divide` cuts it (ceil(l / max_element) elements);
+    reeling out adds at most two per max_element of travel (a split leaves two halves), plus
+    one each for the variable elements at m1.
+    """
+    low, high = sorted((s.reel_start_m, s.reel_target_m))
+    if s.configuration == 'classical':
+        spans = ((s.reel_start_m, high), (s.total_length_m - s.reel_start_m,
+                                          s.total_length_m - low))
+    else:
+        spans = ((s.l1_m, s.l1_m), (s.reel_start_m, high))
+    step = s.tether_max_element_m
+    return sum(math.ceil(start / step) + 2 * math.ceil((peak - start) / step) + 1
+               for start, peak in spans)
+
+
 def chord_state(y, model):
     """(th1, th2, th1', th2', phi1, phi2) of the chords anchor-m1 and m1-m2."""
     i1 = m1_node(model)
@@ -99,9 +117,10 @@ def chord_state(y, model):
 def sample_rows(s: Scenario, log):
     """Return the rigid columns and the node table from the logged samples.
 
-    The lengths come from the laws each sample's model carries.
+    The lengths come from the laws each sample's model carries. The node table is one array
+    block (nodes x NODE_COLUMNS) per sample, joined once: no per-node Python objects.
     """
-    rows, nodes = [], []
+    rows, blocks = [], []
     orbit = s.orbit
     for t, y, model in zip(log.t, log.y, log.models):
         r = orbit.kinematics(y[0])[0]
@@ -111,16 +130,21 @@ def sample_rows(s: Scenario, log):
         th1, th2, w1, w2, _, _ = chord_state(y, model)
         l1, l1d, _ = law_eval(model[CM_LAW1], t)
         l2, l2d, _ = law_eval(model[CM_LAW2], t)
-        p = positions(y) + anchor
+        u = positions(y)
+        p = u + anchor
         rows.append((t, y[0], th1, th2, w1, w2, l1, l1d, l2, l2d, T[0], T[i1 + 1],
                      p[i1, 0], p[i1, 1], p[-1, 0], p[-1, 1]))
-        arc = np.cumsum(unstretched_lengths(t, model))
-        u = p - anchor
-        for j in range(p.shape[0]):
-            nodes.append((t, j, arc[j], u[j, 0], u[j, 1], u[j, 2], T[j]))
+        block = np.empty((u.shape[0], len(NODE_COLUMNS)))
+        block[:, 0] = t
+        block[:, 1] = np.arange(u.shape[0])
+        block[:, 2] = np.cumsum(unstretched_lengths(t, model))
+        block[:, 3:6] = u
+        block[:, 6] = T
+        blocks.append(block)
     series = {name: np.array([row[i] for row in rows]) for i, name in enumerate(COLUMNS)}
-    node_table = {name: np.array([row[i] for row in nodes]) for i, name in enumerate(NODE_COLUMNS)}
-    return series, node_table
+    table = np.concatenate(blocks) if blocks else np.empty((0, len(NODE_COLUMNS)))
+    del blocks
+    return series, {name: table[:, i] for i, name in enumerate(NODE_COLUMNS)}
 
 
 def slack_intervals(events, t_end: float) -> list[dict]:
@@ -190,7 +214,8 @@ def chain_release_state(s: Scenario, integ: ChainIntegrator, el) -> np.ndarray:
 def start(s: Scenario, el) -> ChainIntegrator:
     """Return the chain of scenario `s` on the length laws of `el`, its t = 0 sample logged."""
     integ = ChainIntegrator(s.orbit.packed, s.anchor_radius_m, tether_properties(s),
-                            el.law1, el.law2, initial_chain(s, el), chain_options(s))
+                            el.law1, el.law2, initial_chain(s, el), chain_options(s),
+                            defer_signals=True)
     _log_now(integ)
     return integ
 
@@ -230,6 +255,8 @@ def run(s: Scenario, progress=None, sample_times=None) -> SimulationResult:
     el, law = build_elevator(s)
     t_end, release_t, marks, samples = schedule(s, law, sample_times)
     integ = start(s, el)
+    if progress is not None:
+        integ.progress = lambda t: progress(t, t_end)
     for mark in marks:
         if not integ.advance(mark, samples):
             break
