@@ -104,3 +104,19 @@ def test_a_release_takes_the_end_mass_out(model_name):
     else:
         assert after.points.shape == (2, 3)
         assert model.elevator.m2 == 0.0
+
+
+@pytest.mark.parametrize('model_name', ['rigid', 'lumped'])
+def test_the_released_segment_is_not_checked_for_slack(model_name):
+    # issue 19: `launch probe-release` reported "slack segment 2" after the release, a second
+    # slack event that `simulate` (which ends at the release) does not have
+    s = scenario.load('hovering-ascent', {'tether_model': model_name, 'on_slack': 'continue'})
+    law = simulation.build_elevator(s)[1]
+    model = elevator_model(s, law)
+    model.advance(600.0, [600.0])
+    before = model.extremes()['slack_events']
+    model.release()
+    samples, events, end = model.advance(1800.0, [1200.0, 1800.0])
+    assert end is None and len(samples) == 2
+    assert [e.message for e in events if 'slack' in e.message] == []
+    assert model.extremes()['slack_events'] == before

@@ -12,7 +12,9 @@ t = ...`, the stamp of the last recorded joint state.
 nearest existing ancestor must be a folder (not a file) on a writable file system (os.access,
 which for root still refuses a read-only file system) with at least MIN_FREE_BYTES free (one
 chunk and 256 KiB: what the recorder needs to stop cleanly). Folders created for it are removed
-again if the run cannot start.
+again if the run cannot start. A run whose estimated size (`outputs.estimate`, as for
+`simulate`) exceeds `outputs.SIZE_LIMIT_BYTES` is refused before anything starts, unless
+`--allow-large`.
 """
 
 import json
@@ -26,7 +28,7 @@ from . import add_scenario_arguments
 from .simulate import format_summary
 from ..core import scenario
 from ..core.errors import ConfigurationError
-from ..outputs import check_output_path
+from ..outputs import check_output_path, check_size, SIZE_LIMIT_BYTES
 
 # ends of a run that are failures of the run, not events of the physics (slack, swing)
 DISCOVERY_RANGES = ('localhost', 'subnet', 'off', 'system_default')
@@ -104,6 +106,8 @@ def handle(args) -> int:
 def _launch(args, stop) -> int:
     overrides = dict(scenario.parse_override(item) for item in args.set)
     sc = scenario.load(args.scenario, overrides)
+    if not args.allow_large:
+        check_size(sc)         # the bag holds the samples simulate's files do, in CDR
     bag = args.bag or Path('runs') / f'{sc.scenario}-bag'
     check_bag_path(bag)
     from ..bag.summary import bag_summary
@@ -188,4 +192,7 @@ def register(subparsers) -> None:
                         help='ROS_AUTOMATIC_DISCOVERY_RANGE of every node (default localhost: '
                              'no other host can see or drive the graph; subnet opens it to the '
                              'local network)')
+    parser.add_argument('--allow-large', action='store_true',
+                        help='run even if the estimated outputs plus memory (as for simulate) '
+                             f'exceed {SIZE_LIMIT_BYTES / 1024 ** 3:g} GiB')
     parser.set_defaults(func=handle)

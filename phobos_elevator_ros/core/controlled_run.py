@@ -187,7 +187,9 @@ def run_controlled(s, progress=None, sample_times=None):
         if progress is not None:
             progress(t_ns / 1e9, s.start_time_s + s.max_duration_s)
     result = plant.result(reason, wall0)
-    arrival = float(law.final_end_s) if law.final is not None else None
+    # the target is reached at the end of the final quintic, if the run got there
+    reached = law.final is not None and result.series['t_s'][-1] >= law.final_end_s
+    arrival = float(law.final_end_s) if reached else None
     result.summary['reel_control'] = control_summary(
         s, result.series, result.log.extrema[s.reeled_segment - 1], arrival, periods)
     return result

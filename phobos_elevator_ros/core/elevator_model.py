@@ -177,6 +177,7 @@ class RigidElevator(_Model):
         self.attached = False
         self.elevator = replace(self.elevator, m2=0.0)
         self.integrator.elevator = self.elevator
+        self.integrator.stop_slack_checks(2)
         return z
 
     def extremes(self) -> dict:

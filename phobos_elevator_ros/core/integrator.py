@@ -342,6 +342,14 @@ class ElevatorIntegrator:
         self._tmax = self._tmin.copy()
         self._publish_extremes()
 
+    def stop_slack_checks(self, segment: int):
+        """Check segment (1 or 2) for slack no more: its mass left (a release), T = 0 is no event.
+
+        Marked as slack already, the scan reports no new start; with no mass at its end its
+        tension stays zero, so the mark is never cleared.
+        """
+        self._slack[segment - 1] = 1.0
+
     def _publish_extremes(self):
         self.log.tension_min[:] = self._tmin.tolist()
         self.log.tension_max[:] = self._tmax.tolist()

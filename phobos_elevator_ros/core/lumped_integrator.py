@@ -316,7 +316,12 @@ class ChainIntegrator:
         self.model = self._pack()
 
     def release_end_mass(self):
-        """Let the end mass leave: the end node keeps its share of tether mass and its velocity."""
+        """Let the end mass leave: the end node keeps its share of tether mass and its velocity.
+
+        Segment 2 is no longer checked for slack (its free end carries no tension): a flag
+        neither 0 nor 1 starts no slack interval and ends none.
+        """
+        self.stats[ST_SLACK + 1], self.stats[ST_WATCH + 1] = -1.0, 0.0
         masses = self.chain.point_mass.copy()
         masses[-1] = 0.0
         self.chain = Chain(masses, self.chain.lengths, self.chain.i1)
