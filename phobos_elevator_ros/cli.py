@@ -68,8 +68,8 @@ def main(argv=None) -> int:
         print(f'phobos-elevator: error: {exc}', file=sys.stderr)
         return 2 if isinstance(exc, ValueError) else 1
     except MemoryError:
-        print('phobos-elevator: error: out of memory; nothing was kept (a smaller run, or one '
-              'without --allow-large, fits)', file=sys.stderr)
+        print('phobos-elevator: error: out of memory (MemoryError): the run stopped, nothing '
+              'was kept', file=sys.stderr)
         return 1
 
 

@@ -4,14 +4,16 @@ Each limit provoked for real, in a process whose address space is capped (RLIMIT
 regression fails instead of swapping. Each refusal is one line, exit status 2, and nothing written.
 """
 
+import csv
 import os
 from pathlib import Path
 import resource
 import subprocess
 import sys
 
-from phobos_elevator_ros.commands.simulate import output_estimate
+import numpy as np
 from phobos_elevator_ros.core import scenario
+from phobos_elevator_ros.outputs import estimate
 import pytest
 
 TOOL = [sys.executable, '-m', 'phobos_elevator_ros.cli']
@@ -81,9 +83,77 @@ def test_a_simulate_run_too_large_for_its_outputs_is_refused(tmp_path):
     line = refused(tmp_path, 'simulate', 'classical-ascent', '--set', 'telemetry_rate_hz=40',
                    '--set', 'control_rate_hz=40')
     assert line.startswith('phobos-elevator: error: telemetry_rate_hz = 40.0: 8e+06 samples take '
-                           'about 2.4 GB of timeseries.csv and 6.4 GB of memory, above the limit '
-                           'of 2 GiB for both; ')
+                           'about 2.4 GB of files (timeseries.csv 2.4 GB) and 6.4 GB of memory, '
+                           'above the limit of 2 GiB; lower telemetry_rate_hz or shorten the run')
     assert line.endswith('or pass --allow-large')
+
+
+LUMPED = ('hovering-ascent', '--set', 'tether_model=lumped')
+
+
+@pytest.mark.parametrize('command', ['simulate', 'launch'])
+def test_a_lumped_run_is_refused_for_its_nodes_and_the_node_table(tmp_path, command):
+    # issue 19: 1 m elements on 1000 km were allowed (1.8 GB, then MemoryError); 30 km elements
+    # at 0.2 Hz too (the estimate left out tether_nodes.csv; 11.5 GB, then MemoryError)
+    where = ['--bag', 'bag'] if command == 'launch' else ['--out', 'out']
+    line = refused(tmp_path, command, *LUMPED, '--set', 'tether_max_element_m=1', '--set',
+                   'l1_m=1e6', *where)
+    assert line.startswith('phobos-elevator: error: telemetry_rate_hz, tether_max_element_m = '
+                           '(0.0016666666666666668, 1.0): 5.01e+03 samples of up to 3999992 '
+                           'nodes take about ')
+    assert 'tether_nodes.csv 2.7e+03 GB) and 4e+03 GB of memory, above the limit of 2 GiB' in line
+    line = refused(tmp_path, command, *LUMPED, '--set', 'tether_max_element_m=30000', '--set',
+                   'telemetry_rate_hz=0.2', '--set', 'control_rate_hz=0.2', *where)
+    assert line.startswith('phobos-elevator: error: telemetry_rate_hz, tether_max_element_m = '
+                           '(0.2, 30000.0): 6e+05 samples of up to 104 nodes take about 8.5 GB '
+                           'of files (timeseries.csv 0.18 GB, tether_nodes.csv 8.3 GB) and 13 GB '
+                           'of memory')
+    assert line.endswith('raise tether_max_element_m, or pass --allow-large')
+
+
+def test_a_long_probe_flight_is_refused_for_its_memory(tmp_path):
+    line = refused(tmp_path, 'simulate', 'probe-release', '--set', 'probe_max_time_s=1e9')
+    assert line.startswith('phobos-elevator: error: probe_max_time_s = 1000000000.0: ')
+    assert line.endswith('lower probe_max_time_s, or pass --allow-large')
+
+
+def capped_sweep(cwd: Path, *args) -> list[dict]:
+    """Run a sweep capped at 2 GiB; assert exit 0 and no traceback; return sweep.csv's rows."""
+    done = subprocess.run([*TOOL, 'sweep', *args, '--out', 'out'], capture_output=True,
+                          text=True, timeout=120, cwd=cwd, env={**os.environ, 'MPLBACKEND': 'Agg'},
+                          preexec_fn=_cap_memory)
+    assert done.returncode == 0 and 'Traceback' not in done.stderr, done.stderr[-3000:]
+    with (cwd / 'out' / 'sweep.csv').open(newline='') as handle:
+        return list(csv.DictReader(handle))
+
+
+def test_a_sweep_refuses_a_run_above_its_share_of_the_limit(tmp_path):
+    # issue 19: the sweep ran a case simulate refuses (3.2 GB estimated), at 1.9 GB per worker
+    rows = capped_sweep(tmp_path, 'classical-ascent', '--vary', 'telemetry_rate_hz=20:20:1')
+    assert rows[0]['error'] == (
+        'telemetry_rate_hz = 20.0: 4e+06 samples take about 3.2 GB of memory, above the limit of '
+        '2 GiB per run (2 GiB over 1 worker at once); lower telemetry_rate_hz or shorten the run, '
+        'or pass --allow-large')
+    # 1.3 GB fits the limit alone, not twice at once: workers x per-run
+    (tmp_path / 'two').mkdir()
+    rows = capped_sweep(tmp_path / 'two', 'classical-ascent', '--vary',
+                        'telemetry_rate_hz=8:8:2', '--workers', '2')
+    assert [r['error'].split(';')[0] for r in rows] == [
+        'telemetry_rate_hz = 8.0: 1.6e+06 samples take about 1.3 GB of memory, above the limit of '
+        '1 GiB per run (2 GiB over 2 workers at once)'] * 2
+
+
+def test_a_memory_error_is_one_line_and_leaves_nothing(tmp_path):
+    # issue 19: --allow-large past what the process can hold: a MemoryError traceback and an
+    # empty run.partial were left
+    done = subprocess.run([*TOOL, 'simulate', *LUMPED, '--set', 'tether_max_element_m=1', '--set',
+                           'l1_m=1e6', '--allow-large', '--out', 'run'], capture_output=True,
+                          text=True, timeout=120, cwd=tmp_path,
+                          env={**os.environ, 'MPLBACKEND': 'Agg'}, preexec_fn=_cap_memory)
+    assert (done.returncode, done.stderr) == (1, 'phobos-elevator: error: out of memory '
+                                                 '(MemoryError): the run stopped, nothing was '
+                                                 'kept\n')
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_the_size_estimate_bounds_a_real_run(tmp_path):
@@ -93,11 +163,27 @@ def test_the_size_estimate_bounds_a_real_run(tmp_path):
                           capture_output=True, text=True, timeout=300,
                           env={**os.environ, 'MPLBACKEND': 'Agg'})
     assert done.returncode == 0, done.stderr
-    samples, csv_bytes, _ = output_estimate(scenario.load('classical-ascent', overrides))
-    csv = tmp_path / 'run' / 'timeseries.csv'
-    rows = csv.read_text().count('\n') - 1
-    assert rows <= samples <= rows + 6
-    assert 0.5 * csv_bytes < csv.stat().st_size <= csv_bytes
+    est = estimate(scenario.load('classical-ascent', overrides))
+    csv_file = tmp_path / 'run' / 'timeseries.csv'
+    rows = csv_file.read_text().count('\n') - 1
+    assert rows <= est.samples <= rows + 6
+    assert 0.5 * est.files['timeseries.csv'] < csv_file.stat().st_size \
+        <= est.files['timeseries.csv']
+
+
+def test_the_size_estimate_bounds_a_lumped_run(tmp_path):
+    overrides = {'tether_model': 'lumped', 'reel_target_m': 5e3, 'tether_max_element_m': 2e3}
+    done = subprocess.run([*TOOL, 'simulate', 'hovering-ascent', '--out', str(tmp_path / 'run')]
+                          + [f'--set={k}={v}' for k, v in overrides.items()],
+                          capture_output=True, text=True, timeout=300,
+                          env={**os.environ, 'MPLBACKEND': 'Agg'})
+    assert done.returncode == 0, done.stderr
+    est = estimate(scenario.load('hovering-ascent', overrides))
+    nodes = np.genfromtxt(tmp_path / 'run' / 'tether_nodes.csv', delimiter=',', names=True)
+    per_sample = np.unique(nodes['t_s'], return_counts=True)[1]
+    assert per_sample.max() <= est.nodes <= 2 * per_sample.max()
+    size = (tmp_path / 'run' / 'tether_nodes.csv').stat().st_size
+    assert 0.1 * est.files['tether_nodes.csv'] < size <= est.files['tether_nodes.csv']
 
 
 @pytest.mark.parametrize('count', ['1e8', '0', '-3', '9' * 5000])
