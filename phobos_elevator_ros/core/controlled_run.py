@@ -164,6 +164,9 @@ def run_controlled(s, progress=None, sample_times=None):
     el = with_reel(build_elevator(s)[0], s,
                    SampledLengthLaw((0.0,), (s.reel_start_m,), (0.0,), (0.0,)))
     plant = (LumpedPlant if s.tether_model == 'lumped' else RigidPlant)(s, el)
+    t_max = s.start_time_s + s.max_duration_s
+    if progress is not None and s.tether_model == 'lumped':   # also inside a control period
+        plant.integrator.progress = lambda t: progress(t, t_max)
     wanted = None if sample_times is None else np.asarray(sorted(sample_times), dtype=float)
     t_ns, periods = 0, 0
     while True:
@@ -185,7 +188,7 @@ def run_controlled(s, progress=None, sample_times=None):
             break
         t_ns = t_next
         if progress is not None:
-            progress(t_ns / 1e9, s.start_time_s + s.max_duration_s)
+            progress(t_ns / 1e9, t_max)
     result = plant.result(reason, wall0)
     # the target is reached at the end of the final quintic, if the run got there
     reached = law.final is not None and result.series['t_s'][-1] >= law.final_end_s
