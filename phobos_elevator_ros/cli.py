@@ -137,6 +137,10 @@ def _run(argv) -> int:
     except ElevatorError as exc:
         print(f'phobos-elevator: error: {exc}', file=sys.stderr)
         return 2 if isinstance(exc, ValueError) else 1
+    except MemoryError:
+        print('phobos-elevator: error: out of memory (MemoryError): the run stopped, nothing '
+              'was kept', file=sys.stderr)
+        return 1
 
 
 if __name__ == '__main__':

@@ -6,7 +6,9 @@ every combination of them (the cartesian product) is one run of `simulation.run`
 scenario's parameters, the --set overrides, the varied values, package version and git revision)
 and sweep.png, written as `outputs.OutputFolder` says. At most `sweep.MAX_RUNS` combinations.
 A combination that is refused or whose run fails is a row with its message in `error`; the
-command still exits 0. Unknown or malformed `--vary` / `--set` specs exit 2. The logic lives in
+command still exits 0. A run whose estimated memory exceeds its share of
+`outputs.SIZE_LIMIT_BYTES` (the limit over the workers running at once) is refused so, unless
+`--allow-large`. Unknown or malformed `--vary` / `--set` specs exit 2. The logic lives in
 `phobos_elevator_ros.sweep`, with how a sweep stops: SIGINT/SIGTERM end it (no worker left,
 no DIR.partial, exit 130/143); on a Dask cluster (`--scheduler`) a lost worker's runs go to
 another worker, and while there is none a line says so; after `--worker-timeout` seconds
@@ -23,7 +25,7 @@ from . import add_scenario_arguments, bounded
 from .. import sweep
 from ..core import scenario
 from ..core.errors import ConfigurationError
-from ..outputs import default_folder, OutputFolder
+from ..outputs import default_folder, OutputFolder, SIZE_LIMIT_BYTES
 
 
 def handle(args) -> int:
@@ -45,7 +47,8 @@ def handle(args) -> int:
             result = sweep.run_sweep(args.scenario, fixed, varied, workers=args.workers,
                                      scheduler=args.scheduler, progress=progress,
                                      worker_timeout=args.worker_timeout,
-                                     notify=lambda text: bar.write(text, file=sys.stderr))
+                                     notify=lambda text: bar.write(text, file=sys.stderr),
+                                     size_limit=None if args.allow_large else SIZE_LIMIT_BYTES)
         sweep.write_files(result, folder.work)
     print(sweep.format_table(result))
     print(f'outputs in {out}')
@@ -80,4 +83,8 @@ def register(subparsers) -> None:
                         help='with --scheduler: seconds the cluster may have no worker before '
                              'the runs not done become error rows, in (0, 86400] (default '
                              f'{sweep.WORKER_TIMEOUT_S:g})')
+    parser.add_argument('--allow-large', action='store_true',
+                        help='run every combination even if the estimated memory of the runs '
+                             f'at once exceeds {SIZE_LIMIT_BYTES / 1024 ** 3:g} GiB (refused '
+                             'runs are rows with their error otherwise)')
     parser.set_defaults(func=handle)
