@@ -7,7 +7,7 @@ data_files nor for scripts outside bin/ (setup.cfg's script_dir). This script ad
 `sys.prefix`, from setup.py itself (`distutils.core.run_setup`, as colcon reads a package):
 
 - share/ament_index/resource_index/packages/phobos_elevator_ros, share/phobos_elevator_ros/
-  (package.xml, config/): every data file, as a symlink into the checkout (the install is
+  (package.xml, config/, launch/): every data file, as a symlink into the checkout (the install is
   editable, as with `colcon build --symlink-install`);
 - lib/phobos_elevator_ros/<name> for every console script of a ROS build (the nodes and
   phobos-elevator): a wrapper calling its entry point with this Python.

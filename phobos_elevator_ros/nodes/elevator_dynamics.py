@@ -106,6 +106,8 @@ class ElevatorDynamics(Node):
         self.declare_parameter('wait_for_subscribers', 0, fixed)
         self.declare_parameter('recorder_node', '', fixed)
         self.declare_parameter('reader_nodes', '', fixed)
+        # a launched graph's dynamics ends its process with the run (launch/elevator.launch.py)
+        self.declare_parameter('exit_at_end', False, fixed)
         self.add_on_set_parameters_callback(self.sim_time_callback)
         self.exit_status = None
         self.joint = ifc.TETHER1_LENGTH if s.reeled_segment == 1 else ifc.TETHER2_LENGTH
@@ -352,11 +354,12 @@ class ElevatorDynamics(Node):
         if self.free_timer is not None:
             self.free_timer.cancel()
         self.get_logger().info(f'run ended: {action.reason} ({action.message})')
-        if not self.get_parameter('recorder_node').value:    # a lone node: its run is over
+        if not self.get_parameter('recorder_node').value or \
+                self.get_parameter('exit_at_end').value:      # its run, and so its process, is over
             self.exit_status = int(action.reason in ifc.FAILED_TERMINATIONS)
 
     def wind_down(self, timeout_s: float = 5.0):
-        """Before a lone node exits.
+        """Before the node exits at the run's end.
 
         Wait (at most `timeout_s` each) until every matched reliable reader has acknowledged what
         this node published, the termination last.
