@@ -1,0 +1,329 @@
+"""The package with the real ROS 2 tools: `ros2 launch`, `ros2 node/topic/param/service/pkg`.
+
+The tools are the wheels of the shared ros2-tools folder (its README), installed into the
+venv running the tests when it lacks them; the tests skip, with the reason, where that folder is
+absent. Three shortened runs through `ros2 launch phobos_elevator_ros elevator.launch.py`, each
+on a domain of its own (the test domain + 1, 2, 3), run at once while the live-graph checks
+use a hovering free run on the test domain (one graph shared by those checks). Every `ros2`
+verb here runs with the daemon, which is stopped at the end on each domain used.
+"""
+
+import importlib.util
+import os
+from pathlib import Path
+import re
+import signal
+import subprocess
+import sys
+import time
+
+from graph_helpers import EXAMPLES, raw_messages, wait_for
+from phobos_elevator_ros import interfaces as ifc
+from phobos_elevator_ros.bag.reader import read_messages
+from phobos_elevator_ros.bag.summary import bag_summary, read_run
+from phobos_elevator_ros.core import scenario, simulation
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PKG = 'phobos_elevator_ros'
+TOOLS = next((path for path in (ROOT.parent / 'shared' / 'ros2-tools',
+                                Path('/work/shared/ros2-tools')) if (path / 'install').is_file()),
+             None)
+pytestmark = pytest.mark.skipif(
+    TOOLS is None, reason='the real ROS 2 tools are not here (../shared/ros2-tools, the wheels '
+                          'of ros2cli and ros2 launch: not on PyPI)')
+VENV = Path(sys.prefix)
+ROS2 = VENV / 'bin' / 'ros2'
+NODE_EXECUTABLES = {'elevator_dynamics', 'climber_controller', 'separation', 'probe_propagator',
+                    'recorder'}
+SHORT_CLASSICAL = 'reel_target_m=3000.0'
+SHORT_RELEASE = ('reel_speed_mps=10.0 ramp_time_s=5000.0 reel_target_m=1450000.0 '
+                 'release_length_m=1450000.0 command_timeout_s=60.0')
+# the live graph: a hovering ascent in free run, 400 times faster than real time, a joint
+# state every 60 s of sim time: 6.7 a second; 110 s of wall time to its law's end, which the
+# release (a call) comes before; after it, 2000 s of flight (5 s)
+LIVE = {'stepping': 'free_run', 'real_time_factor': 400.0, 'telemetry_rate_hz': 1.0 / 60.0,
+        'reel_speed_mps': 10.0, 'ramp_time_s': 5000.0, 'reel_target_m': 400000.0,
+        'probe_max_time_s': 2000.0}
+RUN_TIMEOUT_S = 300.0
+
+
+def domain(offset: int) -> str:
+    return str(int(os.environ['ROS_DOMAIN_ID']) + offset)
+
+
+@pytest.fixture(scope='module')
+def tools():
+    """The environment of the ros2 tools of this venv, installed from TOOLS if missing."""
+    if sys.prefix == sys.base_prefix:
+        pytest.skip('the tests do not run in a venv: the ros2 tools are installed into one')
+    if not (VENV / 'share' / 'ament_index' / 'resource_index' / 'packages' / PKG).is_file():
+        pytest.skip(f'{PKG} has no ament index entry in {VENV} (make install)')
+    if not ROS2.is_file() or importlib.util.find_spec('launch_ros') is None:
+        subprocess.run([str(TOOLS / 'install'), str(VENV)], check=True, capture_output=True,
+                       timeout=600)
+    env = {**os.environ, 'AMENT_PREFIX_PATH': str(VENV), 'MPLBACKEND': 'Agg',
+           'PYTHONUNBUFFERED': '1'}
+    yield env
+    for offset in range(4):
+        subprocess.run([str(ROS2), 'daemon', 'stop'], env={**env, 'ROS_DOMAIN_ID': domain(offset)},
+                       capture_output=True, timeout=60)
+
+
+def ros2(env, *args, offset=0, timeout=60.0) -> subprocess.CompletedProcess:
+    """`ros2 ARGS` on the test domain + offset, to its end."""
+    return subprocess.run([str(ROS2), *args], env={**env, 'ROS_DOMAIN_ID': domain(offset)},
+                          capture_output=True, text=True, timeout=timeout)
+
+
+class Ros2Launch:
+    """`ros2 launch phobos_elevator_ros elevator.launch.py ARG:=VALUE...` in its own process.
+
+    Its output (stdout and stderr together) in LOG.
+    """
+
+    def __init__(self, env, log: Path, offset: int, **arguments):
+        self.log = log
+        self._out = open(log, 'w')
+        self.process = subprocess.Popen(
+            [str(ROS2), 'launch', PKG, 'elevator.launch.py',
+             *(f'{name}:={value}' for name, value in arguments.items())],
+            stdout=self._out, stderr=subprocess.STDOUT, text=True,
+            env={**env, 'ROS_DOMAIN_ID': domain(offset)}, start_new_session=True)
+
+    def output(self) -> str:
+        return self.log.read_text()
+
+    def finish(self, timeout=RUN_TIMEOUT_S) -> tuple[int, str]:
+        """Wait for the launch to end by itself: (its exit status, its output)."""
+        try:
+            self.process.wait(timeout)
+        except subprocess.TimeoutExpired:
+            pytest.fail(f'ros2 launch did not end by itself within {timeout:g} s: '
+                        f'{self.output()[-3000:]}')
+        return self.process.returncode, self.output()
+
+    def close(self):
+        if self.process.poll() is None:       # what a failed test left running
+            os.killpg(self.process.pid, signal.SIGINT)
+            try:
+                self.process.wait(30)
+            except subprocess.TimeoutExpired:
+                os.killpg(self.process.pid, signal.SIGKILL)
+                self.process.wait()
+        self._out.close()
+
+
+@pytest.fixture(scope='module')
+def runs(tools, tmp_path_factory):
+    """The three shortened runs, started at once on domains + 1, + 2, + 3.
+
+    {name: (Ros2Launch, its bag)}, and 'controller': the external controller's Popen.
+    """
+    root = tmp_path_factory.mktemp('ros2_launch')
+    controller_log = open(root / 'controller.log', 'w')
+    controller = subprocess.Popen(
+        [sys.executable, str(EXAMPLES / 'external_controller.py'), '--scenario',
+         'classical-ascent', '--set', SHORT_CLASSICAL], cwd=ROOT, stdout=controller_log,
+        stderr=subprocess.STDOUT, env={**tools, 'ROS_DOMAIN_ID': domain(3)})
+    started = {}
+    for offset, (name, scenario_name, extra) in enumerate(
+            (('classical', 'classical-ascent', {'set': SHORT_CLASSICAL}),
+             ('release', 'probe-release', {'set': SHORT_RELEASE}),
+             ('external', 'classical-ascent', {'set': SHORT_CLASSICAL,
+                                               'controller': 'false'})), start=1):
+        bag = root / f'{name}-bag'
+        started[name] = (Ros2Launch(tools, root / f'{name}.log', offset, scenario=scenario_name,
+                                    bag=bag, **extra), bag)
+    yield {**started, 'controller': controller}
+    for run, _ in started.values():
+        run.close()
+    if controller.poll() is None:
+        controller.kill()
+        controller.wait()
+    controller_log.close()
+
+
+@pytest.fixture(scope='module')
+def live(tools, runs, tmp_path_factory):
+    """A hovering free run on the test domain: its Ros2Launch, running while the checks act."""
+    bag = tmp_path_factory.mktemp('ros2_live') / 'bag'
+    graph = Ros2Launch(tools, bag.parent / 'live.log', 0, scenario='hovering-ascent', bag=bag,
+                       set=' '.join(f'{name}={value}' for name, value in LIVE.items()))
+    # the first joint state: the graph has started
+    graph.first_state = ros2(tools, 'topic', 'echo', '--once', '--timeout', '150',
+                             ifc.JOINT_STATES, 'sensor_msgs/msg/JointState', timeout=180).stdout
+    assert graph.first_state and graph.process.poll() is None, graph.output()[-3000:]
+    graph.bag = bag
+    yield graph
+    graph.close()
+
+
+def wait_for_output(check, what, timeout=60.0):
+    """Repeat a ros2 verb (`check()` -> CompletedProcess or None) until it returns one."""
+    found = []
+    wait_for(lambda: found.append(check()) or found[-1] is not None, timeout, what, poll_s=0.5)
+    return found[-1]
+
+
+# -- the live graph ------------------------------------------------------------------------
+def test_pkg_executables_lists_the_five_nodes(tools):
+    done = ros2(tools, 'pkg', 'executables', PKG)
+    assert done.returncode == 0, done.stderr
+    listed = {line.split()[1] for line in done.stdout.splitlines() if line.startswith(PKG)}
+    assert NODE_EXECUTABLES <= listed, done.stdout
+
+
+def test_node_list_shows_the_phobos_nodes(tools, live):
+    wanted = {ifc.RECORDER_NODE, ifc.DYNAMICS_NODE, ifc.CONTROLLER_NODE, ifc.SEPARATION_NODE}
+
+    def listed():
+        done = ros2(tools, 'node', 'list')
+        names = {line.strip().lstrip('/') for line in done.stdout.splitlines()}
+        return done if wanted <= names else None
+    done = wait_for_output(listed, f'ros2 node list to show {sorted(wanted)}')
+    assert all(name.startswith('/phobos_') or name.startswith('/launch_ros')
+               for name in done.stdout.split()), done.stdout
+
+
+def test_topic_echo_once_gets_a_joint_state_and_a_marker_array(tools, live):
+    state = live.first_state                 # the fixture's `ros2 topic echo --once`
+    assert f'frame_id: {ifc.PHOBOS_FIXED}' in state
+    assert all(f'- {joint}' in state for joint in ifc.JOINTS), state
+    done = ros2(tools, 'topic', 'echo', '--once', '--timeout', '30', '--no-arr', ifc.MARKERS,
+                'visualization_msgs/msg/MarkerArray')
+    assert done.returncode == 0, done.stderr
+    # the array's markers, one line: '<sequence type: visualization_msgs/msg/Marker, length: N>'
+    assert re.match(r"markers: '<sequence type: visualization_msgs/msg/Marker, length: [1-9]",
+                    done.stdout), done.stdout[:500]
+
+
+def test_topic_hz_of_the_joint_states_is_the_free_run_rate(tools, live):
+    rate = LIVE['real_time_factor'] * LIVE['telemetry_rate_hz']        # 6.7 Hz
+    hz = subprocess.Popen([str(ROS2), 'topic', 'hz', '--window', '15', ifc.JOINT_STATES],
+                          stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                          env={**tools, 'ROS_DOMAIN_ID': domain(0)})
+    rates = []
+    try:
+        deadline = time.monotonic() + 60.0
+        for line in hz.stdout:           # one line per second once messages come
+            found = re.match(r'average rate: ([\d.]+)', line.strip())
+            if found:
+                rates.append(float(found[1]))
+            if len(rates) >= 4 or time.monotonic() > deadline:
+                break
+    finally:
+        hz.send_signal(signal.SIGINT)
+        hz.wait(30)
+    assert len(rates) >= 4, rates
+    assert rates[-1] == pytest.approx(rate, rel=0.1), rates   # over the last 15 states
+
+
+def test_param_set_takes_a_live_parameter_and_refuses_a_fixed_one(tools, live):
+    node = f'/{ifc.DYNAMICS_NODE}'
+    done = ros2(tools, 'param', 'set', node, 'command_timeout_s', '45.0')
+    assert done.returncode == 0 and 'Set parameter successful' in done.stdout, done
+    done = ros2(tools, 'param', 'get', node, 'command_timeout_s')
+    assert 'value is: 45.0' in done.stdout, done
+    # out of its range: refused with the rule
+    done = ros2(tools, 'param', 'set', node, 'command_timeout_s', '-1.0')
+    assert 'Setting parameter failed' in done.stdout and 'command_timeout_s' in done.stdout, done
+    assert 'value is: 45.0' in ros2(tools, 'param', 'get', node, 'command_timeout_s').stdout
+    # fixed at start: refused with the reason, the value kept
+    before = ros2(tools, 'param', 'get', node, 'm1_kg').stdout
+    done = ros2(tools, 'param', 'set', node, 'm1_kg', '50.0')
+    assert 'Setting parameter failed' in done.stdout and 'read-only' in done.stdout, done
+    assert ros2(tools, 'param', 'get', node, 'm1_kg').stdout == before
+    assert 'value is: 100.0' in before
+
+
+def test_a_second_launch_on_the_domain_is_refused(tools, live, tmp_path):
+    done = subprocess.run([str(ROS2), 'launch', PKG, 'elevator.launch.py',
+                           f'bag:={tmp_path / "bag"}', f'set:={SHORT_CLASSICAL}'],
+                          env={**tools, 'ROS_DOMAIN_ID': domain(0)}, capture_output=True,
+                          text=True, timeout=120)
+    output = done.stdout + done.stderr
+    assert done.returncode == 1, output
+    assert 'another elevator graph is on this domain' in output, output
+    assert 'process started' not in output and not (tmp_path / 'bag').exists()
+
+
+def test_service_call_releases_the_end_mass_and_the_launch_ends_by_itself(tools, live):
+    done = ros2(tools, 'service', 'call', ifc.RELEASE_SERVICE, 'std_srvs/srv/Trigger')
+    assert done.returncode == 0, done.stderr
+    assert 'success=True' in done.stdout, done.stdout
+    status, output = live.finish(120.0)
+    assert status == 0, output[-3000:]
+    assert 'probe propagator spawned (process)' in output
+    release = raw_messages(live.bag, ifc.RELEASE_STATE)
+    assert len(release) == 1
+    run = read_run(live.bag)
+    assert run['termination']['reason'] == 'completed'
+    assert run['probe'] is not None and run['probe']['outcome'] == 'orbit'
+
+
+# -- whole runs through ros2 launch --------------------------------------------------------
+def ended_cleanly(output: str, executables) -> None:
+    """Each node's process finished by itself or on the launch's SIGINT, with status 0."""
+    for executable in executables:
+        assert re.search(rf'\[{executable}-\d+\]: process has finished cleanly', output), \
+            (executable, output[-3000:])
+
+
+def test_launch_runs_the_classical_ascent_to_its_end_by_itself(runs):
+    launch, bag = runs['classical']
+    status, output = launch.finish()
+    assert status == 0, output[-3000:]
+    ended_cleanly(output, ('recorder', 'elevator_dynamics', 'climber_controller'))
+    assert 'bag closed' in output and 'completed at t = 6000.0 s' in output
+    assert (bag / 'metadata.yaml').is_file() and (bag / 'summary.json').is_file()
+    s = scenario.load('classical-ascent', dict([scenario.parse_override(SHORT_CLASSICAL)]))
+    t = read_run(bag)['series']['t_s']
+    _, law = simulation.build_elevator(s)
+    core = simulation.run(s.with_values(hold_time_s=float(t[-1]) - law.t_end),
+                          sample_times=list(t[1:])).summary
+    recorded = bag_summary(bag)
+    assert recorded['termination']['reason'] == 'completed'
+    assert recorded['t_end_s'] == core['t_end_s'] and recorded['l1_m'] == core['l1_m']
+    for key in ('theta1_rad', 'theta2_rad', 'tension1_N', 'tension2_N'):
+        for stat in ('min', 'max', 'final'):
+            assert recorded[key][stat] == pytest.approx(core[key][stat], abs=1e-7), key
+    # the dynamics counted what it published: the bag holds every joint state
+    term = read_run(bag)['termination']
+    assert len(raw_messages(bag, ifc.JOINT_STATES)) == int(term['joint_states'])
+
+
+def test_launch_records_the_probe_s_flight(runs):
+    launch, bag = runs['release']
+    status, output = launch.finish()
+    assert status == 0, output[-3000:]
+    ended_cleanly(output, ('recorder', 'elevator_dynamics', 'climber_controller', 'separation'))
+    assert 'probe propagator spawned (process)' in output
+    probe = read_run(bag)['probe']
+    values = dict(scenario.parse_override(item) for item in SHORT_RELEASE.split())
+    core = simulation.run(scenario.load('probe-release', values)).summary['probe']
+    assert probe['outcome'] == core['outcome'] == 'mars_impact'
+    assert probe['time_of_flight_s'] == pytest.approx(core['time_of_flight_s'], rel=1e-6)
+    assert len(raw_messages(bag, ifc.PROBE_ODOMETRY)) > 5 and raw_messages(bag, ifc.PROBE_PATH)
+
+
+def test_launch_without_the_controller_completes_with_the_external_one(runs):
+    launch, bag = runs['external']
+    status, output = launch.finish()
+    assert status == 0, output[-3000:]
+    assert runs['controller'].wait(60) == 0     # it exits on /elevator/termination
+    assert 'climber_controller' not in output
+    summary = bag_summary(bag)
+    assert summary['termination']['reason'] == 'completed'
+    assert summary['l1_m']['final'] == pytest.approx(3000.0, abs=1e-6)
+    commands = [msg for _, _, _, _, msg in read_messages(bag, [ifc.REEL_COMMAND])]
+    assert commands and {c.header.frame_id for c in commands} == {'external_controller'}
+
+
+def test_a_bad_argument_is_refused_before_anything_starts(tools, tmp_path):
+    done = ros2(tools, 'launch', PKG, 'elevator.launch.py', f'bag:={tmp_path / "bag"}',
+                'set:=m1_kg=-5', offset=0, timeout=120)
+    output = done.stdout + done.stderr
+    assert done.returncode == 1, output
+    assert 'm1_kg' in output and 'process started' not in output, output
+    assert not (tmp_path / 'bag').exists()
