@@ -1,4 +1,4 @@
-"""The whole elevator graph, one process per node, run to its end; then the launch ends.
+r"""The whole elevator graph, one process per node, run to its end; then the launch ends.
 
     ros2 launch phobos_elevator_ros elevator.launch.py scenario:=classical-ascent \\
         bag:=runs/my-bag controller:=true set:="reel_target_m=3000.0"

@@ -91,14 +91,15 @@ def test_summarize_plot_and_recover_run_without_rclpy(classical_run, tmp_path):
     assert summary['termination']['reason'] == 'completed'
 
     # the figures of a rigid run without release, as PNG files
-    names = {'angles.png', 'tensions.png', 'lengths.png'}
+    names = {'angles.png', 'tensions.png', 'lengths.png', 'scene.png'}
     assert plotted.split() == [str(figures / name) for name in
-                               ('angles.png', 'tensions.png', 'lengths.png')]
+                               ('angles.png', 'tensions.png', 'lengths.png', 'scene.png')]
     assert {p.name for p in figures.iterdir()} == names
     width, height = (round(inches * plotting.DPI) for inches in plotting.SERIES_SIZE)
     for name in names:
         assert (figures / name).read_bytes()[:8] == PNG_SIGNATURE, name
-        assert imread(figures / name).shape[:2] == (height, width), name
+        if name != 'scene.png':            # the scene: a square per view (scene_plot)
+            assert imread(figures / name).shape[:2] == (height, width), name
 
     # the cut file is recovered whole: the same messages per topic, the same summary
     counts = topic_counts(bag)

@@ -52,6 +52,8 @@ def test_the_package_and_its_share_folder_are_in_the_ament_index(ament_prefix):
     assert sorted(p.name for p in (share / 'config').iterdir()) == config_files()
     for name in config_files():
         assert (share / 'config' / name).read_text() == (ROOT / 'config' / name).read_text()
+    launch = share / 'launch' / 'elevator.launch.py'       # `ros2 launch` looks there
+    assert launch.read_text() == (ROOT / 'launch' / 'elevator.launch.py').read_text()
 
 
 def test_lib_holds_every_executable_a_colcon_install_has(ament_prefix):

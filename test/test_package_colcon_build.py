@@ -9,7 +9,7 @@ import sys
 from package_helpers import config_files, node_executables, PKG, ROOT
 import pytest
 
-PKG_ITEMS = ['package.xml', 'setup.py', 'setup.cfg', 'resource', 'config', PKG]
+PKG_ITEMS = ['package.xml', 'setup.py', 'setup.cfg', 'resource', 'config', 'launch', PKG]
 
 
 @pytest.mark.parametrize('symlink', [False, True], ids=['install', 'symlink-install'])
@@ -58,6 +58,7 @@ def test_colcon_build_installs_package(tmp_path, symlink):
         inst / 'share' / 'ament_index' / 'resource_index' / 'packages' / PKG,
     ]
     expected_files += [share / 'config' / name for name in config_files()]
+    expected_files.append(share / 'launch' / 'elevator.launch.py')
     missing += [str(p.relative_to(ws)) for p in expected_files if not p.is_file()]
     assert not missing, ('missing from install tree: ' + ', '.join(missing) +
                          f'\ncolcon output:\n{out}')

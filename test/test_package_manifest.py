@@ -38,7 +38,8 @@ def test_package_xml_lists_exactly_the_imports():
         if name in PIP_ONLY:
             continue
         if name.endswith('_msgs') or name in ('rclpy', 'rcl_interfaces', 'ament_index_python',
-                                              'std_srvs', 'builtin_interfaces'):
+                                              'std_srvs', 'builtin_interfaces', 'launch',
+                                              'launch_ros'):
             wanted.add(name)
         else:
             wanted.add(ROSDEP.get(name, f'python3-{name}'))

@@ -40,7 +40,7 @@ def documented():
 
 
 def check_topic(topic: str, types) -> None:
-    """The topic is in the contract and in the docs, with one of `types` (None: any)."""
+    """Assert the topic is in the contract and the docs, with one of `types` (None: any)."""
     doc_topics, _ = documented()
     assert topic in ifc.TOPICS, f'{topic} is not in interfaces.TOPICS'
     assert doc_topics.get(topic) == ifc.TOPICS[topic].type, f'{topic} in docs/topics.md'
@@ -123,5 +123,5 @@ def test_config_files_are_installed_beside_the_scenarios(path):
         dist = runpy.run_path(str(ROOT / 'tools' / 'ament_install.py'))['read_setup']()
     finally:
         sys.path.remove(str(ROOT / 'tools'))
-    folders = {folder: files for folder, files in dist.data_files}
+    folders = dict(dist.data_files)
     assert f'config/{path.name}' in folders['share/phobos_elevator_ros/config']

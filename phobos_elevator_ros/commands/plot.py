@@ -1,5 +1,7 @@
 """`phobos-elevator plot BAG --out DIR`: the figures of `simulate`, drawn from a bag.
 
+And scene.png, the scene drawn from the recorded /elevator/markers alone (`scene_plot`).
+
 DIR may exist (its figures are replaced); it is checked as `outputs.check_output_path` says, and
 BAG as `bag.reader.check_closed` says, before anything is drawn.
 """
@@ -18,6 +20,8 @@ def handle(args) -> int:
                              summary=bag_summary(args.bag), probe=None, nodes=run['nodes'])
     for path in plotting.write_figures(result, args.out):
         print(path)
+    from .. import scene_plot
+    print(scene_plot.plot_scene(args.bag, Path(args.out) / 'scene.png')[0])
     return 0
 
 

@@ -355,7 +355,7 @@ class ElevatorDynamics(Node):
             self.free_timer.cancel()
         self.get_logger().info(f'run ended: {action.reason} ({action.message})')
         if not self.get_parameter('recorder_node').value or \
-                self.get_parameter('exit_at_end').value:      # its run, and so its process, is over
+                self.get_parameter('exit_at_end').value:      # the run, and its process, is over
             self.exit_status = int(action.reason in ifc.FAILED_TERMINATIONS)
 
     def wind_down(self, timeout_s: float = 5.0):

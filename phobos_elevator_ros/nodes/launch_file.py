@@ -26,10 +26,8 @@ the domain) is one error line and exit status 1, before any node starts.
 import json
 import shlex
 
-from launch import LaunchDescription
-from launch.actions import (DeclareLaunchArgument, EmitEvent, OpaqueFunction,
-                            RegisterEventHandler)
-from launch.event_handlers import OnProcessExit
+from launch.actions import DeclareLaunchArgument, EmitEvent, OpaqueFunction, RegisterEventHandler
+from launch.event_handlers import OnProcessExit, OnShutdown
 from launch.events import matches_action
 from launch.events.process import ShutdownProcess
 from launch.substitutions import LaunchConfiguration
@@ -38,6 +36,8 @@ import rclpy
 from rclpy.context import Context
 import rclpy.signals
 import yaml
+
+from launch import LaunchDescription
 
 from . import domain_lock
 from .graph import node_names, parameters_document
@@ -102,7 +102,8 @@ def _graph(context):
     nodes = {name: Node(package=PACKAGE, executable=EXECUTABLES[name], output='screen',
                         parameters=[str(params_file)]) for name in names}
     ending = GraphEnd(nodes, bag, created, params_file, watcher)
-    return [*nodes.values(), RegisterEventHandler(OnProcessExit(on_exit=ending.on_exit))]
+    return [*nodes.values(), RegisterEventHandler(OnProcessExit(on_exit=ending.on_exit)),
+            RegisterEventHandler(OnShutdown(on_shutdown=ending.on_shutdown))]
 
 
 class _DomainWatcher:
@@ -161,10 +162,13 @@ class GraphEnd:
                     process_matcher=matches_action(self.nodes[name])))]
         return [OpaqueFunction(function=self.report)]
 
-    def report(self, context):
-        """Print the bag's summary; raise (the launch then exits 1) for a failed run."""
+    def on_shutdown(self, event, context):
+        """However the launch ends (the run's end, Ctrl-C): the launcher's node and file go."""
         self.watcher.close()
         self.params_file.unlink(missing_ok=True)
+
+    def report(self, context):
+        """Print the bag's summary; raise (the launch then exits 1) for a failed run."""
         failure = self.failure or end_failure(self.bag, self.exited, self.created)
         if failure:
             raise RuntimeError(f'run failed: {failure}; bag {self.bag}')
