@@ -70,6 +70,8 @@ SLOW = {
     'line',
     'test_validation.py::test_figure_holds_at_its_stated_tolerance',
     'test_validation.py::test_committed_document_is_the_generators_output',
+    # the core's rigid and lumped models integrated for a bag of 12 scenes, then drawn
+    'test_plot_scene.py::test_the_drawn_strips_end_at_the_recorded_masses',
 }
 
 

@@ -40,11 +40,11 @@ SHORT_CLASSICAL = 'reel_target_m=3000.0'
 SHORT_RELEASE = ('reel_speed_mps=10.0 ramp_time_s=5000.0 reel_target_m=1450000.0 '
                  'release_length_m=1450000.0 command_timeout_s=60.0')
 # the live graph: a hovering ascent in free run, 400 times faster than real time, a joint
-# state every 60 s of sim time: 6.7 a second; 260 s of wall time to its law's end, which the
-# checks (the release, a call, last) come before; then a SIGINT ends it
+# state every 60 s of sim time: 6.7 a second; 5 km reeled out, then held: 275 s of wall time
+# (swings within 0.2 rad, whatever the commands' lag) to its end, which the checks (the
+# release, a call, last) come before; then a SIGINT ends it
 LIVE = {'stepping': 'free_run', 'real_time_factor': 400.0, 'telemetry_rate_hz': 1.0 / 60.0,
-        'reel_speed_mps': 10.0, 'ramp_time_s': 5000.0, 'reel_target_m': 1000000.0,
-        'probe_max_time_s': 2000.0}
+        'reel_target_m': 5000.0, 'hold_time_s': 100000.0, 'probe_max_time_s': 2000.0}
 RUN_TIMEOUT_S = 300.0
 
 
@@ -327,3 +327,25 @@ def test_a_bad_argument_is_refused_before_anything_starts(tools, tmp_path):
     assert done.returncode == 1, output
     assert 'm1_kg' in output and 'process started' not in output, output
     assert not (tmp_path / 'bag').exists()
+
+
+def test_launch_arguments_are_checked_as_launch_checks_them(tools, tmp_path, monkeypatch):
+    from phobos_elevator_ros.core.errors import ConfigurationError
+    from phobos_elevator_ros.nodes.launch_file import read_arguments
+    monkeypatch.chdir(tmp_path)
+    defaults = {'scenario': 'classical-ascent', 'bag': '', 'controller': 'true', 'set': ''}
+    sc, bag, controller = read_arguments(defaults)
+    assert (sc.scenario, bag, controller) == ('classical-ascent',
+                                              Path('runs/classical-ascent-bag'), True)
+    sc, _, controller = read_arguments({**defaults, 'controller': 'False',
+                                        'set': 'm1_kg=50.0 tether_model=lumped'})
+    assert (sc.m1_kg, sc.tether_model, controller) == (50.0, 'lumped', False)
+    for name, value, named in (('controller', 'maybe', 'controller'),
+                               ('set', 'm1_kg=-5', 'm1_kg'), ('set', 'colour=red', 'colour'),
+                               ('scenario', 'no-such-scenario', 'no-such-scenario')):
+        with pytest.raises(ConfigurationError, match=named):
+            read_arguments({**defaults, name: value})
+    (tmp_path / 'full').mkdir()
+    (tmp_path / 'full' / 'x').write_text('')
+    with pytest.raises(ConfigurationError, match='--bag'):
+        read_arguments({**defaults, 'bag': str(tmp_path / 'full')})

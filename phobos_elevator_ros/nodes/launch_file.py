@@ -24,6 +24,7 @@ the domain) is one error line and exit status 1, before any node starts.
 """
 
 import json
+from pathlib import Path
 import shlex
 
 from launch.actions import DeclareLaunchArgument, EmitEvent, OpaqueFunction, RegisterEventHandler
@@ -72,12 +73,10 @@ def read_arguments(values: dict):
 
     Raises ConfigurationError naming the argument, as `phobos-elevator launch` does.
     """
-    from pathlib import Path
-
     from ..commands.launch import check_bag_path
     controller = values['controller'].strip().lower()
     if controller not in ('true', 'false'):
-        raise ConfigurationError('controller', values['controller'], 'is true or false')
+        raise ConfigurationError('controller', values['controller'], 'must be true or false')
     overrides = dict(scenario.parse_override(item) for item in shlex.split(values['set']))
     sc = scenario.load(values['scenario'], overrides)
     bag = Path(values['bag'] or f'runs/{sc.scenario}-bag')
