@@ -248,14 +248,15 @@ def test_service_call_releases_the_end_mass(tools, live):
     done = ros2(tools, 'service', 'call', ifc.RELEASE_SERVICE, 'std_srvs/srv/Trigger')
     assert done.returncode == 0, done.stderr
     assert 'success=True' in done.stdout, done.stdout
-    # the end-mass's state at the release, latched
+    # the end-mass's state at the release, latched (a late reader gets it when reliable)
     done = ros2(tools, 'topic', 'echo', '--once', '--timeout', '60', '--qos-durability',
-                'transient_local', ifc.RELEASE_STATE, 'nav_msgs/msg/Odometry', timeout=90)
+                'transient_local', '--qos-reliability', 'reliable', ifc.RELEASE_STATE,
+                'nav_msgs/msg/Odometry', timeout=90)
     assert f'child_frame_id: {ifc.MASS_FRAMES[1]}' in done.stdout, (done.stdout, done.stderr)
     wait_for(lambda: 'probe propagator spawned (process)' in live.output(), 60.0,
              'the probe propagator')
-    # Ctrl-C (SIGINT to ros2 launch) ends the run; the recorder still closes the bag
-    live.process.send_signal(signal.SIGINT)
+    # Ctrl-C in a terminal (SIGINT to its process group) ends the run; the bag is closed
+    os.killpg(live.process.pid, signal.SIGINT)
     _, output = live.finish(60.0)
     assert (live.bag / 'metadata.yaml').is_file(), output[-3000:]
     assert not list(live.bag.parent.glob('.*.params.yaml'))
