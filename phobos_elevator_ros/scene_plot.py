@@ -90,7 +90,8 @@ def figure_scene(scenes: list[dict], title: str):
                         mec='black', mew=0.5)
                 drawn[(plane, 'mass', k, s['t_s'])] = xy
         _frame(ax, scenes, plane, j)
-    axes[0].legend(loc='best', fontsize=8, title='tether, masses at')
+    axes[0].legend(loc='best', fontsize=8, title='tether; masses 1 (o), 2 (□) at',
+                   title_fontsize=8)
     return fig, drawn
 
 
