@@ -321,6 +321,22 @@ def test_launch_without_the_controller_completes_with_the_external_one(runs):
     assert commands and {c.header.frame_id for c in commands} == {'external_controller'}
 
 
+def test_a_failed_run_ends_the_launch_with_its_reason(tools, runs, tmp_path):
+    runs['classical'][0].finish()            # its domain is free again
+    # no controller and none external: the dynamics waits for a reader that never comes
+    launch = Ros2Launch(tools, tmp_path / 'failed.log', 1, bag=tmp_path / 'bag',
+                        controller='false', set=f'{SHORT_CLASSICAL} startup_timeout_s=5.0')
+    try:
+        status, output = launch.finish()
+    finally:
+        launch.close()
+    assert status == 1, output[-3000:]
+    last = output.rstrip().splitlines()[-1]
+    assert 'run failed: startup_timeout' in last and str(tmp_path / 'bag') in last, last
+    ended_cleanly(output, ('recorder',))
+    assert (tmp_path / 'bag' / 'metadata.yaml').is_file()
+
+
 def test_a_bad_argument_is_refused_before_anything_starts(tools, tmp_path):
     done = ros2(tools, 'launch', PKG, 'elevator.launch.py', f'bag:={tmp_path / "bag"}',
                 'set:=m1_kg=-5', offset=0, timeout=120)

@@ -177,7 +177,7 @@ class GraphEnd:
 def end_failure(bag, exited: dict, created) -> str | None:
     """Print the summary of a closed bag (summary.json beside it); return a failure, or None."""
     from ..bag.summary import bag_summary
-    from ..commands.launch import _remove
+    from ..commands.launch import _remove, _termination
     from ..commands.simulate import format_summary
     if not (bag / 'metadata.yaml').is_file():
         if not any(bag.glob('*.mcap')):
@@ -186,7 +186,9 @@ def end_failure(bag, exited: dict, created) -> str | None:
     try:
         summary = bag_summary(bag)
     except (ValueError, IndexError):      # ended before the first state
-        return f'no state was recorded (exit statuses {exited})'
+        end = _termination(bag)
+        return (f'{end.get("reason", "the run ended")} before a state was recorded'
+                f'{": " + end["detail"] if "detail" in end else ""}')
     (bag / 'summary.json').write_text(json.dumps(summary, indent=2, allow_nan=False) + '\n')
     print(format_summary(summary), flush=True)
     reason = summary['termination']['reason']
