@@ -4,8 +4,9 @@ The tools are the wheels of the shared ros2-tools folder (its README), installed
 venv running the tests when it lacks them; the tests skip, with the reason, where that folder is
 absent. Three shortened runs through `ros2 launch phobos_elevator_ros elevator.launch.py`, each
 on a domain of its own (the test domain + 1, 2, 3), run at once while the live-graph checks
-use a hovering free run on the test domain (one graph shared by those checks). Every `ros2`
-verb here runs with the daemon, which is stopped at the end on each domain used.
+use a hovering free run on the test domain (one graph shared by those checks, ended by a
+Ctrl-C); a run failing at start-up follows the classical one on its domain. Every `ros2` verb
+here runs with the daemon, which is stopped at the end on each domain used.
 """
 
 import importlib.util
