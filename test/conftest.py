@@ -102,6 +102,8 @@ SLOW = {
     'test_cli_signals.py::test_two_ctrl_c_to_sweep_do_not_hang_it',
     'test_cli_signals_dask.py::test_a_cluster_without_workers_is_refused_after_the_timeout',
     'test_cli_signals_dask.py::test_the_runs_of_a_lost_only_worker_are_error_rows',
+    # the core's rigid and lumped models integrated for a bag of 12 scenes, then drawn
+    'test_plot_scene.py::test_the_drawn_strips_end_at_the_recorded_masses',
 }
 
 
