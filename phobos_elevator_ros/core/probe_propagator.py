@@ -6,13 +6,18 @@ obeys (x'', y'') = g(x, y) - C(x, y, vx, vy) with the primaries' kinematics from
 at Phobos's bounding sphere or at the time limit; the entry-interface crossing and the
 periapsis passages (the distance to Mars passing a minimum) are recorded on the way.
 
+With an atmosphere (`ProbeOptions.atmosphere`) the flight goes on past the entry interface
+through Mars's exponential atmosphere, rotating with Mars, under drag (and lift) until it lands,
+hits Phobos or reaches the time limit; with `j2` Mars's equatorial oblateness pulls throughout
+(`mars_atmosphere`, docs/model.md "Entry, descent and landing").
+
 The flight is integrated by the compiled DOP853 of `dop853` (rtol 1e-11, atol 1e-6 m and m/s),
 with its events found as solve_ivp finds them: a sign change of the event function between two
 accepted steps, in the event's direction, located on the dense output (here by bisection to
 the last bits of t), the flight ending at the first terminal one.
 """
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import lru_cache
 import math
 from typing import NamedTuple
@@ -23,8 +28,22 @@ from numba.typed import List
 import numpy as np
 from scipy.optimize import brentq
 
-from . import constants, dop853
+from . import constants, dop853, mars_atmosphere as atm
 from .errors import IntegrationError
+from .mars_atmosphere import (
+    A_BETA,
+    A_DENSITY,
+    A_DRAG,
+    A_HEAT,
+    A_J2,
+    A_LIFT,
+    A_NOSE,
+    A_OMEGA,
+    A_RADIUS,
+    A_SCALE_HEIGHT,
+    A_TOP,
+    N_AERO,
+)
 from .orbit import MarsPhobosOrbit, P_GM_MARS, P_GM_PHOBOS, P_MU, P_NU, packed_kinematics
 from .rotating_frame import frame_terms, gravity_kernel, to_mars_inertial
 from .status import (
@@ -54,6 +73,22 @@ class ProbeOptions:
     rtol: float = 1e-11
     atol: float = 1e-6   # m and m/s
     samples: int = 2000
+    atmosphere: bool = False             # the exponential atmosphere below the entry interface
+    surface_density: float = atm.SURFACE_DENSITY        # kg/m^3, the density scale included
+    scale_height: float = atm.SCALE_HEIGHT              # m
+    rotation_rate: float = atm.ROTATION_RATE            # rad/s, Mars and its air
+    ballistic_coefficient: float = 100.0                # kg/m^2
+    lift_to_drag: float = 0.0
+    nose_radius: float = 0.5                            # m
+    j2: float = 0.0
+    j2_radius: float = constants.MARS_EQUATORIAL_RADIUS  # m, the radius J2 is given with
+
+
+# a flight's loads and geometry at sampled states, the columns of `flight_table`
+TABLE_COLUMNS = ('altitude_m', 'airspeed_mps', 'flight_path_angle_rad', 'density_kg_per_m3',
+                 'dynamic_pressure_Pa', 'heat_flux_W_per_m2', 'deceleration_mps2',
+                 'inertial_angle_rad')
+_GAUSS_NODES, _GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(8)   # per step, on [-1, 1]
 
 
 @dataclass
@@ -68,27 +103,102 @@ class ProbeFlight:
     t: np.ndarray = field(repr=False)
     rotating: np.ndarray = field(repr=False)   # (N, 4): x, y, vx, vy
     inertial: np.ndarray = field(repr=False)   # (N, 4): Mars-centred, non-rotating
+    table: np.ndarray = field(default=None, repr=False)   # (N, TABLE_COLUMNS) at t
+    descent: dict = field(default_factory=dict)           # entry, loads, impact (`_descent`)
+    periapses: list = field(default_factory=list, repr=False)   # [FlightEvent] passages
 
     def summary(self) -> dict:
         return {'outcome': self.outcome,
                 'periapsis_altitude_km': float(self.periapsis_altitude) / 1e3,
                 'periapsis_source': self.periapsis_source,
                 'time_of_flight_s': self.time_of_flight,
-                'entry_interface_time_s': self.entry_interface_time}
+                'entry_interface_time_s': self.entry_interface_time,
+                **self.descent}
 
 
 @njit(cache=True)
 def _probe_derivative(z, params, out):
-    """dz/dt = (df/dt, vx, vy, g - C) for params = orbit.packed."""
-    r, _, _, fdot, fddot = packed_kinematics(params, z[0])
+    """dz/dt = (df/dt, vx, vy, g + a_J2 + a_aero - C) for params = `flight_parameters`.
+
+    g is the two point masses' pull, a_J2 Mars's equatorial oblateness (when J2 != 0), a_aero
+    the drag and lift in the air (when this leg has it); without either the sum is g - C.
+    """
+    r, rdot, _, fdot, fddot = packed_kinematics(params, z[0])
     gx, gy = gravity_kernel(params[P_GM_MARS], params[P_GM_PHOBOS], params[P_MU], params[P_NU],
                             r, z[1], z[2])
     cx, cy = frame_terms(fdot, fddot, z[1], z[2], z[3], z[4])
+    if params[A_J2] != 0.0 or params[A_DRAG] != 0.0:
+        px, py = z[1] + params[P_MU] * r, z[2]
+        if params[A_J2] != 0.0:
+            jx, jy = atm.j2_acceleration(params[P_GM_MARS], params[A_J2], px, py)
+            gx, gy = gx + jx, gy + jy
+        if params[A_DRAG] != 0.0:
+            rho = atm.density(params, math.hypot(px, py))
+            if rho > 0.0:
+                ux, uy = atm.relative_velocity(fdot, params[P_MU] * rdot, params[A_OMEGA], px,
+                                               py, z[3], z[4])
+                ax, ay = atm.aero_acceleration(params, rho, px, py, ux, uy)
+                gx, gy = gx + ax, gy + ay
     out[0] = fdot
     out[1] = z[3]
     out[2] = z[4]
     out[3] = gx - cx
     out[4] = gy - cy
+
+
+@njit(cache=True)
+def _state_row(z, params, out):
+    """TABLE_COLUMNS of the state z (f, x, y, vx, vy), the air's as in `_probe_derivative`."""
+    r, rdot, _, fdot, _ = packed_kinematics(params, z[0])
+    px, py = z[1] + params[P_MU] * r, z[2]
+    d = math.hypot(px, py)
+    ux, uy = atm.relative_velocity(fdot, params[P_MU] * rdot, params[A_OMEGA], px, py, z[3],
+                                   z[4])
+    speed = math.hypot(ux, uy)
+    rho = atm.density(params, d) if params[A_DRAG] != 0.0 else 0.0
+    out[0] = d - params[A_RADIUS]
+    out[1] = speed
+    out[2] = math.asin(max(-1.0, min(1.0, (ux * px + uy * py) / max(speed * d, 1e-300))))
+    out[3] = rho
+    out[4] = 0.5 * rho * speed * speed
+    out[5] = atm.heat_flux(params, rho, speed)
+    out[6] = out[4] / params[A_BETA] * math.sqrt(1.0 + params[A_LIFT] * params[A_LIFT])
+    out[7] = z[0] + math.atan2(py, px)
+
+
+@njit(cache=True)
+def _table(states, params):
+    """`_state_row` of each row of states (N, 5)."""
+    out = np.empty((states.shape[0], 8))
+    for k in range(states.shape[0]):
+        _state_row(states[k], params, out[k])
+    return out
+
+
+@njit(cache=True)
+def _loads(steps_t, steps_h, steps_y, steps_f, count, params, nodes, weights):
+    """Peak deceleration, peak heat flux and the heat load over a leg's steps.
+
+    Gauss-Legendre quadrature (the nodes and weights on [-1, 1]) of the heat flux on each step's
+    interpolant; the peaks are the largest values at those nodes. Returns (peak deceleration,
+    its t, its altitude, peak heat flux, its t, heat load, peak dynamic pressure).
+    """
+    row, z = np.empty(8), np.empty(steps_y.shape[1])
+    best_a, t_a, h_a, best_q, t_q, load, best_p = 0.0, math.nan, math.nan, 0.0, math.nan, \
+        0.0, 0.0
+    for i in range(count):
+        t0, h = steps_t[i], steps_h[i]
+        for k in range(nodes.shape[0]):
+            t = t0 + 0.5 * h * (1.0 + nodes[k])
+            dop853.dense(t0, h, steps_y[i], steps_f[i], t, z)
+            _state_row(z, params, row)
+            load += 0.5 * h * weights[k] * row[5]
+            if row[6] > best_a:
+                best_a, t_a, h_a = row[6], t, row[0]
+            if row[5] > best_q:
+                best_q, t_q = row[5], t
+            best_p = max(best_p, row[4])
+    return best_a, t_a, h_a, best_q, t_q, load, best_p
 
 
 @overload(dop853.derivative)
@@ -246,18 +356,38 @@ class _Leg:
     events: list        # per event kind: [FlightEvent, ...]
     steps: tuple
 
+    params: np.ndarray = None
+
     def sample(self, times):
         return _sample(np.asarray(times, dtype=float), *self.steps)
 
 
-def _leg(orbit, t0, z0, options, active, terminal) -> _Leg:
+def flight_parameters(orbit: MarsPhobosOrbit, options: ProbeOptions, drag: bool) -> np.ndarray:
+    """Return the array the compiled flight reads: orbit.packed, then the A_* block.
+
+    `drag`: whether the air acts in this leg (the atmosphere's top is the entry interface).
+    """
+    o = options
+    params = np.zeros(N_AERO)
+    params[:A_RADIUS] = orbit.packed
+    params[A_RADIUS], params[A_J2] = o.mars_radius, o.j2 * o.j2_radius * o.j2_radius
+    params[A_DRAG] = 1.0 if drag else 0.0
+    params[A_DENSITY], params[A_SCALE_HEIGHT] = o.surface_density, o.scale_height
+    params[A_OMEGA], params[A_BETA] = o.rotation_rate, o.ballistic_coefficient
+    params[A_LIFT], params[A_TOP] = o.lift_to_drag, o.mars_radius + o.entry_interface_altitude
+    params[A_NOSE], params[A_HEAT] = o.nose_radius, atm.SUTTON_GRAVES_MARS
+    return params
+
+
+def _leg(orbit, t0, z0, options, active, terminal, drag=False) -> _Leg:
     o = options
     atol = np.full(5, o.atol)
     radii = np.empty(N_EVENTS - 1)          # of the three surfaces, indexed by their kind
     radii[MARS_SURFACE], radii[PHOBOS_SURFACE] = o.mars_radius, o.phobos_radius
     radii[ENTRY_INTERFACE] = o.mars_radius + o.entry_interface_altitude
+    params = flight_parameters(orbit, o, drag)
     status, t_end, z_end, found, *steps = _fly(
-        float(t0), np.array(z0, dtype=float), float(o.max_time), orbit.packed, o.rtol, atol,
+        float(t0), np.array(z0, dtype=float), float(o.max_time), params, o.rtol, atol,
         radii, np.array(active), np.array(terminal))
     if status != ACCEPTED:
         raise IntegrationError(f'probe flight failed at t = {t_end:.6g} s: '
@@ -268,7 +398,7 @@ def _leg(orbit, t0, z0, options, active, terminal) -> _Leg:
         event = FlightEvent(EventKind(int(row[_ROW_KIND])), float(row[_ROW_T]),
                             row[_ROW_Z:].copy())
         events[event.kind].append(event)
-    return _Leg(float(t0), float(t_end), z_end, events, tuple(steps[:-1]))
+    return _Leg(float(t0), float(t_end), z_end, events, tuple(steps[:-1]), params)
 
 
 def _mars_distance(orbit, z):
@@ -296,14 +426,24 @@ def osculating_periapsis(orbit: MarsPhobosOrbit, z) -> float:
 
 def propagate(orbit: MarsPhobosOrbit, z0, options: ProbeOptions = ProbeOptions(),
               stop_at_periapsis: bool = False) -> ProbeFlight:
-    """Fly the probe from z0 = (f, x, y, vx, vy) at t = 0 until an end event."""
+    """Fly the probe from z0 = (f, x, y, vx, vy) at t = 0 until an end event.
+
+    Outcomes: mars_impact, phobos_impact; without an atmosphere entry_interface (crossed, with a
+    two-body periapsis above the surface) or orbit (at the time limit); with one, orbit (never
+    below the atmosphere's top, the entry interface, within the time limit) or time_limit (in
+    or through the air, still aloft at the limit).
+    """
     o = options
     terminal = [True, True, True, stop_at_periapsis]
     legs = [_leg(orbit, 0.0, z0, o, [True] * 4, terminal)]
     ei = legs[0].events[ENTRY_INTERFACE]
-    # at the entry interface the flight ends unless its two-body periapsis lies below the
-    # surface: then it goes on (no atmosphere is modelled) to the impact point
-    if ei and osculating_periapsis(orbit, ei[0].z) < o.mars_radius:
+    if ei and o.atmosphere:
+        # through the air until the ground, Phobos or the time limit (a skip-out flies on)
+        legs.append(_leg(orbit, ei[0].t, ei[0].z, o, [True, True, False, True], terminal,
+                         drag=True))
+    elif ei and osculating_periapsis(orbit, ei[0].z) < o.mars_radius:
+        # at the entry interface the flight ends unless its two-body periapsis lies below the
+        # surface: then it goes on (no atmosphere is modelled) to the impact point
         legs.append(_leg(orbit, ei[0].t, ei[0].z, o, [True, True, False, True], terminal))
     last = legs[-1]
     impact, phobos = last.events[MARS_SURFACE], last.events[PHOBOS_SURFACE]
@@ -311,26 +451,115 @@ def propagate(orbit: MarsPhobosOrbit, z0, options: ProbeOptions = ProbeOptions()
         outcome, tof = 'mars_impact', impact[0].t
     elif phobos:
         outcome, tof = 'phobos_impact', phobos[0].t
+    elif ei and o.atmosphere:
+        outcome, tof = 'time_limit', last.t_end
     elif ei:
         outcome, tof = 'entry_interface', ei[0].t
     else:
         outcome, tof = 'orbit', last.t_end
-    passes = [event.z for leg in legs for event in leg.events[PERIAPSIS]]
-    if passes:
-        peri_radius = min(_mars_distance(orbit, z) for z in passes)
+    periapses = [event for leg in legs for event in leg.events[PERIAPSIS]]
+    if periapses:
+        peri_radius = min(_mars_distance(orbit, event.z) for event in periapses)
         source = 'trajectory'
+    elif ei and o.atmosphere:
+        peri_radius = osculating_periapsis(orbit, ei[0].z)      # where the entry aimed
+        source = 'osculating'
     else:
         peri_radius = osculating_periapsis(orbit, last.z_end)
         source = 'osculating'
-    times = np.linspace(0.0, last.t_end, o.samples)
     if len(legs) == 1:
+        times = np.linspace(0.0, last.t_end, o.samples)
         states = legs[0].sample(times)
+        table = _table(states, legs[0].params)
     else:
+        # in the air, half the samples: the descent lasts minutes of a flight of hours
+        half = o.samples // 2 if o.atmosphere else 0
+        times = np.linspace(0.0, last.t_end, o.samples - half)
+        if half:
+            times = np.concatenate((np.linspace(0.0, legs[1].t0, o.samples - half,
+                                                endpoint=False),
+                                    np.linspace(legs[1].t0, last.t_end, half)))
         split = times <= legs[1].t0
         states = np.vstack((legs[0].sample(times[split]), legs[1].sample(times[~split])))
+        table = np.vstack((_table(states[split], legs[0].params),
+                           _table(states[~split], legs[1].params)))
     inertial = _inertial(states, orbit.packed)
-    return ProbeFlight(outcome, float(tof), float(peri_radius) - o.mars_radius, source,
-                       ei[0].t if ei else None, times, states[:, 1:], inertial)
+    flight = ProbeFlight(outcome, float(tof), float(peri_radius) - o.mars_radius, source,
+                         ei[0].t if ei else None, times, states[:, 1:], inertial, table,
+                         periapses=periapses)
+    flight.descent = _descent(o, legs, flight, impact[0] if impact else None)
+    return flight
+
+
+def _descent(o: ProbeOptions, legs: list, flight: ProbeFlight, impact) -> dict:
+    """Return the summary's entry, loads and impact of a flight (None where they did not happen).
+
+    Longitudes are Mars-fixed, east positive, from the meridian below the release point;
+    downrange is R times the longitude travelled (not wrapped), km. Speeds are relative to the
+    air (the ground), angles below the local horizontal negative.
+    """
+    lam = np.unwrap(flight.table[:, 7])
+
+    def place(event, params):
+        row = np.empty(8)
+        _state_row(event.z, params, row)
+        near = np.interp(event.t, flight.t, lam)
+        angle = row[7] + 2.0 * math.pi * round((near - row[7]) / (2.0 * math.pi))
+        lon = angle - lam[0] - o.rotation_rate * event.t
+        return {'t_s': float(event.t), 'speed_mps': float(row[1]),
+                'flight_path_angle_deg': math.degrees(row[2]),
+                'longitude_deg': math.degrees((lon + math.pi) % (2.0 * math.pi) - math.pi),
+                'downrange_km': lon * o.mars_radius / 1e3}
+
+    ei = legs[0].events[ENTRY_INTERFACE]
+    block = {'entry': place(ei[0], legs[0].params) if ei else None,
+             'impact': place(impact, legs[-1].params) if impact else None}
+    loads = dict.fromkeys(LOAD_KEYS)
+    if o.atmosphere and len(legs) > 1:
+        leg = legs[1]
+        peak, t_peak, h_peak, heat, t_heat, load, pressure = _loads(
+            *leg.steps, leg.params, _GAUSS_NODES, _GAUSS_WEIGHTS)
+        loads.update(peak_deceleration_mps2=peak,
+                     peak_deceleration_g=peak / atm.STANDARD_GRAVITY,
+                     peak_deceleration_t_s=t_peak, peak_deceleration_altitude_km=h_peak / 1e3,
+                     peak_heat_flux_W_per_m2=heat, peak_heat_flux_t_s=t_heat,
+                     heat_load_J_per_m2=load, peak_dynamic_pressure_Pa=pressure)
+        if impact:
+            g = leg.params[P_GM_MARS] / o.mars_radius ** 2
+            block['impact']['terminal_speed_mps'] = math.sqrt(
+                2.0 * o.ballistic_coefficient * g / o.surface_density)
+    block.update({k: (None if v is None or not math.isfinite(v) else float(v))
+                  for k, v in loads.items()})
+    return block
+
+
+LOAD_KEYS = ('peak_deceleration_mps2', 'peak_deceleration_g', 'peak_deceleration_t_s',
+             'peak_deceleration_altitude_km', 'peak_heat_flux_W_per_m2', 'peak_heat_flux_t_s',
+             'heat_load_J_per_m2', 'peak_dynamic_pressure_Pa')
+PLACE_KEYS = ('t_s', 'speed_mps', 'flight_path_angle_deg', 'longitude_deg', 'downrange_km',
+              'terminal_speed_mps')
+
+
+def flat_descent(summary: dict) -> dict:
+    """Return the descent of a probe summary as flat keys (entry_t_s, impact_speed_mps, ...)."""
+    flat = {k: summary.get(k) for k in LOAD_KEYS}
+    for block in ('entry', 'impact'):
+        for key, value in (summary.get(block) or {}).items():
+            flat[f'{block}_{key}'] = value
+    return flat
+
+
+def descent_from_flat(values: dict) -> dict:
+    """Return `flat_descent`'s block nested again (text values, as a DiagnosticStatus has)."""
+    def number(text):
+        return None if text in (None, 'None', 'nan') else float(text)
+
+    block = {k: number(values.get(k)) for k in LOAD_KEYS}
+    for name in ('entry', 'impact'):
+        place = {k: number(values[f'{name}_{k}']) for k in PLACE_KEYS
+                 if f'{name}_{k}' in values}
+        block[name] = place or None
+    return block
 
 
 @njit(cache=True)
@@ -375,13 +604,40 @@ def shortest_release_length(orbit: MarsPhobosOrbit, anchor_radius: float, statio
     Brent's method on [low, high]. Kept per process for the same arguments: a sweep of release
     lengths asks the same question each run.
     """
-    point_mars = ProbeOptions(mars_radius=1.0, entry_interface_altitude=0.0,
-                              phobos_radius=options.phobos_radius, max_time=options.max_time,
-                              rtol=options.rtol, atol=options.atol, samples=2)
+    # a point Mars; with J2 (singular at the centre) a floor at half the radius, whose flights
+    # miss the target by far
+    floor, above = (1.0, 0.0) if options.j2 == 0.0 else (0.5 * options.mars_radius, 1.0)
+    point_mars = replace(options, mars_radius=floor, entry_interface_altitude=above, samples=2,
+                         atmosphere=False)          # J2, if any, with its own radius
 
     def miss(length):
         z0 = rest_release_state(orbit, f, anchor_radius, station_height + length)
         flight = propagate(orbit, z0, point_mars, stop_at_periapsis=True)
-        return flight.periapsis_altitude + 1.0 - target_radius
+        return flight.periapsis_altitude + floor - target_radius
 
     return brentq(miss, low, high, xtol=1.0, rtol=1e-12)
+
+
+@lru_cache(maxsize=64)
+def shortest_landing_release_length(orbit: MarsPhobosOrbit, anchor_radius: float,
+                                    station_height: float, low: float, high: float,
+                                    options: ProbeOptions, f: float = 0.0) -> float:
+    """Shortest l2 (m) whose rest release lands (mars_impact) through the atmosphere.
+
+    Bisection to 1 m on [low, high]: `low` a release that does not land (its periapsis at the
+    atmosphere's top), `high` one that does (its periapsis on the surface). Drag only lowers
+    the path, so the releases between land from some length on; within options.max_time.
+    """
+    fast = replace(options, samples=2)
+
+    def lands(length):
+        z0 = rest_release_state(orbit, f, anchor_radius, station_height + length)
+        return propagate(orbit, z0, fast).outcome == 'mars_impact'
+
+    while high - low > 1.0:
+        middle = 0.5 * (low + high)
+        if lands(middle):
+            high = middle
+        else:
+            low = middle
+    return high

@@ -16,7 +16,7 @@ import sys
 
 import yaml
 
-from . import constants
+from . import constants, mars_atmosphere
 from .errors import ConfigurationError
 from .libration import l1_height_above_anchor
 from .orbit import MarsPhobosOrbit
@@ -130,6 +130,24 @@ PARAMETERS = (
     _f('entry_interface_altitude_m', constants.ENTRY_INTERFACE_ALTITUDE,
        'Altitude of the entry interface above mars_radius_m, m.', 0.0, 1e6),
     _f('probe_max_time_s', 2.0 * 86400.0, 'Longest free flight propagated, s.', 0.0, 1e9, True),
+    _s('mars_atmosphere', 'none', "none: the paper's vacuum; exponential: the probe flies "
+       'through mars_surface_density_kg_per_m3 exp(-h / mars_scale_height_m) below the entry '
+       'interface, rotating with Mars (core/mars_atmosphere.py).', ('none', 'exponential')),
+    _f('mars_surface_density_kg_per_m3', mars_atmosphere.SURFACE_DENSITY,
+       "Density of Mars's atmosphere at mars_radius_m, kg/m^3.", 0.0, 10.0, True),
+    _f('mars_scale_height_m', mars_atmosphere.SCALE_HEIGHT, 'Scale height of the exponential '
+       'atmosphere, m.', 1.0, 1e9),
+    _f('mars_rotation_rate_radps', mars_atmosphere.ROTATION_RATE, 'Rotation rate of Mars and '
+       'its atmosphere about the orbit normal, rad/s (default: the sidereal day).', -1e-2, 1e-2),
+    _f('mars_density_scale', 1.0, 'Factor on the density (for dispersions).', 0.0, 100.0, True),
+    _f('probe_ballistic_coefficient_kg_per_m2', 100.0, "The probe's ballistic coefficient "
+       'm / (C_D A), kg/m^2.', 0.0, 1e6, True),
+    _f('probe_lift_to_drag', 0.0, "The probe's lift-to-drag ratio (lift in the orbit plane, "
+       'upwards).', -2.0, 2.0),
+    _f('probe_nose_radius_m', 0.5, "The probe's nose radius, for the Sutton-Graves stagnation "
+       'heat flux, m.', 0.0, 100.0, True),
+    _f('mars_j2', 0.0, "Mars's oblateness J2 with mars_radius_m, in the orbit plane (0: a point "
+       'mass; 1.96045e-3 with the equatorial radius).', -0.1, 0.1),
     _s('reel_law', 'three_phase', "three_phase: the paper's prescribed law (reel_speed_mps, "
        'ramp_time_s); libration_damping: a sampled feedback law that reels towards '
        'reel_target_m and damps the swing through the Coriolis force of reeling '

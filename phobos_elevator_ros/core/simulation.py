@@ -22,6 +22,7 @@ from .probe_propagator import (
     propagate,
     rebase,
     rest_release_state,
+    shortest_landing_release_length,
     shortest_release_length,
 )
 from .reel_law import ComplementLength, ConstantLength, ThreePhaseReel
@@ -64,7 +65,14 @@ def solver_options(s: Scenario) -> SolverOptions:
 def probe_options(s: Scenario) -> ProbeOptions:
     return ProbeOptions(mars_radius=s.mars_radius_m,
                         entry_interface_altitude=s.entry_interface_altitude_m,
-                        max_time=s.probe_max_time_s)
+                        max_time=s.probe_max_time_s,
+                        atmosphere=s.mars_atmosphere == 'exponential',
+                        surface_density=s.mars_surface_density_kg_per_m3 * s.mars_density_scale,
+                        scale_height=s.mars_scale_height_m,
+                        rotation_rate=s.mars_rotation_rate_radps,
+                        ballistic_coefficient=s.probe_ballistic_coefficient_kg_per_m2,
+                        lift_to_drag=s.probe_lift_to_drag, nose_radius=s.probe_nose_radius_m,
+                        j2=s.mars_j2, j2_radius=s.mars_radius_m)
 
 
 @dataclass
@@ -131,6 +139,12 @@ def shortest_releases(s: Scenario, orbit: MarsPhobosOrbit) -> dict:
                          s.mars_radius_m + s.entry_interface_altitude_m)):
         found[key] = shortest_release_length(orbit, s.anchor_radius_m, s.l1_m, radius,
                                              1e3, high, options) / 1e3
+    if options.atmosphere:
+        # with the air, reaching the surface means landing: between the two roots above
+        low = 1e3 * found['shortest_release_to_entry_interface_km']
+        high = 1e3 * found['shortest_release_to_surface_km']
+        found['shortest_release_to_surface_km'] = shortest_landing_release_length(
+            orbit, s.anchor_radius_m, s.l1_m, low, high, options) / 1e3
     return found
 
 
