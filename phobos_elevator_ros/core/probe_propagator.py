@@ -425,13 +425,15 @@ def osculating_periapsis(orbit: MarsPhobosOrbit, z) -> float:
 
 
 def propagate(orbit: MarsPhobosOrbit, z0, options: ProbeOptions = ProbeOptions(),
-              stop_at_periapsis: bool = False) -> ProbeFlight:
+              stop_at_periapsis: bool = False, stop_at_reentry: bool = False,
+              describe: bool = True) -> ProbeFlight:
     """Fly the probe from z0 = (f, x, y, vx, vy) at t = 0 until an end event.
 
     Outcomes: mars_impact, phobos_impact; without an atmosphere entry_interface (crossed, with a
     two-body periapsis above the surface) or orbit (at the time limit); with one, orbit (never
     below the atmosphere's top, the entry interface, within the time limit) or time_limit (in
-    or through the air, still aloft at the limit).
+    or through the air, still aloft at the limit), or with `stop_at_reentry` reentry (out of the
+    air and in again). Without `describe` only the outcome and its time are worked out.
     """
     o = options
     terminal = [True, True, True, stop_at_periapsis]
@@ -439,8 +441,8 @@ def propagate(orbit: MarsPhobosOrbit, z0, options: ProbeOptions = ProbeOptions()
     ei = legs[0].events[ENTRY_INTERFACE]
     if ei and o.atmosphere:
         # through the air until the ground, Phobos or the time limit (a skip-out flies on)
-        legs.append(_leg(orbit, ei[0].t, ei[0].z, o, [True, True, False, True], terminal,
-                         drag=True))
+        legs.append(_leg(orbit, ei[0].t, ei[0].z, o, [True, True, stop_at_reentry, True],
+                         terminal, drag=True))
     elif ei and osculating_periapsis(orbit, ei[0].z) < o.mars_radius:
         # at the entry interface the flight ends unless its two-body periapsis lies below the
         # surface: then it goes on (no atmosphere is modelled) to the impact point
@@ -451,12 +453,17 @@ def propagate(orbit: MarsPhobosOrbit, z0, options: ProbeOptions = ProbeOptions()
         outcome, tof = 'mars_impact', impact[0].t
     elif phobos:
         outcome, tof = 'phobos_impact', phobos[0].t
+    elif ei and o.atmosphere and last.events[ENTRY_INTERFACE]:
+        outcome, tof = 'reentry', last.t_end
     elif ei and o.atmosphere:
         outcome, tof = 'time_limit', last.t_end
     elif ei:
         outcome, tof = 'entry_interface', ei[0].t
     else:
         outcome, tof = 'orbit', last.t_end
+    if not describe:
+        return ProbeFlight(outcome, float(tof), math.nan, '', ei[0].t if ei else None,
+                           np.empty(0), np.empty((0, 4)), np.empty((0, 4)))
     periapses = [event for leg in legs for event in leg.events[PERIAPSIS]]
     if periapses:
         peri_radius = min(_mars_distance(orbit, event.z) for event in periapses)
@@ -622,17 +629,17 @@ def shortest_release_length(orbit: MarsPhobosOrbit, anchor_radius: float, statio
 def shortest_landing_release_length(orbit: MarsPhobosOrbit, anchor_radius: float,
                                     station_height: float, low: float, high: float,
                                     options: ProbeOptions, f: float = 0.0) -> float:
-    """Shortest l2 (m) whose rest release lands (mars_impact) through the atmosphere.
+    """Shortest l2 (m) whose rest release lands directly (on its first pass through the air).
 
     Bisection to 1 m on [low, high]: `low` a release that does not land (its periapsis at the
     atmosphere's top), `high` one that does (its periapsis on the surface). Drag only lowers
-    the path, so the releases between land from some length on; within options.max_time.
+    the path, so the releases between land from some length on. A release that leaves the air
+    again and lands on a later pass (aerobraking) does not count.
     """
-    fast = replace(options, samples=2)
-
     def lands(length):
         z0 = rest_release_state(orbit, f, anchor_radius, station_height + length)
-        return propagate(orbit, z0, fast).outcome == 'mars_impact'
+        flight = propagate(orbit, z0, options, stop_at_reentry=True, describe=False)
+        return flight.outcome == 'mars_impact'
 
     while high - low > 1.0:
         middle = 0.5 * (low + high)
