@@ -8,7 +8,7 @@
     m2_kg: 10.0
     l1_m: 10000.0
     reel_start_m: 10.0
-    reel_target_m: 1406698.0
+    reel_target_m: 1406397.0
     reel_speed_mps: 0.5
     ramp_time_s: 200.0
     theta1_rad: 0.1
@@ -17,7 +17,7 @@
     telemetry_rate_hz: 0.0016666666666666668  # a sample every 10 min of sim time
     control_rate_hz: 0.0016666666666666668
     on_slack: continue
-    release_length_m: 1406698.0          # l2 at release: the shortest that lands, to 1 m
+    release_length_m: 1406397.0          # l2 at release: the shortest that lands, to 1 m
     probe_release_velocity: rotating_rest   # paper eq. (36); 'tether' for the actual state
     probe_model: circular                   # the paper's; 'elliptic' as an option
     entry_interface_altitude_m: 125000.0

@@ -380,11 +380,15 @@ def flight_parameters(orbit: MarsPhobosOrbit, options: ProbeOptions, drag: bool)
 
 
 def _leg(orbit, t0, z0, options, active, terminal, drag=False) -> _Leg:
+    """One solver run; in the air (`drag`) the entry interface, a re-entry, lies 1 m higher.
+
+    So that the crossing the leg starts on does not count.
+    """
     o = options
     atol = np.full(5, o.atol)
     radii = np.empty(N_EVENTS - 1)          # of the three surfaces, indexed by their kind
     radii[MARS_SURFACE], radii[PHOBOS_SURFACE] = o.mars_radius, o.phobos_radius
-    radii[ENTRY_INTERFACE] = o.mars_radius + o.entry_interface_altitude
+    radii[ENTRY_INTERFACE] = o.mars_radius + o.entry_interface_altitude + (1.0 if drag else 0.0)
     params = flight_parameters(orbit, o, drag)
     status, t_end, z_end, found, *steps = _fly(
         float(t0), np.array(z0, dtype=float), float(o.max_time), params, o.rtol, atol,
@@ -437,8 +441,15 @@ def propagate(orbit: MarsPhobosOrbit, z0, options: ProbeOptions = ProbeOptions()
     """
     o = options
     terminal = [True, True, True, stop_at_periapsis]
-    legs = [_leg(orbit, 0.0, z0, o, [True] * 4, terminal)]
-    ei = legs[0].events[ENTRY_INTERFACE]
+    top = o.mars_radius + o.entry_interface_altitude
+    in_air = o.atmosphere and _mars_distance(orbit, z0) < top
+    if in_air:          # released inside the air (tests): no entry, drag from the start
+        legs = [_leg(orbit, 0.0, z0, o, [True, True, stop_at_reentry, True], terminal,
+                     drag=True)]
+    else:
+        legs = [_leg(orbit, 0.0, z0, o, [True] * 4, terminal)]
+    ei = [] if in_air else legs[0].events[ENTRY_INTERFACE]
+    in_air = in_air or bool(ei and o.atmosphere)
     if ei and o.atmosphere:
         # through the air until the ground, Phobos or the time limit (a skip-out flies on)
         legs.append(_leg(orbit, ei[0].t, ei[0].z, o, [True, True, stop_at_reentry, True],
@@ -453,9 +464,9 @@ def propagate(orbit: MarsPhobosOrbit, z0, options: ProbeOptions = ProbeOptions()
         outcome, tof = 'mars_impact', impact[0].t
     elif phobos:
         outcome, tof = 'phobos_impact', phobos[0].t
-    elif ei and o.atmosphere and last.events[ENTRY_INTERFACE]:
+    elif in_air and last.events[ENTRY_INTERFACE]:
         outcome, tof = 'reentry', last.t_end
-    elif ei and o.atmosphere:
+    elif in_air:
         outcome, tof = 'time_limit', last.t_end
     elif ei:
         outcome, tof = 'entry_interface', ei[0].t
@@ -468,8 +479,8 @@ def propagate(orbit: MarsPhobosOrbit, z0, options: ProbeOptions = ProbeOptions()
     if periapses:
         peri_radius = min(_mars_distance(orbit, event.z) for event in periapses)
         source = 'trajectory'
-    elif ei and o.atmosphere:
-        peri_radius = osculating_periapsis(orbit, ei[0].z)      # where the entry aimed
+    elif in_air:
+        peri_radius = osculating_periapsis(orbit, ei[0].z if ei else z0)   # the entry's aim
         source = 'osculating'
     else:
         peri_radius = osculating_periapsis(orbit, last.z_end)
@@ -522,8 +533,8 @@ def _descent(o: ProbeOptions, legs: list, flight: ProbeFlight, impact) -> dict:
     block = {'entry': place(ei[0], legs[0].params) if ei else None,
              'impact': place(impact, legs[-1].params) if impact else None}
     loads = dict.fromkeys(LOAD_KEYS)
-    if o.atmosphere and len(legs) > 1:
-        leg = legs[1]
+    if o.atmosphere and legs[-1].params[A_DRAG] != 0.0:
+        leg = legs[-1]
         peak, t_peak, h_peak, heat, t_heat, load, pressure = _loads(
             *leg.steps, leg.params, _GAUSS_NODES, _GAUSS_WEIGHTS)
         loads.update(peak_deceleration_mps2=peak,
