@@ -41,16 +41,24 @@ from .outputs import OutputFolder, provenance
 SUMMARY_COLUMNS = ('termination_reason', 't_end_s', 'tension1_N_max', 'tension2_N_max',
                    'theta1_rad_min', 'theta1_rad_max', 'theta2_rad_min', 'theta2_rad_max',
                    'slack_events', 'probe_outcome', 'periapsis_altitude_km', 'time_of_flight_s',
-                   'tension2_N_min', 'arrival_s', 'max_abs_swing_rad', 'final_amplitude_rad')
+                   'tension2_N_min', 'arrival_s', 'max_abs_swing_rad', 'final_amplitude_rad',
+                   'entry_t_s', 'entry_speed_mps', 'entry_flight_path_angle_deg',
+                   'entry_longitude_deg', 'impact_t_s', 'impact_speed_mps',
+                   'impact_longitude_deg', 'impact_downrange_km', 'peak_deceleration_g',
+                   'peak_heat_flux_W_per_m2', 'heat_load_J_per_m2')
+# the probe's descent among them (core.probe_propagator.flat_descent's keys)
+DESCENT_COLUMNS = SUMMARY_COLUMNS[SUMMARY_COLUMNS.index('entry_t_s'):]
+QUANTILES = (0.05, 0.5, 0.95)
 # a feedback run meets issue 13's retrieval targets with these bounds (rad) and no slack
 CONTROL_TARGETS = {'max_abs_swing_rad': 0.15, 'final_amplitude_rad': 0.05}
 TAIL_COLUMNS = ('wall_s', 'error')
-PROBE_OUTCOMES = ('orbit', 'entry_interface', 'mars_impact', 'phobos_impact')
+PROBE_OUTCOMES = ('orbit', 'entry_interface', 'mars_impact', 'phobos_impact', 'time_limit')
 MAX_RUNS = 100_000        # combinations of one sweep
 MAX_WORKERS = 256         # local worker processes (each loads the compiled core)
 OUTPUT_NAMES = ('sweep.csv', 'sweep.json', 'sweep.png')
 _OUTCOME_STYLE = {'orbit': ('tab:blue', 'o'), 'entry_interface': ('tab:orange', 's'),
-                  'mars_impact': ('tab:red', 'v'), 'phobos_impact': ('tab:gray', 'x')}
+                  'mars_impact': ('tab:red', 'v'), 'phobos_impact': ('tab:gray', 'x'),
+                  'time_limit': ('tab:purple', 'D')}
 
 
 @dataclass(frozen=True)
@@ -70,14 +78,17 @@ class SweepResult:
     workers: str                  # 'N local processes' or the scheduler address
     parameters: dict = field(default_factory=dict)   # file parameters + fixed overrides
     overrides: dict = field(default_factory=dict)    # the fixed overrides (--set)
+    samples: list = field(default_factory=list)      # [Sample] drawn (--sample)
+    seed: int | None = None                          # of the draws (--seed)
 
     @property
     def failed(self) -> list:
         return [row for row in self.rows if row['error']]
 
 
-def columns(varied) -> list[str]:
-    return [v.name for v in varied] + list(SUMMARY_COLUMNS) + list(TAIL_COLUMNS)
+def columns(varied, samples=()) -> list[str]:
+    return ([v.name for v in varied] + [d.name for d in samples] + list(SUMMARY_COLUMNS)
+            + list(TAIL_COLUMNS))
 
 
 def numeric_parameters() -> list[str]:
@@ -160,7 +171,15 @@ def summary_row(summary: dict) -> dict:
         'arrival_s': control.get('arrival_s'),
         'max_abs_swing_rad': control.get('max_abs_theta_rad'),
         'final_amplitude_rad': control.get('final_amplitude_rad'),
+        **descent_row(probe),
     }
+
+
+def descent_row(probe: dict) -> dict:
+    """DESCENT_COLUMNS of a probe summary (None without a probe or where it did not happen)."""
+    from .core.probe_propagator import flat_descent
+    flat = flat_descent(probe) if probe else {}
+    return {name: flat.get(name) for name in DESCENT_COLUMNS}
 
 
 def run_case(task) -> dict:
@@ -235,18 +254,20 @@ def _error_row(message: str) -> dict:
 
 
 def run_sweep(name_or_path: str, fixed: dict, varied, workers: int | None = None,
-              scheduler: str | None = None, progress=None) -> SweepResult:
+              scheduler: str | None = None, progress=None, samples=(), runs: int = 0,
+              seed: int | None = None) -> SweepResult:
     """Run every combination; `progress(done, total, row)` after each finished run.
 
     `workers`: local processes (default os.cpu_count()); `scheduler`: the address of an
-    existing Dask distributed scheduler instead (e.g. tcp://127.0.0.1:8786).
+    existing Dask distributed scheduler instead (e.g. tcp://127.0.0.1:8786). With `samples`
+    (Sample), each combination runs `runs` times with the draws of `draw_samples(seed)`.
     """
-    if not varied:
+    if not varied and not samples:
         raise ConfigurationError('--vary', None, 'at least one parameter must be varied')
     parameters = scenario_parameters(name_or_path)
-    fixed = check_fixed(dict(fixed), varied)
-    check_run_count(varied)
-    combos = combinations(varied)
+    fixed = check_fixed(dict(fixed), list(varied) + [Vary(d.name, ()) for d in samples])
+    seed = check_sampling(varied, samples, runs, seed)
+    combos = sampled_combinations(varied, samples, runs, seed)
     base = {**parameters, **fixed}
     tasks = [(i, base, combo) for i, combo in enumerate(combos)]
     rows = [None] * len(tasks)
@@ -281,7 +302,8 @@ def run_sweep(name_or_path: str, fixed: dict, varied, workers: int | None = None
                     for index, _ in futures[future]:
                         collect(index, _error_row(f'{type(exc).__name__}: {exc}'))
     return SweepResult(scenario_name(parameters, fixed, Path(name_or_path).stem), list(varied),
-                       rows, time.perf_counter() - wall0, where, base, fixed)
+                       rows, time.perf_counter() - wall0, where, base, fixed, list(samples),
+                       seed if samples else None)
 
 
 def _run_dask(address: str, tasks, collect) -> str:
@@ -322,7 +344,7 @@ def _csv_value(value):
 def write_csv(result: SweepResult, path) -> Path:
     """sweep.csv: a header line, then one row per combination (empty cells for None)."""
     path = Path(path)
-    names = columns(result.varied)
+    names = columns(result.varied, result.samples)
     with path.open('w', newline='') as handle:
         writer = csv.writer(handle)
         writer.writerow(names)
@@ -484,6 +506,8 @@ def plot_sweep(result: SweepResult, path) -> Path:
     from .plotting import DPI
     path = Path(path)
     figure = figure_control_sweep if is_control_sweep(result) else figure_sweep
+    if result.samples and is_probe_sweep(result):
+        figure = figure_dispersion
     figure(result).savefig(path, dpi=DPI, format='png')
     return path
 
@@ -495,7 +519,7 @@ def write_files(result: SweepResult, folder: Path) -> None:
     """
     write_csv(result, folder / 'sweep.csv')
     made = {'scenario': result.scenario, 'varied': {v.name: list(v.values) for v in result.varied},
-            **provenance(result.parameters, result.overrides)}
+            **provenance(result.parameters, result.overrides), **sampling_record(result)}
     (folder / 'sweep.json').write_text(json.dumps(made, indent=2, allow_nan=False) + '\n')
     plot_sweep(result, folder / 'sweep.png')
 
@@ -509,7 +533,7 @@ def write_outputs(result: SweepResult, out: Path, force: bool = False) -> Path:
 
 def format_table(result: SweepResult, limit: int = 30) -> str:
     """Return a short table of the runs (the first `limit`) and a line of totals."""
-    names = [v.name for v in result.varied]
+    names = [v.name for v in result.varied] + [d.name for d in result.samples]
     probe = is_probe_sweep(result)
     head = names + ['result', 'periapsis_km' if probe else 'T2_max_N', 'wall_s', 'error']
     lines = []
@@ -531,3 +555,146 @@ def format_table(result: SweepResult, limit: int = 30) -> str:
     text.append(f'{len(result.rows)} runs, {len(result.failed)} failed, '
                 f'wall {result.wall_s:.1f} s ({busy:.1f} s of runs on {result.workers})')
     return '\n'.join(text)
+
+
+# --- Monte Carlo draws (--sample, --runs, --seed) -------------------------------------------
+
+@dataclass(frozen=True)
+class Sample:
+    """One parameter drawn at random: normal (a = mean, b = sd) or uniform (a = low, b = high)."""
+
+    name: str
+    law: str
+    a: float
+    b: float
+
+    @property
+    def text(self) -> str:
+        return f'{self.name}={self.law}:{self.a!r}:{self.b!r}'
+
+
+def parse_sample(text: str) -> Sample:
+    """`name=normal:MEAN:SD` or `name=uniform:LOW:HIGH` -> Sample (ConfigurationError else)."""
+    name, sep, spec = text.partition('=')
+    name = name.strip()
+    usage = 'must look like name=normal:MEAN:SD or name=uniform:LOW:HIGH'
+    parts = spec.split(':')
+    if not sep or not name or len(parts) != 3 or parts[0] not in ('normal', 'uniform'):
+        raise ConfigurationError('--sample', text, usage)
+    if name not in scenario_mod.SPECS or scenario_mod.SPECS[name].kind is not float:
+        raise ConfigurationError('--sample', text, f'{name} is not a numeric parameter; numeric '
+                                 'parameters: ' + ', '.join(numeric_parameters()))
+    try:
+        a, b = float(parts[1]), float(parts[2])
+    except ValueError:
+        raise ConfigurationError('--sample', text, usage) from None
+    if not (math.isfinite(a) and math.isfinite(b)):
+        raise ConfigurationError('--sample', text, 'the two numbers must be finite')
+    if (parts[0] == 'normal' and b < 0.0) or (parts[0] == 'uniform' and b < a):
+        raise ConfigurationError('--sample', text, 'needs SD >= 0 (normal), LOW <= HIGH (uniform)')
+    return Sample(name, parts[0], a, b)
+
+
+def check_sampling(varied, samples, runs: int, seed) -> int | None:
+    """Return the seed to draw with (a fresh one if None); refuse a bad run count."""
+    if not samples:
+        check_run_count(varied)
+        return seed
+    grid = math.prod(len(v.values) for v in varied)
+    if not 1 <= runs or grid * runs > MAX_RUNS:
+        raise ConfigurationError('--runs', runs, f'allowed range [1, {MAX_RUNS // grid}] (a sweep '
+                                 f'runs at most {MAX_RUNS}, here {grid} combinations each)')
+    if seed is None:
+        return int(np.random.SeedSequence().entropy % 2 ** 63)
+    if not 0 <= seed < 2 ** 63:
+        raise ConfigurationError('--seed', seed, 'allowed range [0, 2^63)')
+    return seed
+
+
+def draw_samples(samples, runs: int, seed: int) -> list[dict]:
+    """Return `runs` override mappings drawn with numpy's default_rng(seed).
+
+    The parameters in their order, each `runs` values at once: the same seed gives the same
+    draws wherever the runs then go (local workers or Dask).
+    """
+    rng = np.random.default_rng(seed)
+    values = [rng.normal(d.a, d.b, runs) if d.law == 'normal' else rng.uniform(d.a, d.b, runs)
+              for d in samples]
+    return [{d.name: float(v[i]) for d, v in zip(samples, values)} for i in range(runs)]
+
+
+def sampled_combinations(varied, samples, runs: int, seed) -> list[dict]:
+    """Return the grid's combinations, each with the `runs` draws when there are samples."""
+    grid = combinations(varied) if varied else [{}]
+    if not samples:
+        return grid
+    draws = draw_samples(samples, runs, seed)
+    return [{**combo, **draw} for combo in grid for draw in draws]
+
+
+def column_statistics(rows: list) -> dict:
+    """Return per output column of the runs without error: numbers' count, mean, sd, quantiles.
+
+    And for text columns (the outcomes) how many runs ended how.
+    """
+    ok = [row for row in rows if not row['error']]
+    stats = {'runs': len(rows), 'failed': len(rows) - len(ok)}
+    for name in SUMMARY_COLUMNS:
+        values = [row[name] for row in ok if row[name] is not None]
+        if values and isinstance(values[0], str):
+            stats[name] = {'counts': {v: values.count(v) for v in sorted(set(values))}}
+        elif values:
+            data = np.asarray(values, dtype=float)
+            q = np.quantile(data, QUANTILES)
+            stats[name] = {'count': len(values), 'mean': float(data.mean()),
+                           'sd': float(data.std(ddof=1)) if len(values) > 1 else 0.0,
+                           **{f'q{round(100 * p):02d}': float(v) for p, v in zip(QUANTILES, q)}}
+    return stats
+
+
+def sampling_record(result: SweepResult) -> dict:
+    """sweep.json's draws (specs, runs, seed) and the statistics of every output column."""
+    record = {'statistics': column_statistics(result.rows)}
+    if result.samples:
+        runs = len(result.rows) // max(1, math.prod(len(v.values) for v in result.varied))
+        record.update(sampled=[d.text for d in result.samples], runs=runs, seed=result.seed)
+    return record
+
+
+def figure_dispersion(result: SweepResult):
+    """Landing dispersion of a sampled probe sweep.
+
+    The landed runs' downrange (histogram) and the entry speed against the entry flight-path
+    angle, points by outcome.
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    from .plotting import SERIES_SIZE
+    fig = Figure(figsize=(SERIES_SIZE[0] * 1.6, SERIES_SIZE[1]), layout='constrained')
+    FigureCanvasAgg(fig)
+    left, right = fig.subplots(1, 2)
+    rows = [r for r in result.rows if not r['error']]
+    landed = [r['impact_downrange_km'] for r in rows if r['probe_outcome'] == 'mars_impact']
+    fig.suptitle(f'{result.scenario}: landing dispersion, {len(landed)} of {len(result.rows)} '
+                 'runs landed')
+    if landed:
+        left.hist(landed, bins=max(5, min(40, len(landed) // 5)), color='tab:red', alpha=0.8)
+    left.set_xlabel('downrange from below the release (km)')
+    left.set_ylabel('runs')
+    seen = set()
+    for r in rows:
+        if r['entry_speed_mps'] is None:
+            continue
+        colour, marker = _OUTCOME_STYLE.get(r['probe_outcome'], ('black', '*'))
+        label = r['probe_outcome'] if r['probe_outcome'] not in seen else None
+        seen.add(r['probe_outcome'])
+        right.scatter(r['entry_flight_path_angle_deg'], r['entry_speed_mps'] / 1e3, s=12,
+                      color=colour, marker=marker, label=label)
+    right.set_xlabel('entry flight-path angle (deg)')
+    right.set_ylabel('entry speed relative to the air (km/s)')
+    for ax in (left, right):
+        ax.grid(True, alpha=0.3)
+    if right.get_legend_handles_labels()[0]:
+        right.legend(fontsize='small')
+    return fig

@@ -88,4 +88,4 @@ def test_scenarios_lists_the_builtins():
     names = [line.split()[0] for line in done.stdout.splitlines()]
     assert names == ['classical-ascent', 'classical-ascent-shaped', 'classical-descent',
                      'hovering-ascent', 'hovering-ascent-taut', 'hovering-descent',
-                     'hovering-retrieval-controlled', 'probe-release']
+                     'hovering-retrieval-controlled', 'probe-landing', 'probe-release']

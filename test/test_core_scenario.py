@@ -8,7 +8,7 @@ import pytest
 
 BUILTINS = ['classical-ascent', 'classical-ascent-shaped', 'classical-descent',
             'hovering-ascent', 'hovering-ascent-taut', 'hovering-descent',
-            'hovering-retrieval-controlled', 'probe-release']
+            'hovering-retrieval-controlled', 'probe-landing', 'probe-release']
 
 
 def test_every_builtin_loads_with_the_papers_parameters():

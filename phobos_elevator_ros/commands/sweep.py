@@ -33,15 +33,26 @@ def _workers(text: str) -> int:
     return value
 
 
+def _whole(text, option: str) -> int | None:
+    try:
+        return None if text is None else int(text)
+    except ValueError:
+        raise ConfigurationError(option, text, 'must be a whole number') from None
+
+
 def handle(args) -> int:
     varied = [sweep.parse_vary(item) for item in args.vary]
-    if not varied:
-        raise ConfigurationError('--vary', None, 'give at least one name=start:stop:count')
+    samples = [sweep.parse_sample(item) for item in args.sample]
+    if not varied and not samples:
+        raise ConfigurationError('--vary', None, 'give at least one name=start:stop:count (or '
+                                 '--sample)')
     fixed = dict(scenario.parse_override(item) for item in args.set)
     workers = None if args.workers is None else _workers(args.workers)
     parameters = sweep.scenario_parameters(args.scenario)
-    sweep.check_fixed(fixed, varied)
-    total = sweep.check_run_count(varied)
+    sweep.check_fixed(fixed, varied + [sweep.Vary(d.name, ()) for d in samples])
+    runs, seed = _whole(args.runs, '--runs'), _whole(args.seed, '--seed')
+    seed = sweep.check_sampling(varied, samples, runs, seed)
+    total = sweep.check_run_count(varied) * (runs if samples else 1)
     name = sweep.scenario_name(parameters, fixed, Path(args.scenario).stem)
     out = args.out or default_folder(f'sweep-{name}')
     with OutputFolder(out, sweep.OUTPUT_NAMES, args.force) as folder:
@@ -51,7 +62,8 @@ def handle(args) -> int:
                 if row['error']:
                     bar.set_postfix_str('failures in sweep.csv', refresh=False)
             result = sweep.run_sweep(args.scenario, fixed, varied, workers=workers,
-                                     scheduler=args.scheduler, progress=progress)
+                                     scheduler=args.scheduler, progress=progress,
+                                     samples=samples, runs=runs, seed=seed)
         sweep.write_files(result, folder.work)
     print(sweep.format_table(result))
     print(f'outputs in {out}')
@@ -68,6 +80,15 @@ def register(subparsers) -> None:
     parser.add_argument('--vary', action='append', default=[], metavar='NAME=START:STOP:COUNT',
                         help='vary a numeric parameter over COUNT values from START to STOP '
                              'inclusive (repeatable: all combinations are run)')
+    parser.add_argument('--sample', action='append', default=[],
+                        metavar='NAME=normal:MEAN:SD|NAME=uniform:LOW:HIGH',
+                        help='draw a numeric parameter at random for each of --runs runs '
+                             '(repeatable; with --vary, every combination runs them all)')
+    parser.add_argument('--runs', default='100', metavar='N',
+                        help='runs of the --sample draws (default 100)')
+    parser.add_argument('--seed', default=None, metavar='S',
+                        help='seed of the draws (default: a fresh one, recorded in sweep.json); '
+                             'the same seed gives the same draws and rows')
     parser.add_argument('--out', type=Path, default=None, metavar='DIR',
                         help='output folder (default runs/sweep-<scenario>-<UTC time>-<random '
                              'suffix>)')
