@@ -22,7 +22,7 @@ collected with `as_completed`), or an existing Dask distributed cluster (`distri
 
 from concurrent.futures import as_completed, ProcessPoolExecutor
 import csv
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 import itertools
 import json
 import math
@@ -508,6 +508,8 @@ def plot_sweep(result: SweepResult, path) -> Path:
     figure = figure_control_sweep if is_control_sweep(result) else figure_sweep
     if result.samples and is_probe_sweep(result):
         figure = figure_dispersion
+    elif result.samples and not result.varied:      # against the first drawn parameter
+        result = replace(result, varied=[Vary(result.samples[0].name, ())])
     figure(result).savefig(path, dpi=DPI, format='png')
     return path
 
