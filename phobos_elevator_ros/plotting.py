@@ -203,6 +203,32 @@ def plot_tether_shape(nodes: dict, path, scenario_name: str) -> Path:
     return _save(figure_tether_shape(nodes, scenario_name), path)
 
 
+def figure_probe_descent(flight, mars_radius_m: float, rotation_rate: float, top_m: float,
+                         title: str) -> Figure:
+    """Plot the probe's descent through the air.
+
+    Altitude against downrange (from the point below the release, Mars-fixed), and the speed
+    relative to the air and the aerodynamic deceleration against altitude, below `top_m`.
+    """
+    from .core.probe_propagator import TABLE_COLUMNS
+    fig, axes = _new_figure(1, title, size=PROBE_SIZE, sharex=False, cols=3)
+    column = {name: flight.table[:, i] for i, name in enumerate(TABLE_COLUMNS)}
+    angle = np.unwrap(column['inertial_angle_rad'])
+    downrange = (angle - angle[0] - rotation_rate * flight.t) * mars_radius_m / 1e3
+    air = column['altitude_m'] <= top_m
+    h = column['altitude_m'][air] / 1e3
+    axes[0].plot(downrange[air], h, color='C0')
+    axes[0].set_xlabel('downrange from below the release (km)')
+    axes[1].plot(column['airspeed_mps'][air] / 1e3, h, color='C1')
+    axes[1].set_xlabel('speed relative to the air (km/s)')
+    axes[2].plot(column['deceleration_mps2'][air], h, color='C3')
+    axes[2].set_xlabel('aerodynamic deceleration (m/s^2)')
+    for ax in axes:
+        ax.set_ylabel('altitude (km)')
+        ax.grid(True, alpha=0.3)
+    return fig
+
+
 def plot_tether_tension(nodes: dict, path, scenario_name: str) -> Path:
     return _save(figure_tether_tension(nodes, scenario_name), path)
 
@@ -234,6 +260,12 @@ def write_figures(result, out_dir) -> list[Path]:
         gm_phobos = getattr(s, 'gm_phobos_m3ps2', constants.GM_PHOBOS)
         mu = gm_phobos / (gm_mars + gm_phobos)
         label = f"release at l2 = {result.series['l2_m'][-1] / 1e3:.0f} km"
+        if result.probe.descent.get('peak_deceleration_mps2') is not None:
+            top = mars_radius + s.entry_interface_altitude_m
+            paths.append(_save(figure_probe_descent(
+                result.probe, mars_radius, s.mars_rotation_rate_radps, top - mars_radius,
+                f'{name}: the probe through the air ({label})'), out / 'probe.png'))
+            return paths
         paths.append(plot_probe_trajectories([(label, result.probe)], out / 'probe.png',
                                              mars_radius, a, f'{name}: probe after release',
                                              mars_x_m=-mu * a))

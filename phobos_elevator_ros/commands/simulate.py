@@ -29,7 +29,10 @@ FIG7_RELEASE_LENGTHS_M = (500e3, 1000e3, 1400e3)
 # the probe's flight: time since release, rotating barycentric frame, Mars-centred inertial axes
 PROBE_COLUMNS = ('t_s', 'x_rot_m', 'y_rot_m', 'vx_rot_mps', 'vy_rot_mps',
                  'x_mars_inertial_m', 'y_mars_inertial_m', 'vx_mars_inertial_mps',
-                 'vy_mars_inertial_mps')
+                 'vy_mars_inertial_mps', 'altitude_m', 'airspeed_mps', 'dynamic_pressure_Pa',
+                 'heat_flux_W_per_m2')
+# of the flight's table (core.probe_propagator.TABLE_COLUMNS), after the frames' columns
+PROBE_TABLE_COLUMNS = PROBE_COLUMNS[PROBE_COLUMNS.index('altitude_m'):]
 
 
 OUTPUT_NAMES = ('summary.json', 'timeseries.csv', 'probe_trajectory.csv', 'angles.png',
@@ -73,9 +76,11 @@ def write_files(result: SimulationResult, folder: Path) -> None:
                    header=','.join(NODE_COLUMNS), comments='', fmt='%.12g')
     plotting.write_figures(result, folder)
     if result.probe is not None:
+        from ..core.probe_propagator import TABLE_COLUMNS
         fl = result.probe
+        extra = fl.table[:, [TABLE_COLUMNS.index(c) for c in PROBE_TABLE_COLUMNS]]
         np.savetxt(folder / 'probe_trajectory.csv', np.column_stack((fl.t, fl.rotating,
-                                                                     fl.inertial)),
+                                                                     fl.inertial, extra)),
                    delimiter=',', header=','.join(PROBE_COLUMNS), comments='', fmt='%.12g')
         plotting.plot_probe_trajectories(
             probe_family(result), folder / 'probe_family.png', result.scenario.mars_radius_m,
@@ -126,6 +131,7 @@ def format_summary(summary: dict) -> str:
                      f' km, to the entry interface '
                      f"{p['shortest_release_to_entry_interface_km']:.1f} km")
         lines.append(line)
+        lines += descent_lines(p)
     control = summary.get('reel_control')
     if control:
         arrival = ('not reached' if control['arrival_s'] is None
@@ -137,6 +143,27 @@ def format_summary(summary: dict) -> str:
     lines.append(f"  solver {solver['method']} rtol {solver['rtol']:g}: {solver['rhs_evals']} "
                  f"right-hand-side evaluations, {solver['wall_s']:.2f} s wall")
     return '\n'.join(lines)
+
+
+def descent_lines(p: dict) -> list[str]:
+    """Return the probe's entry, peak loads and landing point as lines (those that happened)."""
+    lines = []
+    if p.get('entry'):
+        e = p['entry']
+        lines.append(f"  entry at {e['t_s']:.0f} s: {e['speed_mps']:.0f} m/s relative to the "
+                     f"air, flight-path angle {e['flight_path_angle_deg']:.2f} deg, longitude "
+                     f"{e['longitude_deg']:.2f} deg")
+    if p.get('peak_deceleration_mps2') is not None:
+        lines.append(f"  peak deceleration {p['peak_deceleration_mps2']:.1f} m/s^2 "
+                     f"({p['peak_deceleration_g']:.2f} g) at "
+                     f"{p['peak_deceleration_altitude_km']:.1f} km, peak heat flux "
+                     f"{p['peak_heat_flux_W_per_m2'] / 1e4:.1f} W/cm^2, heat load "
+                     f"{p['heat_load_J_per_m2'] / 1e4:.0f} J/cm^2")
+    if p.get('impact'):
+        i = p['impact']
+        lines.append(f"  landing at {i['t_s']:.0f} s, {i['speed_mps']:.0f} m/s, longitude "
+                     f"{i['longitude_deg']:.2f} deg, {i['downrange_km']:.0f} km downrange")
+    return lines
 
 
 def handle(args) -> int:
