@@ -17,6 +17,7 @@ from ..core.errors import ConfigurationError
 from ..core.integrator import RunLog
 from ..core.libration import l1_height_above_anchor
 from ..core.lumped_simulation import NODE_COLUMNS, slack_intervals
+from ..core.probe_propagator import descent_from_flat
 from ..core.simulation import COLUMNS
 from ..core.summary import summarize
 
@@ -63,6 +64,8 @@ def read_run(bag_dir) -> dict:
             for key in _FLOAT_KEYS:
                 if values.get(key) not in (None, 'None'):
                     probe[key] = float(values[key])
+            if 'peak_deceleration_mps2' in values:      # the descent (issue 22), nested again
+                probe.update(descent_from_flat(values))
     if sc is None:
         raise ConfigurationError('BAG', str(bag_dir), 'has no /elevator/scenario message: not '
                                  'a run of this graph, or one stopped before it started')

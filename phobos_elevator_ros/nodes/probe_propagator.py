@@ -23,8 +23,8 @@ from .qos import qos_profile
 from .readiness import graph_readers, HeldPublisher
 from .runner import run
 from .. import conversions as conv, interfaces as ifc
-from ..core.probe_propagator import ProbeOptions, propagate
-from ..core.simulation import flight_state, probe_options, probe_orbit
+from ..core.probe_propagator import flat_descent, LOAD_KEYS, ProbeOptions, propagate
+from ..core.simulation import flight_state, probe_options, probe_orbit, shortest_releases
 
 PATH_POSES = 1000
 
@@ -100,9 +100,14 @@ class ProbePropagator(Node):
                                         fl.inertial[keep][idx, :2]))
         level = diag.OK if fl.outcome == 'orbit' else diag.WARN
         summary = fl.summary()
+        # the entry, loads and impact as flat keys (bag.summary nests them again), and the
+        # shortest releases, as `simulate` reports them
+        values = {k: v for k, v in summary.items()
+                  if k not in ('outcome', 'entry', 'impact', *LOAD_KEYS)}
+        values.update(flat_descent(summary))
+        values.update(shortest_releases(self.scenario, probe_orbit(self.scenario)))
         self.outcome_pub.publish(diag.status(
-            'probe', level, fl.outcome, release_t_s=self.release_ns / 1e9,
-            **{k: v for k, v in summary.items() if k != 'outcome'}))
+            'probe', level, fl.outcome, release_t_s=self.release_ns / 1e9, **values))
         self.done = True
 
 
