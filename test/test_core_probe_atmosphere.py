@@ -192,3 +192,15 @@ def test_a_periapsis_in_the_air_lands_and_the_root_finders_know_it():
         flight = propagate(orbit, z0, replace(options, atmosphere=False))
         assert flight.outcome == 'entry_interface'       # in vacuum: through the air, on
         assert 0.0 < flight.periapsis_altitude < options.entry_interface_altitude
+
+
+def test_the_descent_survives_the_outcome_message_as_text():
+    # the graph's /probe/outcome carries text values (DiagnosticStatus); bag.summary reads them
+    from phobos_elevator_ros.core.probe_propagator import descent_from_flat, flat_descent
+    top = R + AIR.entry_interface_altitude
+    flight = propagate(LONE_MARS, mars_state(LONE_MARS, top + 1e3, 0.0, -1e3, 3.5e3), AIR)
+    summary = flight.summary()
+    text = {k: str(v) for k, v in flat_descent(summary).items()}
+    nested = descent_from_flat(text)
+    assert nested == {k: summary[k] for k in nested}
+    assert nested['impact']['speed_mps'] > 0.0 and nested['entry'] is not None
