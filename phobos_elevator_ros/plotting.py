@@ -260,7 +260,8 @@ def write_figures(result, out_dir) -> list[Path]:
         gm_phobos = getattr(s, 'gm_phobos_m3ps2', constants.GM_PHOBOS)
         mu = gm_phobos / (gm_mars + gm_phobos)
         label = f"release at l2 = {result.series['l2_m'][-1] / 1e3:.0f} km"
-        if result.probe.descent.get('peak_deceleration_mps2') is not None:
+        descent = getattr(result.probe, 'descent', None) or {}
+        if descent.get('peak_deceleration_mps2') is not None:
             top = mars_radius + s.entry_interface_altitude_m
             paths.append(_save(figure_probe_descent(
                 result.probe, mars_radius, s.mars_rotation_rate_radps, top - mars_radius,
