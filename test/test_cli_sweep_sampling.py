@@ -82,3 +82,35 @@ def test_sampled_sweep_writes_its_draws_and_statistics(tmp_path, capsys):
 def test_bad_sample_specs_are_refused(text):
     with pytest.raises(ConfigurationError, match='--sample'):
         sweep.parse_sample(text)
+
+
+def test_a_dask_cluster_gives_the_local_rows_for_the_same_seed():
+    distributed = pytest.importorskip('distributed')
+    local = sampled(11, runs=12, workers=1)
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster:
+        remote = sampled(11, runs=12, scheduler=cluster.scheduler_address)
+    assert outputs(remote) == outputs(local)
+
+
+def test_a_probe_sweep_draws_its_landing_dispersion(tmp_path):
+    rows = []
+    for i in range(40):
+        landed = i % 4 != 0
+        row = dict.fromkeys(sweep.columns([], [HOLD]))
+        row.update(error='', probe_outcome='mars_impact' if landed else 'time_limit',
+                   termination_reason='released', entry_speed_mps=3850.0 + i,
+                   entry_flight_path_angle_deg=-5.0 - 0.01 * i,
+                   impact_downrange_km=16000.0 + 10.0 * i if landed else None)
+        rows.append(row)
+    result = sweep.SweepResult('probe-landing', [], rows, 1.0, '1 local process',
+                               samples=[HOLD], seed=1)
+    figure = sweep.figure_dispersion(result)
+    histogram, scatter = figure.axes
+    assert sum(patch.get_height() for patch in histogram.patches) == 30      # the landed ones
+    assert sum(len(c.get_offsets()) for c in scatter.collections) == 40
+    assert '30 of 40 runs landed' in figure.texts[0].get_text()
+    stats = sweep.column_statistics(rows)
+    assert stats['probe_outcome'] == {'counts': {'mars_impact': 30, 'time_limit': 10}}
+    assert stats['impact_downrange_km']['count'] == 30
+    assert sweep.plot_sweep(result, tmp_path / 'sweep.png').read_bytes()[:4] == b'\x89PNG'
