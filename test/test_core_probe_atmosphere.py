@@ -77,6 +77,13 @@ def test_vacuum_results_unchanged_and_independent_of_the_aero_parameters():
     np.testing.assert_array_equal(odd.inertial, plain.inertial)
     assert plain.descent['peak_deceleration_mps2'] is None
     assert plain.descent['entry']['t_s'] == plain.entry_interface_time
+    # and the validated shortest releases (docs/validation.md, to 0.1 km; here to 1 m)
+    from phobos_elevator_ros.core import scenario, simulation
+    s = scenario.load('probe-release')
+    found = simulation.shortest_releases(s, simulation.probe_orbit(s))
+    assert found['shortest_release_to_surface_km'] == pytest.approx(1441.8679263, abs=1e-3)
+    assert found['shortest_release_to_entry_interface_km'] == pytest.approx(1387.8025006,
+                                                                            abs=1e-3)
 
 
 def test_steep_fast_entries_follow_allen_eggers_and_closer_the_steeper_and_faster():
