@@ -39,7 +39,8 @@ MIN_FREE_BYTES = 1024 * 1024       # what `simulate`/`sweep` need free to start 
 # the probe's flight: time since release, rotating barycentric frame, Mars-centred inertial axes
 PROBE_COLUMNS = ('t_s', 'x_rot_m', 'y_rot_m', 'vx_rot_mps', 'vy_rot_mps',
                  'x_mars_inertial_m', 'y_mars_inertial_m', 'vx_mars_inertial_mps',
-                 'vy_mars_inertial_mps')
+                 'vy_mars_inertial_mps', 'altitude_m', 'airspeed_mps', 'dynamic_pressure_Pa',
+                 'heat_flux_W_per_m2')
 SIZE_LIMIT_BYTES = 2 * 1024 ** 3   # a run's files plus its memory
 CELL_BYTES = 19                    # '%.12g' is at most 18 characters, then , or newline
 # memory, measured and rounded up: per sample (series, dense output, CSV table: about 700), per

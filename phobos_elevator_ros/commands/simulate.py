@@ -37,6 +37,8 @@ FIG7_RELEASE_LENGTHS_M = (500e3, 1000e3, 1400e3)
 OUTPUT_NAMES = ('summary.json', 'timeseries.csv', 'tether_nodes.csv', 'probe_trajectory.csv',
                 'angles.png', 'tensions.png', 'lengths.png', 'tether_shape.png',
                 'tether_tension.png', 'probe.png', 'probe_family.png')
+# of the flight's table (core.probe_propagator.TABLE_COLUMNS), after the frames' columns
+PROBE_TABLE_COLUMNS = PROBE_COLUMNS[PROBE_COLUMNS.index('altitude_m'):]
 
 
 def write_files(result: SimulationResult, folder: Path) -> None:
@@ -51,9 +53,11 @@ def write_files(result: SimulationResult, folder: Path) -> None:
         write_nodes(result.nodes, folder / 'tether_nodes.csv')
     plotting.write_figures(result, folder)
     if result.probe is not None:
+        from ..core.probe_propagator import TABLE_COLUMNS
         fl = result.probe
+        extra = fl.table[:, [TABLE_COLUMNS.index(c) for c in PROBE_TABLE_COLUMNS]]
         np.savetxt(folder / 'probe_trajectory.csv', np.column_stack((fl.t, fl.rotating,
-                                                                     fl.inertial)),
+                                                                     fl.inertial, extra)),
                    delimiter=',', header=','.join(PROBE_COLUMNS), comments='', fmt='%.12g')
         plotting.plot_probe_trajectories(
             probe_family(result), folder / 'probe_family.png', result.scenario.mars_radius_m,
@@ -118,6 +122,7 @@ def format_summary(summary: dict) -> str:
                      f' km, to the entry interface '
                      f"{p['shortest_release_to_entry_interface_km']:.1f} km")
         lines.append(line)
+        lines += descent_lines(p)
     control = summary.get('reel_control')
     if control:
         arrival = ('not reached' if control['arrival_s'] is None
@@ -130,6 +135,27 @@ def format_summary(summary: dict) -> str:
     lines.append(f"  solver {solver['method']} rtol {solver['rtol']:g}: {solver['rhs_evals']} "
                  f'right-hand-side evaluations{wall}')
     return '\n'.join(lines)
+
+
+def descent_lines(p: dict) -> list[str]:
+    """Return the probe's entry, peak loads and landing point as lines (those that happened)."""
+    lines = []
+    if p.get('entry'):
+        e = p['entry']
+        lines.append(f"  entry at {e['t_s']:.0f} s: {e['speed_mps']:.0f} m/s relative to the "
+                     f"air, flight-path angle {e['flight_path_angle_deg']:.2f} deg, longitude "
+                     f"{e['longitude_deg']:.2f} deg")
+    if p.get('peak_deceleration_mps2') is not None:
+        lines.append(f"  peak deceleration {p['peak_deceleration_mps2']:.1f} m/s^2 "
+                     f"({p['peak_deceleration_g']:.2f} g) at "
+                     f"{p['peak_deceleration_altitude_km']:.1f} km, peak heat flux "
+                     f"{p['peak_heat_flux_W_per_m2'] / 1e4:.1f} W/cm^2, heat load "
+                     f"{p['heat_load_J_per_m2'] / 1e4:.0f} J/cm^2")
+    if p.get('impact'):
+        i = p['impact']
+        lines.append(f"  landing at {i['t_s']:.0f} s, {i['speed_mps']:.0f} m/s, longitude "
+                     f"{i['longitude_deg']:.2f} deg, {i['downrange_km']:.0f} km downrange")
+    return lines
 
 
 def handle(args) -> int:
