@@ -233,7 +233,7 @@ def test_every_number_option_of_every_command_has_a_range():
     bounded = [f'{name} {action.option_strings[0]}'
                for name, sub in commands.items() for action in sub._actions
                if getattr(action.type, '__qualname__', '') == 'bounded.<locals>.check']
-    assert len(bounded) == 7, bounded
+    assert len(bounded) == 9, bounded        # sweep's --runs and --seed among them
 
 
 @pytest.mark.parametrize('args', [['scenarios'],

@@ -39,7 +39,7 @@ def test_ctrl_c_stops_a_lumped_run_with_130_and_one_line(tmp_path):
         out, err = run.communicate(timeout=60)
     finally:
         run.kill()
-    assert (run.returncode, err, out) == (130, 'phobos-elevator: interrupted\n', '')
+    assert (run.returncode, err, out) == (130, 'phobos-elevator: interrupted by SIGINT\n', '')
     assert list(tmp_path.iterdir()) == []
 
 
