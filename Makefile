@@ -22,11 +22,13 @@ install: $(STAMP)
 
 # The editable wheel gives bin/phobos-elevator only; tools/ament_install.py then adds the
 # ament index entry, share/phobos_elevator_ros/ and the nodes in lib/phobos_elevator_ros/.
+# core.warm_up compiles the kernels into Numba's cache once, for every process after it.
 $(STAMP): $(VPY) requirements.txt requirements-dev.txt setup.py setup.cfg package.xml \
 		tools/ament_install.py resource config launch
 	$(PIP) install -q --disable-pip-version-check -r requirements-dev.txt
 	$(PIP) install -q --disable-pip-version-check -e .
 	$(VPY) tools/ament_install.py
+	$(VPY) -m phobos_elevator_ros.core.warm_up
 	touch $@
 
 run: install

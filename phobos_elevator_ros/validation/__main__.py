@@ -11,8 +11,9 @@ from pathlib import Path
 import sys
 import time
 
-from . import checks, document, walls
+from . import checks, document
 from .figures import CHECKED
+from ..core.warm_up import warm_up
 
 
 def _failed(values) -> list[str]:
@@ -44,7 +45,7 @@ def main(argv=None) -> int:
         print(f'{args.check}: {len(values.used)} figures, {len(found)} differences, '
               f'{time.perf_counter() - start:.0f} s')
         return 1 if found else 0
-    walls.warm_up()
+    warm_up()                    # no wall time below includes Numba's compilation
     values = document.Values()
     text = document.render(values)
     failed = _failed(values)

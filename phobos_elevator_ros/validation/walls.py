@@ -40,16 +40,3 @@ def in_process(name: str, repeats: int = 3) -> float:
         simulation.run(s)
         walls.append(time.perf_counter() - start)
     return statistics.median(walls)
-
-
-def warm_up() -> None:
-    """Short runs that load (or compile) every kernel family.
-
-    So that no wall time measured later includes Numba's compilation: the rigid and the lumped
-    model, the probe's flight, a feedback law.
-    """
-    for name, values in (('hovering-ascent', {'reel_target_m': 2e3}),
-                         ('hovering-ascent', {'reel_target_m': 2e3, 'tether_model': 'lumped'}),
-                         ('probe-release', {'reel_target_m': 2e3, 'release_length_m': 2e3}),
-                         ('hovering-retrieval-controlled', {'reel_start_m': 2e3})):
-        simulation.run(scenario.load(name, values))
