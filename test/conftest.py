@@ -17,14 +17,20 @@ def pytest_configure(config):
                               os.environ.get('ROS_DOMAIN_ID') or str(random.randint(1, DOMAINS)))
 
 
-def worker_domain() -> str:
-    """Return this process's ROS domain: the run's first one plus the xdist worker's index.
+DOMAIN_BLOCK = 4       # domains of one worker: its own, and 3 more for graphs run beside it
 
-    Graph tests of two workers then never meet on one domain (nor in its lock file).
+
+def worker_domain(offset: int = 0) -> str:
+    """Return a ROS domain of this process: its worker's own (offset 0) or a spare one (1-3).
+
+    Worker gwK's block starts DOMAIN_BLOCK * K after the run's first domain, so that graph
+    tests of two workers never meet on one domain (nor in its lock file).
     """
+    if not 0 <= offset < DOMAIN_BLOCK:
+        raise ValueError(f"offset {offset} outside a worker's block [0, {DOMAIN_BLOCK})")
     first = int(os.environ['PHOBOS_TEST_DOMAIN'])
-    worker = os.environ.get('PYTEST_XDIST_WORKER', 'gw0')
-    return str(1 + (first - 1 + int(worker.removeprefix('gw'))) % DOMAINS)
+    worker = int(os.environ.get('PYTEST_XDIST_WORKER', 'gw0').removeprefix('gw'))
+    return str(1 + (first - 1 + DOMAIN_BLOCK * worker + offset) % DOMAINS)
 
 
 @pytest.fixture(scope='session', autouse=True)

@@ -138,7 +138,7 @@ def test_a_real_run_s_bag_damaged_in_a_chunk(classical_run, tmp_path, capsys):
     # how many chunks the recorder closed depends on the run's wall time: damage the fullest
     damaged = max(range(len(chunks)), key=lambda k: chunks[k][1])
     start, lost = chunks[damaged]
-    assert len(chunks) >= 2 and lost < sum(n for _, n in chunks), chunks
+    assert chunks and lost > 0, chunks
     with open(path, 'r+b') as stream:           # a byte of its records, 200 bytes in
         stream.seek(start + 200)
         byte = stream.read(1)
@@ -155,5 +155,6 @@ def test_a_real_run_s_bag_damaged_in_a_chunk(classical_run, tmp_path, capsys):
     total = sum(n for _, n in chunks)
     assert f'recovered {total - lost} messages into {tmp_path / "saved"} ({lost} messages ' \
            'dropped)' in out, out
-    assert main(['summarize', str(tmp_path / 'saved')]) == 0
-    assert 'interrupted' not in capsys.readouterr().out
+    if total > lost:           # a run recorded in one chunk leaves nothing to summarize
+        assert main(['summarize', str(tmp_path / 'saved')]) == 0
+        assert 'interrupted' not in capsys.readouterr().out

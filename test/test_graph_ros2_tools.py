@@ -3,7 +3,7 @@
 The tools are the wheels of the shared ros2-tools folder (its README), installed into the
 venv running the tests when it lacks them; the tests skip, with the reason, where that folder is
 absent. Three shortened runs through `ros2 launch phobos_elevator_ros elevator.launch.py`, each
-on a domain of its own (the test domain + 1, 2, 3), run at once while the live-graph checks
+on a spare domain of the worker (conftest.worker_domain 1, 2, 3), run at once while the checks
 use a hovering free run on the test domain (one graph shared by those checks, ended by a
 Ctrl-C); a run failing at start-up follows the classical one on its domain. Every `ros2` verb
 here runs with the daemon, which is stopped at the end on each domain used.
@@ -14,10 +14,13 @@ import os
 from pathlib import Path
 import re
 import signal
+import site
 import subprocess
 import sys
+import sysconfig
 import time
 
+from conftest import worker_domain
 from graph_helpers import EXAMPLES, raw_messages, wait_for
 from phobos_elevator_ros import interfaces as ifc
 from phobos_elevator_ros.bag.reader import read_messages
@@ -50,7 +53,8 @@ RUN_TIMEOUT_S = 300.0
 
 
 def domain(offset: int) -> str:
-    return str(int(os.environ['ROS_DOMAIN_ID']) + offset)
+    """Return the test domain (offset 0) or a spare one of the worker (conftest.worker_domain)."""
+    return worker_domain(offset)
 
 
 @pytest.fixture(scope='module')
@@ -63,6 +67,9 @@ def tools():
     if not ROS2.is_file() or importlib.util.find_spec('launch_ros') is None:
         subprocess.run([str(TOOLS / 'install'), str(VENV)], check=True, capture_output=True,
                        timeout=600)
+        # the install's .pth files (the composition_interfaces stub) for this process too
+        site.addsitedir(sysconfig.get_path('purelib'))
+        importlib.invalidate_caches()
     env = {**os.environ, 'AMENT_PREFIX_PATH': str(VENV), 'MPLBACKEND': 'Agg',
            'PYTHONUNBUFFERED': '1'}
     yield env

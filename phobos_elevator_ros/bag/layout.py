@@ -50,6 +50,11 @@ def _refuse(bag, reason: str):
     raise ConfigurationError('BAG', str(bag), reason)
 
 
+def anything_recorded(bag) -> bool:
+    """Whether the bag folder holds any MCAP file (closed or not)."""
+    return any(Path(bag).glob('*.mcap'))
+
+
 def mcap_files(bag, *, closed: bool = True, lone_file: bool = False) -> list[Path]:
     """Return the MCAP files of a bag, in order.
 
@@ -305,7 +310,10 @@ def _scan(data, found: FileScan, keep: bool, salvage: bool) -> None:
                 return
             pos, last_bad = _next_chunk(data, pos + 1), None
             continue
-        if isinstance(record, (rec.Schema, rec.Channel, rec.Message)) and not in_summary:
+        if isinstance(record, (rec.Schema, rec.Channel)) or (isinstance(record, rec.Message)
+                                                             and not in_summary):
+            # the summary repeats every schema and channel: those first written in a chunk
+            # that is now damaged are still known
             _take(found, [record], keep)
         elif isinstance(record, rec.DataEnd):
             in_summary = True

@@ -5,7 +5,9 @@ possibly ending inside a record; a damaged file has chunks whose bytes no longer
 Each MCAP file (`layout.mcap_files`, closed or not) is read from its start by `layout.scan` with
 `salvage`: every chunk whose CRC matches is kept, a damaged one is left out and counted with its
 messages, and the reading goes on to the file's end. Schemas and channels live inside the chunks
-(as the recorder writes them), so every message kept has its schema and channel. The messages
+(as the recorder writes them) and, in a closed file, in its summary too; a message whose channel
+is known from neither (defined in a damaged chunk of a cut-short file) is left out and counted
+(`orphaned`). The messages
 are written, in file order, with the same bytes, log time, publish time and sequence, the same
 schema texts and the same channel metadata (offered QoS profiles, type hash), into a new bag
 written by `Rosbag2McapWriter` (metadata.yaml, `rosbag2` record, summary and indexes).
@@ -30,7 +32,7 @@ def recover_bag(bag, out=None) -> dict:
 
     `out` defaults to `<bag>-recovered` and must be new or empty. Returns {'out', 'counts'
     {topic: n}, 'files': [(name, layout.FileScan)]}; raises RecordingError if there is nothing
-    to recover.
+    to recover; 'orphaned': the messages left out for want of their channel.
     """
     bag = Path(bag)
     out = Path(out) if out is not None else default_output(bag)
@@ -42,6 +44,7 @@ def recover_bag(bag, out=None) -> dict:
         raise RecordingError(f'{bag}: nothing recoverable ({reasons})')
     created = not out.exists()
     writer = Rosbag2McapWriter(out)
+    orphaned = 0
     try:
         for _, found in scans:
             for channel in found.channels.values():
@@ -56,6 +59,7 @@ def recover_bag(bag, out=None) -> dict:
             for message in found.messages:
                 channel = found.channels.get(message.channel_id)
                 if channel is None or channel.topic not in writer.topics:
+                    orphaned += 1
                     continue
                 writer.write(channel.topic, message.data, message.log_time,
                              message.publish_time, sequence=message.sequence)
@@ -66,4 +70,4 @@ def recover_bag(bag, out=None) -> dict:
             shutil.rmtree(out, ignore_errors=True)
         raise
     counts = {name: writer.message_count(name) for name in writer.topics}
-    return {'out': out, 'counts': counts, 'files': scans}
+    return {'out': out, 'counts': counts, 'files': scans, 'orphaned': orphaned}

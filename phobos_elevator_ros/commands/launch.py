@@ -26,6 +26,7 @@ import sys
 
 from . import add_scenario_arguments, bounded, MAX_READERS
 from .simulate import format_summary
+from ..bag.layout import anything_recorded
 from ..core import scenario
 from ..core.errors import ConfigurationError
 from ..outputs import check_output_path, check_size, SIZE_LIMIT_BYTES
@@ -125,7 +126,7 @@ def _launch(args, stop) -> int:
     reason = _end_reason(run)
     stopped_by = signal.Signals(run.signal).name if run.signal is not None else None
     status = 128 + run.signal if run.signal is not None else None
-    if not any(bag.glob('*.mcap')):
+    if not anything_recorded(bag):
         _remove(created)
         print(f'phobos-elevator: {"stopped by " + stopped_by if stopped_by else "error"}: '
               f'{run.failure or reason or "the run ended"} before anything was recorded; '

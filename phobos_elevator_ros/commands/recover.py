@@ -32,6 +32,10 @@ def handle(args) -> int:
             print(f'  left out {defect.where()}{held}: {defect.reason}')
         lost, known = found.dropped()
         dropped, exact = dropped + lost, exact and known
+    if result['orphaned']:
+        print(f'  left out {result["orphaned"]} messages whose channel was defined only in a '
+              'damaged chunk')
+        dropped += result['orphaned']
     total = sum(result['counts'].values())
     lost = f'{dropped} messages dropped' if exact else f'at least {dropped} messages dropped'
     print(f'recovered {total} messages into {result["out"]} ({lost}):')

@@ -176,11 +176,12 @@ class GraphEnd:
 
 def end_failure(bag, exited: dict, created) -> str | None:
     """Print the summary of a closed bag (summary.json beside it); return a failure, or None."""
+    from ..bag.layout import anything_recorded
     from ..bag.summary import bag_summary
     from ..commands.launch import _remove, _termination
     from ..commands.simulate import format_summary
     if not (bag / 'metadata.yaml').is_file():
-        if not any(bag.glob('*.mcap')):
+        if not anything_recorded(bag):
             _remove(created)
         return f'the bag was not closed (exit statuses {exited})'
     try:
