@@ -83,7 +83,8 @@ ST_LAST_T = 16               # per segment: the time of ST_LAST, s
 ST_TMAX_SEG = 18             # the segment (1 or 2) of ST_TMAX
 ST_RATE = 19                 # per segment: the chord's in-plane angle rate, rad/s
 ST_OBS_T = 21                # the time of the last observation, s
-N_STATS = 22
+ST_PREV, ST_PREV_T = 22, 24  # per segment: the top tension (N) and time (s) before ST_LAST
+N_STATS = 26
 
 
 class ChainEvent(NamedTuple):
@@ -106,6 +107,23 @@ def new_stats() -> np.ndarray:
     s[ST_TOP_MAX:ST_TOP_MAX + 2] = -math.inf
     s[ST_TMIN] = math.inf
     return s
+
+
+@njit(cache=True)
+def _vertex(ta, xa, tb, xb, tc, xc):
+    """(t, x) at the vertex of the parabola through three observations, xb the largest.
+
+    (tb, xb) itself when the three do not span an interval on both sides of tb.
+    """
+    if not (ta < tb < tc):
+        return tb, xb
+    sa, sc = (xb - xa) / (tb - ta), (xc - xb) / (tc - tb)     # divided differences
+    curvature = (sc - sa) / (tc - ta)
+    if not curvature < 0.0:
+        return tb, xb
+    slope_b = sa + curvature * (tb - ta)        # the parabola's slope at tb
+    lag = -slope_b / (2.0 * curvature)
+    return tb + lag, xb + 0.5 * slope_b * lag
 
 
 @njit(cache=True)
@@ -171,13 +189,16 @@ def _observe(t, y, model, scratch, stats, events):
             stats[ST_SLACK + k] = 0.0
             stats[ST_WATCH + k] = 1.0
             stats[ST_LAST + k], stats[ST_LAST_T + k] = top, t
+            stats[ST_PREV + k], stats[ST_PREV_T + k] = top, t
             events.append((float(TAUT_AGAIN), t, float(k + 1), top))
         elif stats[ST_WATCH + k] == 1.0:
             if top < stats[ST_LAST + k]:
                 stats[ST_WATCH + k] = 0.0
-                events.append((float(SNAP), stats[ST_LAST_T + k], float(k + 1),
-                               stats[ST_LAST + k]))
+                peak_t, peak = _vertex(stats[ST_PREV_T + k], stats[ST_PREV + k],
+                                       stats[ST_LAST_T + k], stats[ST_LAST + k], t, top)
+                events.append((float(SNAP), peak_t, float(k + 1), peak))
             else:
+                stats[ST_PREV + k], stats[ST_PREV_T + k] = stats[ST_LAST + k], stats[ST_LAST_T + k]
                 stats[ST_LAST + k], stats[ST_LAST_T + k] = top, t
     stats[ST_OBS_T] = t
     return end, where
@@ -273,7 +294,12 @@ class ChainOptions:
 
 
 class ChainIntegrator:
-    """Advances the lumped-mass tether across topology changes."""
+    """Advances the lumped-mass tether across topology changes.
+
+    `kernel` integrates between them (here DOP853's `_run`; `lumped_implicit` has another).
+    """
+
+    kernel = staticmethod(_run)
 
     def __init__(self, orbit_packed, anchor_radius: float, tether: TetherProperties,
                  law1, law2, start: ChainStart, options: ChainOptions = ChainOptions()):
@@ -454,7 +480,7 @@ class ChainIntegrator:
     def _integrate(self, t_stop: float, sample_times):
         samples = np.array([s for s in sample_times if self.t < s <= t_stop], dtype=float)
         o = self.options
-        status, t, y, h_next, nfev, steps, out, k, events, detail = _run(
+        status, t, y, h_next, nfev, steps, out, k, events, detail = self.kernel(
             self.t, self.y, float(t_stop), self._step, self.model, o.rtol,
             self._atol(self.chain.nodes), o.max_step, samples, self.stats)
         log = self.log
@@ -470,7 +496,7 @@ class ChainIntegrator:
             raise IntegrationError(f"an element's unstretched length reached {detail:.6g} m "
                                    f'at t = {t:.6g} s')
         if status == Status.STEP_TOO_SMALL:
-            raise IntegrationError(f'DOP853 failed at t = {t:.6g} s: step size {detail:.3g} s')
+            raise IntegrationError(f'the integration failed at t = {t:.6g} s: step size {detail:.3g} s')
         if status == Status.NON_FINITE:
             raise IntegrationError(f'non-finite state at t = {t:.6g} s')
         self.t, self.y, self._step = float(t), y, h_next

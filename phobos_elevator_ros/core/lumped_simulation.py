@@ -14,6 +14,7 @@ import numpy as np
 from .elevator_dynamics import evaluate
 from .integrator import Event, RunLog
 from .libration import l1_height_above_anchor
+from .lumped_implicit import ImplicitChainIntegrator
 from .lumped_integrator import (
     ChainIntegrator,
     ChainOptions,
@@ -187,10 +188,17 @@ def chain_release_state(s: Scenario, integ: ChainIntegrator, el) -> np.ndarray:
                      s.orbit.nu * rdot + v[0], v[1]))
 
 
+def chain_integrator(s: Scenario, el) -> ChainIntegrator:
+    """Return the chain of scenario `s` on the length laws of `el`, integrated by the scheme
+    `lumped_integrator` names."""
+    kind = ImplicitChainIntegrator if s.lumped_integrator == 'implicit' else ChainIntegrator
+    return kind(s.orbit.packed, s.anchor_radius_m, tether_properties(s), el.law1, el.law2,
+                initial_chain(s, el), chain_options(s))
+
+
 def start(s: Scenario, el) -> ChainIntegrator:
     """Return the chain of scenario `s` on the length laws of `el`, its t = 0 sample logged."""
-    integ = ChainIntegrator(s.orbit.packed, s.anchor_radius_m, tether_properties(s),
-                            el.law1, el.law2, initial_chain(s, el), chain_options(s))
+    integ = chain_integrator(s, el)
     _log_now(integ)
     return integ
 
