@@ -1,9 +1,11 @@
-"""Row 7: the lumped-mass tether (issue 12).
+"""Row 7: the lumped-mass tether (issues 12 and 23).
 
 The 35-day hovering ascent with the default tether (target < 60 s), its cost against the number of
 elements (tether_max_element_m 500 km down to 25 km), the stiff, light limit against the rigid
 model for several EA and densities, and every built-in scenario in full with the default lumped
-tether beside the rigid model.
+tether beside the rigid model. Issue 23: the wall of both integrators (`lumped_integrator`)
+against the node count, 100 km down to 1 km elements (the explicit one to 25 km: its cost grows
+as N^2), fitted as wall ~ N^p, with a figure (docs/figures/lumped-wall-vs-nodes.png).
 """
 
 from pathlib import Path
@@ -18,6 +20,11 @@ from lumped_helpers import differences, rigid_and_lumped, stiff_light  # noqa: E
 
 TARGET_S = 60.0
 ELEMENTS_M = (500e3, 250e3, 100e3, 50e3, 25e3)
+# issue 23: elements of the wall-against-nodes measurement, per integrator, and its targets
+SCALING_M = {'implicit': (100e3, 50e3, 25e3, 10e3, 5e3, 2e3, 1e3),
+             'explicit': (100e3, 50e3, 25e3)}
+FINE_TARGET_S, POWER_TARGET, DEFAULT_TARGET_S = 120.0, 1.2, 10.7
+FIGURE = Path(__file__).resolve().parent.parent / 'docs' / 'figures' / 'lumped-wall-vs-nodes.png'
 
 
 def _run(sc):
@@ -61,6 +68,7 @@ def row7(suite):
                    'nfev': entry['nfev'], 'largest T N': entry['largest_tension_N'],
                    'th2 end rad': entry['final_theta2_rad']},
                   wall / first['wall_s'], 'wall / wall(500 km)')
+    raw['integrators'] = integrator_scaling(suite, base)
     raw['rigid_limit'] = rigid_limit(suite)
     raw['builtins'] = builtins(suite)
     suite.raw['7'] = raw
@@ -133,3 +141,69 @@ def builtins(suite) -> dict:
         suite.add(7, f'{name}, lumped default tether', 'built-in in full', values)
         raw[name] = {**values, 'lumped': block}
     return raw
+
+
+def power_fit(nodes, walls) -> float:
+    """Return p of the least-squares fit log wall = p log N + c."""
+    return float(np.polyfit(np.log(nodes), np.log(walls), 1)[0])
+
+
+def integrator_scaling(suite, base) -> dict:
+    """Both integrators' walls on the 35-day hovering ascent against the node count (issue 23).
+
+    The targets: the 1 km run within 120 s, the implicit wall ~ N^p with p <= 1.2 from 30 to
+    1,500 nodes, the default case within the explicit integrator's 10.7 s of issue 12; the
+    figure of wall against nodes.
+    """
+    raw = {}
+    for kind, lengths in SCALING_M.items():
+        entries = []
+        for length in lengths:
+            suite.log(f'row 7: {kind}, elements <= {length / 1e3:g} km')
+            wall, result = _run(base.with_values(lumped_integrator=kind,
+                                                 tether_max_element_m=length))
+            lumped = result.summary['lumped']
+            entries.append({'max_element_m': length, 'wall_s': wall,
+                            'nodes': lumped['nodes_final'], 'steps': result.log.steps,
+                            'nfev': result.summary['solver']['rhs_evals'],
+                            'largest_tension_N': lumped['largest_element_tension']['tension_N']})
+            suite.add(7, f'hovering ascent 35 d, {kind}, elements <= {length / 1e3:g} km',
+                      'wall vs nodes', {k: v for k, v in entries[-1].items()
+                                        if k != 'max_element_m'})
+        p = power_fit([e['nodes'] for e in entries], [e['wall_s'] for e in entries])
+        raw[kind] = {'runs': entries, 'power': p}
+        suite.add(7, f'hovering ascent 35 d, {kind}: wall ~ N^p', 'wall vs nodes', {'p': p})
+    implicit = raw['implicit']
+    fine = implicit['runs'][-1]
+    suite.target('lumped_implicit_1km', '35-day hovering ascent, 1 km elements, implicit',
+                 fine['wall_s'], FINE_TARGET_S, fine['wall_s'] <= FINE_TARGET_S, 's')
+    suite.target('lumped_implicit_power', 'implicit wall ~ N^p, 30 to 1,500 nodes',
+                 implicit['power'], POWER_TARGET, implicit['power'] <= POWER_TARGET)
+    default = scenario_mod.SPECS['lumped_integrator'].default
+    wall = raw[default]['runs'][0]['wall_s']
+    suite.target('lumped_default_case', f'35-day hovering ascent, default elements ({default})',
+                 wall, DEFAULT_TARGET_S, wall <= DEFAULT_TARGET_S, 's')
+    plot_scaling(raw, FIGURE)
+    return raw
+
+
+def plot_scaling(raw, path):
+    """Wall against nodes, both integrators, log-log, with the fitted powers; written to path."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    fig = Figure(figsize=(7.0, 5.0), layout='constrained')
+    FigureCanvasAgg(fig)
+    ax = fig.subplots()
+    for kind, marker in (('explicit', 'o'), ('implicit', 's')):
+        nodes = np.array([e['nodes'] for e in raw[kind]['runs']], dtype=float)
+        walls = np.array([e['wall_s'] for e in raw[kind]['runs']])
+        p = raw[kind]['power']
+        ax.loglog(nodes, walls, marker, label=f'{kind} (wall ~ N^{p:.2f})')
+        ax.loglog(nodes, walls[0] * (nodes / nodes[0]) ** p, '-', alpha=0.5)
+    ax.axhline(FINE_TARGET_S, color='grey', ls=':', label='120 s (1 km target)')
+    ax.set_xlabel('nodes at the end of the run')
+    ax.set_ylabel('core wall, s')
+    ax.set_title('35-day hovering ascent, lumped tether: wall against nodes')
+    ax.grid(True, which='both', alpha=0.3)
+    ax.legend()
+    fig.savefig(path, dpi=120)

@@ -13,7 +13,7 @@ from numba import njit
 
 @njit(cache=True, inline='always')
 def _invert(m, out):
-    """out = m^-1 of a 3 x 3 block by its cofactors; returns the determinant."""
+    """Invert the 3 x 3 block m into out by its cofactors; return the determinant."""
     a, b, c = m[0, 0], m[0, 1], m[0, 2]
     d, e, f = m[1, 0], m[1, 1], m[1, 2]
     g, h, k = m[2, 0], m[2, 1], m[2, 2]

@@ -5,18 +5,23 @@ the Jacobian (a W-method), stiffly accurate, L-stable, with an embedded order-2 
 Gamma = (gamma_ij) (gamma_ii = gamma), A = (alpha_ij) Gamma^-1, C = diag(1/gamma) - Gamma^-1,
 m = b Gamma^-1 and e = (b - b^) Gamma^-1 (Hairer and Wanner, Solving ODEs II, eq. IV.7.25),
 each stage solves
-    (I - h gamma J) U_i = h gamma f(t + alpha_i h, y + sum_j<i A_ij U_j) + gamma sum_j<i C_ij U_j,
+    (I - h gamma J) U_i = h gamma f(t + alpha_i h, y + sum_j<i A_ij U_j) + gamma sum_j<i C_ij U_j
+                          + gamma gamma_i h^2 f_t,      gamma_i = sum_j gamma_ij,
     y1 = y + sum m_i U_i,   error estimate  sum e_i U_i,
 with one factorisation of W = I - h gamma J per step. J holds what makes the chain stiff: the
 elements' pulls on their two nodes (the axial spring and damper and the geometric stiffness T/d
-across), which couple only neighbours; gravity, the frame terms, the momentum of arriving
-tether and the laws' time dependence are left out of it (a W-method keeps its order for any J).
+across), which couple only neighbours; gravity, the frame terms and the momentum of arriving
+tether are left out of it (a W-method keeps its order for any J). f_t, a forward difference
+over 1e-4 of the step, carries the laws' time dependence: without it the stages move the reeled
+element's end by the W-corrected amount and its unstretched length by the exact one, and the
+stretch between them, centimetres against a reel of half a metre a second, is lost.
 With positions u and velocities v, J = [[0, I], [Ku, Kv]], so W z = r reduces to
     (I - h gamma Kv - (h gamma)^2 Ku) z_v = r_v + h gamma Ku r_u,   z_u = r_u + h gamma z_v,
 block tridiagonal in 3 x 3 blocks: one block Thomas solve (`block_tridiagonal`), O(N) a stage.
 
 The step size follows the error in node positions and velocities (and f), RMS-scaled by
-atol + rtol |y| as DOP853's, h_new = h min(5, max(0.2, 0.9 err^(-1/3))). Between the step's
+atol + rtol |y| as DOP853's, and the error of each element (the difference of its end nodes'),
+scaled by atol + rtol times its chord: h_new = h min(5, max(0.2, 0.9 err^(-1/3))). Between the step's
 ends the state is the cubic Hermite interpolant of (y, f) at both; the loop observes it at
 the step's middle and end as the explicit loop does, and when a segment's slack state differs
 there from the last observation, bisects the interpolant for the instant it changed (to 1e-6 s)
@@ -70,7 +75,7 @@ def element_jacobians(y, model, K, D):
     e = d_e / d, for a taut element (zero when slack or when the damper cancels the spring). Reads
     the tensions, masses, rates and lengths of the last `chain_forces` call (model's work).
     """
-    params, point_mass, lengths, work = model[0], model[1], model[2], model[3]
+    params, point_mass, work = model[0], model[1], model[3]
     n = point_mass.shape[0]
     ea, zeta = params[CP_EA], params[CP_ZETA]
     tension, mass, rate, length = work[:n], work[n:2 * n], work[2 * n:3 * n], work[3 * n:]
@@ -81,30 +86,32 @@ def element_jacobians(y, model, K, D):
         if te <= 0.0:
             continue
         b = 1 + NODE_SIZE * e
-        d = np.empty(3)
-        w = np.empty(3)
-        for p in range(3):
-            d[p] = y[b + p] - (y[b + p - NODE_SIZE] if e > 0 else 0.0)
-            w[p] = y[b + 3 + p] - (y[b + 3 + p - NODE_SIZE] if e > 0 else 0.0)
-        dist = math.sqrt(d[0] ** 2 + d[1] ** 2 + d[2] ** 2)
+        a = b - NODE_SIZE
+        ex, ey, ez = y[b], y[b + 1], y[b + 2]
+        wx, wy, wz = y[b + 3], y[b + 4], y[b + 5]
+        if e > 0:
+            ex, ey, ez = ex - y[a], ey - y[a + 1], ez - y[a + 2]
+            wx, wy, wz = wx - y[a + 3], wy - y[a + 4], wz - y[a + 5]
+        dist = math.sqrt(ex * ex + ey * ey + ez * ez)
         le = length[e]
         mu_e = mass[e - 1] * mass[e] / (mass[e - 1] + mass[e]) if e > 0 else mass[e]
         k = ea / le
         c = 2.0 * zeta * math.sqrt(k * mu_e)
-        ddot = (d[0] * w[0] + d[1] * w[1] + d[2] * w[2]) / dist
-        for p in range(3):
-            d[p] /= dist
-        for q in range(3):
-            grad = k * d[q] + c * ((w[q] - ddot * d[q]) / dist - rate[e] / le * d[q])
-            for p in range(3):
-                K[e, p, q] = d[p] * grad - te / dist * d[p] * d[q]
-                D[e, p, q] = c * d[p] * d[q]
-            K[e, q, q] += te / dist
+        ex, ey, ez = ex / dist, ey / dist, ez / dist
+        ddot = ex * wx + ey * wy + ez * wz
+        along = k - c * (ddot / dist + rate[e] / le)      # grad T = along e + (c / d) w
+        across = te / dist
+        cd = c / dist
+        for p, ep in ((0, ex), (1, ey), (2, ez)):
+            for q, eq, wq in ((0, ex, wx), (1, ey, wy), (2, ez, wz)):
+                K[e, p, q] = ep * (along * eq + cd * wq) - across * ep * eq
+                D[e, p, q] = c * ep * eq
+            K[e, p, p] += across
 
 
 @njit(cache=True)
 def assemble(hg, K, D, mass, lower, diag, upper):
-    """The blocks of I - hg Kv - hg^2 Ku, node j's row scaled by nothing (accelerations).
+    """Assemble the blocks of I - hg Kv - hg^2 Ku (Ku, Kv: d(accelerations)/d(u, v)).
 
     Node j's acceleration is (G_j+1 - G_j) / m_j: d/dx_j = -(K_j + K_j+1) / m_j,
     d/dx_j-1 = K_j / m_j, d/dx_j+1 = K_j+1 / m_j, likewise with D for velocities.
@@ -193,18 +200,32 @@ def _step(t, y, h, f0, ft, model, blocks, U, stage, y_new, err):
 
 @njit(cache=True)
 def _error_norm(y, y_new, err, rtol, atol):
-    """RMS of err / (atol + rtol max(|y|, |y_new|))."""
-    acc = 0.0
+    """Return the larger of two RMS norms of the error estimate.
+
+    The state's errors scaled by atol + rtol max(|y|, |y_new|), and the elements' (the difference
+    of their end nodes' errors, in position and velocity) scaled by atol + rtol times the
+    element's chord or its rate: a short element far out is held to its own length, not to its
+    distance from the anchor.
+    """
+    acc, chords = 0.0, 0.0
     n = y.shape[0]
     for q in range(n):
         scale = atol[q] + rtol * max(abs(y[q]), abs(y_new[q]))
         acc += (err[q] / scale) ** 2
-    return math.sqrt(acc / n)
+    for q in range(1, n):
+        inner = q - NODE_SIZE
+        if inner >= 1:
+            d, d_new, e = y[q] - y[inner], y_new[q] - y_new[inner], err[q] - err[inner]
+        else:
+            d, d_new, e = y[q], y_new[q], err[q]
+        scale = atol[q] + rtol * max(abs(d), abs(d_new))
+        chords += (e / scale) ** 2
+    return math.sqrt(max(acc / n, chords / (n - 1)))
 
 
 @njit(cache=True)
 def hermite(t0, h, y0, f0, y1, f1, t, out):
-    """The cubic Hermite interpolant of (y0, f0) at t0 and (y1, f1) at t0 + h, at t."""
+    """Evaluate at t the cubic Hermite interpolant of (y0, f0) at t0 and (y1, f1) at t0 + h."""
     x = (t - t0) / h
     h00 = (1.0 + 2.0 * x) * (1.0 - x) ** 2
     h10 = x * (1.0 - x) ** 2
@@ -235,8 +256,11 @@ def _slack_changed(t, y, model, scratch, stats):
 
 @njit(cache=True)
 def _observe_located(t_prev, t_obs, step, model, scratch, point, stats, events):
-    """Observe the step's interpolant at t_obs, after the instant in (t_prev, t_obs] a slack state
-    changed, when one did (bisected to _LOCATE_S). Returns `_observe`'s (end, where) and t."""
+    """Observe the step's interpolant at t_obs, after the instant a slack state changed if one did.
+
+    That instant in (t_prev, t_obs] is bisected to _LOCATE_S. Returns `_observe`'s (end, where)
+    and the time it ended at.
+    """
     t0, h, y0, f0, y1, f1 = step
     hermite(t0, h, y0, f0, y1, f1, t_obs, point)
     if _slack_changed(t_obs, point, model, scratch, stats):
@@ -321,8 +345,8 @@ def run(t, y0, t_stop, h_abs, model, rtol, atol, max_step, samples, stats):
             return status, t, y, h_next, nfev, steps, out, k, records_array(events, 4), h_abs
         for q in range(n):
             if not math.isfinite(y_new[q]):
-                return NON_FINITE, t_new, y, h_next, nfev, steps, out, k, records_array(events,
-                                                                                         4), 0.0
+                records = records_array(events, 4)
+                return NON_FINITE, t_new, y, h_next, nfev, steps, out, k, records, 0.0
         if t_new < t_stop:
             h_next = h_abs
         chain_forces(t_new, y_new, model, f1)
@@ -330,8 +354,8 @@ def run(t, y0, t_stop, h_abs, model, rtol, atol, max_step, samples, stats):
         end, where, t_end = _observe_located(stats[ST_OBS_T], t + 0.5 * h, step, model, scratch,
                                              point, stats, events)
         if end == _NOTHING:
-            end, where, t_end = _observe_located(stats[ST_OBS_T], t_new, step, model, scratch, point,
-                                                 stats, events)
+            end, where, t_end = _observe_located(stats[ST_OBS_T], t_new, step, model, scratch,
+                                                 point, stats, events)
         nfev += 3
         while k < samples.shape[0] and samples[k] <= t_end:
             hermite(t, h, y, f0, y_new, f1, samples[k], out[k])

@@ -198,7 +198,8 @@ def _observe(t, y, model, scratch, stats, events):
                                        stats[ST_LAST_T + k], stats[ST_LAST + k], t, top)
                 events.append((float(SNAP), peak_t, float(k + 1), peak))
             else:
-                stats[ST_PREV + k], stats[ST_PREV_T + k] = stats[ST_LAST + k], stats[ST_LAST_T + k]
+                stats[ST_PREV + k] = stats[ST_LAST + k]
+                stats[ST_PREV_T + k] = stats[ST_LAST_T + k]
                 stats[ST_LAST + k], stats[ST_LAST_T + k] = top, t
     stats[ST_OBS_T] = t
     return end, where
@@ -496,7 +497,8 @@ class ChainIntegrator:
             raise IntegrationError(f"an element's unstretched length reached {detail:.6g} m "
                                    f'at t = {t:.6g} s')
         if status == Status.STEP_TOO_SMALL:
-            raise IntegrationError(f'the integration failed at t = {t:.6g} s: step size {detail:.3g} s')
+            raise IntegrationError(f'the integration failed at t = {t:.6g} s: step size '
+                                   f'{detail:.3g} s')
         if status == Status.NON_FINITE:
             raise IntegrationError(f'non-finite state at t = {t:.6g} s')
         self.t, self.y, self._step = float(t), y, h_next

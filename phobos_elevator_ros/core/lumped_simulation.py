@@ -64,9 +64,19 @@ def tether_properties(s: Scenario) -> TetherProperties:
                             s.tether_breaking_load_N)
 
 
+# The implicit scheme's tolerances over the scenario's (rtol, and atol on positions and, times
+# 1e-3 / s, on velocities): the largest factor at which it still agrees with DOP853 on the
+# classical ascent's final whip to 1e-4 rad (4e-5 at 10, 4e-4 at 100; test_core_lumped_implicit).
+IMPLICIT_TOLERANCE = 10.0
+
+
 def chain_options(s: Scenario) -> ChainOptions:
-    """Return the scenario's rtol; atol (rad on the rigid angles) times 1e4 m on node positions."""
-    return ChainOptions(rtol=s.rtol, atol=s.atol * 1e4)
+    """Return the scenario's rtol; atol (rad on the rigid angles) times 1e4 m on node positions.
+
+    Both times IMPLICIT_TOLERANCE for `lumped_integrator: implicit`.
+    """
+    scale = IMPLICIT_TOLERANCE if s.lumped_integrator == 'implicit' else 1.0
+    return ChainOptions(rtol=s.rtol * scale, atol=s.atol * 1e4 * scale)
 
 
 def initial_chain(s: Scenario, el):
@@ -189,8 +199,10 @@ def chain_release_state(s: Scenario, integ: ChainIntegrator, el) -> np.ndarray:
 
 
 def chain_integrator(s: Scenario, el) -> ChainIntegrator:
-    """Return the chain of scenario `s` on the length laws of `el`, integrated by the scheme
-    `lumped_integrator` names."""
+    """Return the chain of scenario `s` on the length laws of `el`.
+
+    Integrated by the scheme `lumped_integrator` names.
+    """
     kind = ImplicitChainIntegrator if s.lumped_integrator == 'implicit' else ChainIntegrator
     return kind(s.orbit.packed, s.anchor_radius_m, tether_properties(s), el.law1, el.law2,
                 initial_chain(s, el), chain_options(s))

@@ -168,7 +168,7 @@ PARAMETERS = (
        'plane (towards +z), rad.', -1.5, 1.5),
     _f('tether_breaking_load_N', TETHER_STRENGTH * TETHER_AREA, 'lumped: the run ends '
        "(tether_break) when an element's tension exceeds this, N.", 0.0, INF, True),
-    _s('lumped_integrator', 'implicit', 'lumped: explicit: DOP853, its step bound by the axial '
+    _s('lumped_integrator', 'explicit', 'lumped: explicit: DOP853, its step bound by the axial '
        'wave across the shortest element; implicit: the W-method ROS34PW2 with a block '
        'tridiagonal solve, cost linear in the node count (docs/model.md).',
        ('explicit', 'implicit')),
