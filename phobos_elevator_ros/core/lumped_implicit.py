@@ -21,12 +21,12 @@ block tridiagonal in 3 x 3 blocks: one block Thomas solve (`block_tridiagonal`),
 
 The step size follows the error in node positions and velocities (and f), RMS-scaled by
 atol + rtol |y| as DOP853's, and the error of each element (the difference of its end nodes'),
-scaled by atol + rtol times its chord: h_new = h min(5, max(0.2, 0.9 err^(-1/3))). Between the step's
-ends the state is the cubic Hermite interpolant of (y, f) at both; the loop observes it at
-the step's middle and end as the explicit loop does, and when a segment's slack state differs
-there from the last observation, bisects the interpolant for the instant it changed (to 1e-6 s)
-and observes that instant first, so slack, taut-again and the snap watch start where they
-happen within the step.
+scaled by atol + rtol times its chord: h_new = h min(5, max(0.2, 0.9 err^(-1/3))). Between the
+step's ends the state is the cubic Hermite interpolant of (y, f) at both; the loop observes it
+at the step's middle and end as the explicit loop does, and when a segment's slack state
+differs there from the last observation, bisects the interpolant for the instant it changed (to
+1e-6 s) and observes that instant first, so slack, taut-again and the snap watch start where
+they happen within the step.
 """
 
 import math
