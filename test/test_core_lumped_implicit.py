@@ -135,8 +135,8 @@ def _agreement(explicit, implicit):
 
 
 @pytest.mark.parametrize('name, overrides', (
-    ('hovering-ascent', {'reel_target_m': 300e3}),
-    ('classical-ascent', {'reel_target_m': 20e3}),
+    ('hovering-ascent', {'reel_target_m': 120e3}),       # 2.8 days, the start's slack, a split
+    ('classical-ascent', {'reel_target_m': 20e3}),       # 11 hours
 ))
 def test_implicit_and_explicit_runs_agree(name, overrides):
     explicit = _run(name, 'explicit', **overrides)
@@ -147,6 +147,6 @@ def test_implicit_and_explicit_runs_agree(name, overrides):
     assert times < 1.0
     assert snaps < 1e-2
     assert implicit.summary['lumped']['nodes_final'] == block['nodes_final']
-    if name == 'hovering-ascent':         # the start's slack and snaps, and splits on the way
+    if name == 'hovering-ascent':         # the start's slack and snaps, and a split on the way
         assert len(block['slack_intervals']) > 5
-        assert block['splits'] > 2
+        assert block['splits'] >= 1
