@@ -1071,3 +1071,31 @@ for _m in ELEMENTS_M:
         lambda length=_m: (lumped_run(HA) if length == 100e3 else lumped_run(
             HA, tether_max_element_m=length)).summary['solver']['wall_s'], fixed(1), 's',
         kind=LONG if _m != 100e3 else MACHINE)
+
+# == issue 23: the implicit chain integrator (long runs: measured by `make validation`) ==========
+for _name, _short in (('hovering-ascent', 'ha'), ('classical-ascent', 'ca')):
+    for _q, _label, _fmt, _unit in (('angle', 'largest chord-angle difference', sci(1), 'rad'),
+                                    ('tension', 'largest element tension, relative', sci(1), ''),
+                                    ('slack', 'slack starts and ends', sci(1), 's'),
+                                    ('snap', 'snap tensions, relative', sci(1), '')):
+        add(f'agree.{_short}.{_q}', f'{_name}, implicit vs explicit: {_label}',
+            lambda n=_name, q=_q: lumped.agreement(n)[q], _fmt, _unit,
+            reference=lumped.AGREEMENT[_q], source='issue 23', relation='max', kind=LONG,
+            diff_fmt=sci(1))
+    for _i, _kind in enumerate(('explicit', 'implicit')):
+        add(f'agree.{_short}.wall_{_kind}', f'{_name}: core wall, {_kind}',
+            lambda n=_name, i=_i: lumped.agreement(n)['walls'][i], fixed(1), 's', kind=LONG)
+_CONVERGENCE_FMT = {'nodes': fixed(0), 'anchor': fixed(4), 'largest': fixed(4), 'where': fixed(1),
+                    'swing1': sig(4), 'swing2': sig(4), 'slack': fixed(0), 'slack_first': fixed(1),
+                    'slack_last': fixed(1)}
+for _m in lumped.CONVERGENCE_M:
+    for _key, _label, _unit in lumped.CONVERGENCE_COLUMNS:
+        add(f'conv.{_m / 1e3:g}.{_key}', f'elements <= {_m / 1e3:g} km, implicit: {_label}',
+            lambda m=_m, k=_key: lumped.convergence_row(m)[k], _CONVERGENCE_FMT[_key],
+            '' if _unit == '0' else _unit, kind=LONG)
+        if _m != lumped.CONVERGENCE_M[0]:
+            add(f'conv.{_m / 1e3:g}.{_key}.diff', f'elements <= {_m / 1e3:g} km: {_label}, '
+                'minus the row above', lambda m=_m, k=_key: lumped.convergence_difference(m, k),
+                sci(2), '' if _unit == '0' else _unit, kind=LONG)
+    add(f'conv.{_m / 1e3:g}.wall', f'elements <= {_m / 1e3:g} km, implicit: core wall',
+        lambda m=_m: lumped.convergence_row(m)['wall'], fixed(0), 's', kind=LONG)

@@ -278,3 +278,74 @@ def rigid_difference(name: str, span: float, count: int, items: tuple) -> dict:
         out[f'tension{i}_long'] = float(tension[long].max())
     out['samples'] = int(len(a['t_s']))
     return out
+
+
+# -- issue 23: the implicit integrator against the explicit one, and the convergence study ------
+CONVERGENCE_M = (100e3, 25e3, 5e3, 1e3)        # elements of the convergence table, m
+AGREEMENT = {'angle': 1e-4, 'tension': 1e-3, 'slack': 1.0, 'snap': 1e-2}   # the issue's
+
+
+def lumped_with(name: str, integrator: str, **overrides):
+    """Run the built-in scenario with the lumped tether and `lumped_integrator`, once a process."""
+    return runs.run(name, tether_model='lumped', lumped_integrator=integrator, **overrides)
+
+
+@cache
+def agreement(name: str) -> dict:
+    """Return the largest differences between the implicit and the explicit run of `name`.
+
+    On the chord angles at the samples (rad), the largest element tension (relative), the slack
+    intervals' starts and ends (s) and the snaps (relative), as test_core_lumped_implicit.
+    """
+    a, b = lumped_with(name, 'explicit'), lumped_with(name, 'implicit')
+    n = min(a.series['t_s'].size, b.series['t_s'].size)
+    angle = max(float(np.abs(a.series[c][:n] - b.series[c][:n]).max())
+                for c in ('theta1_rad', 'theta2_rad'))
+    la, lb = a.summary['lumped'], b.summary['lumped']
+    tension = abs(lb['largest_element_tension']['tension_N']
+                  / la['largest_element_tension']['tension_N'] - 1.0)
+    slack, snap = 0.0, 0.0
+    for p, q in zip(la['slack_intervals'], lb['slack_intervals']):
+        slack = max(slack, abs(p['start_s'] - q['start_s']), abs(p['end_s'] - q['end_s']))
+        if p['snap_tension_N'] and q['snap_tension_N']:
+            snap = max(snap, abs(q['snap_tension_N'] / p['snap_tension_N'] - 1.0))
+    same = len(la['slack_intervals']) == len(lb['slack_intervals'])
+    return {'angle': angle, 'tension': tension, 'slack': slack if same else math.inf,
+            'snap': snap, 'walls': (a.summary['solver']['wall_s'], b.summary['solver']['wall_s'])}
+
+
+@cache
+def convergence_row(length: float) -> dict:
+    """One row of the convergence table: the 35-day hovering ascent, implicit, elements <= length.
+
+    Nodes at the end, the largest anchor (top element) tension, the largest element tension with
+    its arc position (km) and segment, the largest |theta_i| of each chord, the slack intervals
+    (count, first start, last end).
+    """
+    r = lumped_with('hovering-ascent', 'implicit', tether_max_element_m=length)
+    block = r.summary['lumped']
+    largest = block['largest_element_tension']
+    intervals = block['slack_intervals']
+    return {'nodes': block['nodes_final'], 'anchor': float(r.series['tension1_N'].max()),
+            'largest': largest['tension_N'], 'where': largest['arc_from_anchor_m'] / 1e3,
+            'segment': largest['segment'],
+            'swing1': float(np.abs(r.series['theta1_rad']).max()),
+            'swing2': float(np.abs(r.series['theta2_rad']).max()),
+            'slack': len(intervals),
+            'slack_first': intervals[0]['start_s'] if intervals else math.nan,
+            'slack_last': intervals[-1]['end_s'] if intervals else math.nan,
+            'wall': r.summary['solver']['wall_s']}
+
+
+CONVERGENCE_COLUMNS = (('nodes', 'nodes', '0'), ('anchor', 'largest anchor tension', 'N'),
+                       ('largest', 'largest element tension', 'N'),
+                       ('where', 'at, from the anchor', 'km'), ('swing1', 'largest |th1|', 'rad'),
+                       ('swing2', 'largest |th2|', 'rad'), ('slack', 'slack intervals', '0'),
+                       ('slack_first', 'first slack from', 's'),
+                       ('slack_last', 'last taut again at', 's'))
+
+
+def convergence_difference(length: float, key: str) -> float:
+    """Return a row's figure minus the previous (coarser) row's."""
+    k = CONVERGENCE_M.index(length)
+    return convergence_row(length)[key] - convergence_row(CONVERGENCE_M[k - 1])[key]
