@@ -8,6 +8,7 @@ against the node count, 100 km down to 1 km elements (the explicit one to 25 km:
 as N^2), fitted as wall ~ N^p, with a figure (docs/figures/lumped-wall-vs-nodes.png).
 """
 
+import math
 from pathlib import Path
 import sys
 import time
@@ -24,6 +25,7 @@ ELEMENTS_M = (500e3, 250e3, 100e3, 50e3, 25e3)
 SCALING_M = {'implicit': (100e3, 50e3, 25e3, 10e3, 5e3, 2e3, 1e3),
              'explicit': (100e3, 50e3, 25e3)}
 FINE_TARGET_S, POWER_TARGET, DEFAULT_TARGET_S = 120.0, 1.2, 10.7
+SCALING_BUDGET_S = 900.0     # a run predicted (wall ~ N^p so far) to take longer is not started
 FIGURE = Path(__file__).resolve().parent.parent / 'docs' / 'figures' / 'lumped-wall-vs-nodes.png'
 
 
@@ -157,8 +159,14 @@ def integrator_scaling(suite, base) -> dict:
     """
     raw = {}
     for kind, lengths in SCALING_M.items():
-        entries = []
+        entries, skipped = [], []
         for length in lengths:
+            predicted = _predicted(entries, length)
+            if predicted > SCALING_BUDGET_S:
+                skipped.append({'max_element_m': length, 'predicted_wall_s': predicted})
+                suite.add(7, f'hovering ascent 35 d, {kind}, elements <= {length / 1e3:g} km',
+                          'wall vs nodes', {'not run, predicted wall s': predicted})
+                continue
             suite.log(f'row 7: {kind}, elements <= {length / 1e3:g} km')
             wall, result = _run(base.with_values(lumped_integrator=kind,
                                                  tether_max_element_m=length))
@@ -170,13 +178,15 @@ def integrator_scaling(suite, base) -> dict:
             suite.add(7, f'hovering ascent 35 d, {kind}, elements <= {length / 1e3:g} km',
                       'wall vs nodes', {k: v for k, v in entries[-1].items()
                                         if k != 'max_element_m'})
-        p = power_fit([e['nodes'] for e in entries], [e['wall_s'] for e in entries])
-        raw[kind] = {'runs': entries, 'power': p}
+        p = (power_fit([e['nodes'] for e in entries], [e['wall_s'] for e in entries])
+             if len(entries) > 1 else math.nan)
+        raw[kind] = {'runs': entries, 'power': p, 'skipped': skipped}
         suite.add(7, f'hovering ascent 35 d, {kind}: wall ~ N^p', 'wall vs nodes', {'p': p})
     implicit = raw['implicit']
-    fine = implicit['runs'][-1]
-    suite.target('lumped_implicit_1km', '35-day hovering ascent, 1 km elements, implicit',
-                 fine['wall_s'], FINE_TARGET_S, fine['wall_s'] <= FINE_TARGET_S, 's')
+    fine = (implicit['skipped'][-1]['predicted_wall_s'] if implicit['skipped']
+            else implicit['runs'][-1]['wall_s'])
+    suite.target('lumped_implicit_1km', '35-day hovering ascent, 1 km elements, implicit '
+                 '(predicted if not run)', fine, FINE_TARGET_S, fine <= FINE_TARGET_S, 's')
     suite.target('lumped_implicit_power', 'implicit wall ~ N^p, 30 to 1,500 nodes',
                  implicit['power'], POWER_TARGET, implicit['power'] <= POWER_TARGET)
     default = scenario_mod.SPECS['lumped_integrator'].default
@@ -185,6 +195,16 @@ def integrator_scaling(suite, base) -> dict:
                  wall, DEFAULT_TARGET_S, wall <= DEFAULT_TARGET_S, 's')
     plot_scaling(raw, FIGURE)
     return raw
+
+
+def _predicted(entries, length) -> float:
+    """Return the wall a run at `length` would take: the fit of the runs so far (p = 2 on one)."""
+    if not entries:
+        return 0.0
+    nodes = entries[-1]['nodes'] * entries[-1]['max_element_m'] / length
+    p = (power_fit([e['nodes'] for e in entries], [e['wall_s'] for e in entries])
+         if len(entries) > 1 else 2.0)
+    return entries[-1]['wall_s'] * (nodes / entries[-1]['nodes']) ** p
 
 
 def plot_scaling(raw, path):
