@@ -207,7 +207,7 @@ def _predicted(entries, length) -> float:
     return entries[-1]['wall_s'] * (nodes / entries[-1]['nodes']) ** p
 
 
-def plot_scaling(raw, path):
+def plot_scaling(raw, path, title='35-day hovering ascent, lumped tether: wall against nodes'):
     """Wall against nodes, both integrators, log-log, with the fitted powers; written to path."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
@@ -217,13 +217,13 @@ def plot_scaling(raw, path):
     for kind, marker in (('explicit', 'o'), ('implicit', 's')):
         nodes = np.array([e['nodes'] for e in raw[kind]['runs']], dtype=float)
         walls = np.array([e['wall_s'] for e in raw[kind]['runs']])
-        p = raw[kind]['power']
-        ax.loglog(nodes, walls, marker, label=f'{kind} (wall ~ N^{p:.2f})')
-        ax.loglog(nodes, walls[0] * (nodes / nodes[0]) ** p, '-', alpha=0.5)
+        p, c = np.polyfit(np.log(nodes), np.log(walls), 1)
+        points, = ax.loglog(nodes, walls, marker, label=f'{kind} (wall ~ N^{p:.2f})')
+        ax.loglog(nodes, np.exp(c) * nodes ** p, '-', alpha=0.5, color=points.get_color())
     ax.axhline(FINE_TARGET_S, color='grey', ls=':', label='120 s (1 km target)')
     ax.set_xlabel('nodes at the end of the run')
     ax.set_ylabel('core wall, s')
-    ax.set_title('35-day hovering ascent, lumped tether: wall against nodes')
+    ax.set_title(title, fontsize=10)
     ax.grid(True, which='both', alpha=0.3)
     ax.legend()
     fig.savefig(path, dpi=120)
