@@ -25,13 +25,7 @@ from .lumped_integrator import (
     ST_TOP_MAX,
     ST_TOP_MIN,
 )
-from .lumped_simulation import (
-    chain_options,
-    chain_release_state,
-    chord_state,
-    initial_chain,
-    tether_properties,
-)
+from .lumped_simulation import chain_integrator, chain_release_state, chord_state
 from .lumped_tether import m1_node, positions, tensions
 from .scenario import Scenario
 from .simulation import build_elevator, initial_state, release_state, solver_options, with_reel
@@ -210,8 +204,7 @@ class LumpedElevator(_Model):
 
     def _chain(self) -> ChainIntegrator:
         s, el = self.scenario, self.elevator
-        return ChainIntegrator(s.orbit.packed, s.anchor_radius_m, tether_properties(s),
-                               el.law1, el.law2, initial_chain(s, el), chain_options(s))
+        return chain_integrator(s, el)
 
     def warm_up(self):
         self._chain().advance(1e-3, [1e-3])
