@@ -9,7 +9,9 @@ to 1 s, snaps to 1 %; the full-length comparison is in `make validation`).
 
 import numpy as np
 from phobos_elevator_ros.core import block_tridiagonal, lumped_implicit, scenario, simulation
-from phobos_elevator_ros.core.lumped_simulation import start
+from phobos_elevator_ros.core.lumped_implicit import ImplicitChainIntegrator
+from phobos_elevator_ros.core.lumped_integrator import ChainIntegrator
+from phobos_elevator_ros.core.lumped_simulation import chain_integrator, IMPLICIT_TOLERANCE, start
 from phobos_elevator_ros.core.lumped_tether import chain_forces, NODE_SIZE
 import pytest
 
@@ -150,3 +152,13 @@ def test_implicit_and_explicit_runs_agree(name, overrides):
     if name == 'hovering-ascent':         # the start's slack and snaps, and a split on the way
         assert len(block['slack_intervals']) > 5
         assert block['splits'] >= 1
+
+
+def test_lumped_integrator_chooses_the_scheme_and_its_tolerances():
+    for kind, expected in (('explicit', ChainIntegrator), ('implicit', ImplicitChainIntegrator)):
+        s = scenario.load('hovering-ascent', {'tether_model': 'lumped', 'lumped_integrator': kind})
+        integ = chain_integrator(s, simulation.build_elevator(s)[0])
+        assert type(integ) is expected
+        factor = IMPLICIT_TOLERANCE if kind == 'implicit' else 1.0
+        assert integ.options.rtol == pytest.approx(s.rtol * factor)
+    assert scenario.SPECS['lumped_integrator'].default == 'explicit'
