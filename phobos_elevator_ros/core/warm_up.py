@@ -14,6 +14,8 @@ from . import scenario, simulation
 # (scenario, overrides) whose runs reach every compiled kernel, each in a few seconds of sim
 WARM_RUNS = (('hovering-ascent', {'reel_target_m': 2e3}),
              ('hovering-ascent', {'reel_target_m': 2e3, 'tether_model': 'lumped'}),
+             ('hovering-ascent', {'reel_target_m': 2e3, 'tether_model': 'lumped',
+                                  'lumped_integrator': 'implicit'}),
              ('probe-release', {'reel_target_m': 2e3, 'release_length_m': 2e3}),
              ('probe-landing', {}),                # the whole run: its flight lands
              ('hovering-retrieval-controlled', {'reel_start_m': 2e3}))
