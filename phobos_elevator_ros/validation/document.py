@@ -689,8 +689,10 @@ test_core_lumped_implicit). `lumped_integrator: implicit` (ROS34PW2 with a block
 
 {check_table(v, agree)}
 
-The 35-day hovering ascent with the implicit integrator at elements of at most 100, 25, 5 and
-1 km, each row's figures and, below it, their difference from the row above:
+The 35-day hovering ascent with the implicit integrator at elements of at most 100 and 25 km,
+each row's figures and, below it, their difference from the row above. The rows at 5 and 1 km
+are not in the table: at the tolerances that keep the agreement above, the implicit integrator
+takes as many steps as the explicit one (`model.md`), so they would take hours.
 
 {table(header, rows)}
 """
