@@ -21,6 +21,7 @@ from .checks import (
     TIMED,
 )
 from .figures import accepts, CHECKED, LONG, MACHINE
+from .lumped_checks import CONVERGENCE_COLUMNS, CONVERGENCE_M
 
 MASK = '\ue000'            # stands for a figure the rendering did not measure
 SLOT = '\ue001{}\ue002'    # stands for the figure printed at that place, in `Slots`
@@ -664,8 +665,41 @@ elements: the checks of the waves compare the measured frequency with both.
 """
 
 
+def lumped_implicit(v: Values) -> str:
+    """Issue 23: the implicit integrator against the explicit one, and the convergence table."""
+    agree = [f'agree.{s}.{q}' for s in ('ha', 'ca') for q in ('angle', 'tension', 'slack', 'snap')]
+    header = ('elements',) + tuple(label for _, label, _ in CONVERGENCE_COLUMNS) + ('core wall',)
+    rows = []
+    for k, m in enumerate(CONVERGENCE_M):
+        rows.append((f'{m / 1e3:g} km',) + tuple(v(f'conv.{m / 1e3:g}.{key}')
+                                                 for key, _, _ in CONVERGENCE_COLUMNS)
+                    + (v(f'conv.{m / 1e3:g}.wall'),))
+        if k > 0:
+            rows.append(('difference',) + tuple(v(f'conv.{m / 1e3:g}.{key}.diff')
+                                                for key, _, _ in CONVERGENCE_COLUMNS) + ('',))
+    walls = ', '.join(f'{v(f"agree.{s}.wall_explicit")} explicit and '
+                      f'{v(f"agree.{s}.wall_implicit")} implicit ({name})'
+                      for s, name in (('ha', 'hovering ascent'), ('ca', 'classical ascent')))
+    return f"""## The implicit chain integrator and the convergence study (issue 23)
+
+Long runs, measured by `make validation` only (the test suite compares shortened runs:
+test_core_lumped_implicit). `lumped_integrator: implicit` (ROS34PW2 with a block Thomas solve,
+`model.md`) against the default DOP853 on the whole built-in scenarios at the default elements
+(100 km); core walls {walls}.
+
+{check_table(v, agree)}
+
+The 35-day hovering ascent with the implicit integrator at elements of at most 100 and 25 km,
+each row's figures and, below it, their difference from the row above. The rows at 5 and 1 km
+are not in the table: at the tolerances that keep the agreement above, the implicit integrator
+takes as many steps as the explicit one (`model.md`), so they would take hours.
+
+{table(header, rows)}
+"""
+
+
 SECTIONS = (introduction, paper_claims, physics_differences, own_checks, wall_times, feedback,
-            lumped)
+            lumped, lumped_implicit)
 
 
 def render(v: Values) -> str:
