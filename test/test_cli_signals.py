@@ -6,6 +6,7 @@ signal, no `.partial` and no output folder left (the next run into the same --ou
 refused), and no worker process alive. A second Ctrl-C while the tool stops must not hang it.
 """
 
+import contextlib
 import os
 from pathlib import Path
 import select
@@ -91,21 +92,18 @@ def test_sigterm_to_simulate_leaves_no_partial_folder(tmp_path):
             proc.communicate()
 
 
+@contextlib.contextmanager
 def _sweep_under_way(tmp_path):
+    """Yield a lumped sweep with its two workers running (out, process, pids); clear it after."""
     out = tmp_path / 'sweep'
     proc = start(out, *LUMPED_SWEEP)
-    wait_for(lambda: proc.poll() is not None or len(children(proc.pid)) >= 2, 120,
-             'the two worker processes')
-    assert proc.poll() is None, proc.communicate()
-    return out, proc, children(proc.pid)
-
-
-def test_sigterm_to_sweep_stops_and_reaps_its_workers(tmp_path):
-    out, proc, workers = _sweep_under_way(tmp_path)
+    workers = []
     try:
-        proc.send_signal(signal.SIGTERM)           # to the sweep's process only, as `kill` does
-        stopped(proc, out, signal.SIGTERM)
-        assert [pid for pid in workers if running(pid)] == []
+        wait_for(lambda: proc.poll() is not None or len(children(proc.pid)) >= 2, 120,
+                 'the two worker processes')
+        assert proc.poll() is None, proc.communicate()
+        workers = children(proc.pid)
+        yield out, proc, workers
     finally:
         if proc.poll() is None:
             proc.kill()
@@ -115,11 +113,17 @@ def test_sigterm_to_sweep_stops_and_reaps_its_workers(tmp_path):
                 os.kill(pid, signal.SIGKILL)
 
 
+def test_sigterm_to_sweep_stops_and_reaps_its_workers(tmp_path):
+    with _sweep_under_way(tmp_path) as (out, proc, workers):
+        proc.send_signal(signal.SIGTERM)           # to the sweep's process only, as `kill` does
+        stopped(proc, out, signal.SIGTERM)
+        assert [pid for pid in workers if running(pid)] == []
+
+
 @pytest.mark.parametrize('second', ['at-once', 'after-the-line'])
 def test_two_ctrl_c_to_sweep_do_not_hang_it(tmp_path, second):
     """Ctrl-C reaches the whole process group: the sweep and its workers."""
-    out, proc, workers = _sweep_under_way(tmp_path)
-    try:
+    with _sweep_under_way(tmp_path) as (out, proc, workers):
         os.killpg(proc.pid, signal.SIGINT)
         if second == 'after-the-line':
             wait_for_line(proc, 'interrupted', EXIT_S)
@@ -134,10 +138,3 @@ def test_two_ctrl_c_to_sweep_do_not_hang_it(tmp_path, second):
         assert proc.returncode == 128 + signal.SIGINT
         assert not partial(out).exists() and not out.exists()
         assert [pid for pid in workers if running(pid)] == []
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.communicate()
-        for pid in workers:
-            if running(pid):
-                os.kill(pid, signal.SIGKILL)
