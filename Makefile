@@ -47,9 +47,12 @@ test-fast: install
 	$(VPY) -m pytest -q $(XDIST) test -m "(core or unit) and not slow" \
 		$(PYTEST_ARGS)
 
-# docs/validation.md from runs of the core (phobos_elevator_ros/validation)
+# docs/validation.md from runs of the core (phobos_elevator_ros/validation), then the same
+# document required of a generic CPU (test_validation: Numba generic, NumPy's baseline kernels)
 validation: install
 	$(VPY) -m phobos_elevator_ros.validation
+	PHOBOS_GENERIC_CPU=1 $(VPY) -m pytest -q -p no:cacheprovider test/test_validation.py \
+		-k test_the_document_holds_on_a_generic_cpu
 
 bench: install
 	@if [ -d bench ]; then $(VPY) -m bench; else echo "No benchmarks yet (bench/ does not exist)."; fi

@@ -72,6 +72,9 @@ def test_a_noise_figure_prints_its_bound_not_its_noise():
 
 
 @pytest.mark.xdist_group('generic_cpu')
+@pytest.mark.skipif(os.environ.get('PHOBOS_GENERIC_CPU') != '1',
+                    reason='a second regeneration of every figure (4 minutes): run by `make '
+                           'validation`, or here with PHOBOS_GENERIC_CPU=1')
 def test_the_document_holds_on_a_generic_cpu(tmp_path):
     """Numba compiling for no CPU in particular (no FMA, no wide vectors), from an empty cache.
 

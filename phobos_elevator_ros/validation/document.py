@@ -164,9 +164,9 @@ or relative where it says so), or a bound (at most, at least the reference), or 
 outcome. `test/test_validation.py` runs the same checks and asserts every one at the tolerance
 stated here (`pytest test/test_validation.py -k KEY` runs the check named in a table's last
 column). A figure without a reference ("as printed") is a measured value. The same test file
-regenerates this document, on the machine that runs it and again with Numba compiling for a
-generic CPU (no fused multiply-add, no wide vectors) and NumPy on its baseline kernels, and
-requires the committed text: the same
+regenerates this document on the machine that runs it (and `make validation` again with Numba
+compiling for a generic CPU, no fused multiply-add, no wide vectors, and NumPy on its baseline
+kernels), and requires the committed text: the same
 words, and each figure within its spread across machines (relative 1e-6 of its value unless its
 check says otherwise), give or take half a unit of its last printed digit. A figure at rounding
 level (a round-off residual, the difference of two formulations of the same physics) is
