@@ -38,8 +38,18 @@ run: install
 lint: install
 	$(VENV)/bin/ruff check .
 
+# The real ros2 CLI and ros2 launch (the team's shared ros2-tools folder, when there is one)
+# for test_graph_ros2_tools, installed before the suite starts; without it those tests skip.
+ROS2_TOOLS ?= $(firstword $(wildcard ../shared/ros2-tools /work/shared/ros2-tools))
+TOOLS_STAMP := $(VENV)/.stamp-ros2-tools
+
+$(TOOLS_STAMP): $(STAMP)
+	@if [ -x "$(ROS2_TOOLS)/install" ]; then "$(ROS2_TOOLS)/install" $(VENV); \
+	else echo "no ros2-tools folder: the tests with the real ros2 tools will skip"; fi
+	touch $@
+
 # the linter first (seconds), then the whole suite on TEST_WORKERS processes
-test: lint
+test: lint $(TOOLS_STAMP)
 	$(VPY) -m pytest -q $(XDIST) test $(PYTEST_ARGS)
 
 # the core and unit tiers without their slow tests (test/conftest.py: tiers): no DDS, no builds

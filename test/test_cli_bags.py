@@ -135,8 +135,9 @@ def test_a_real_run_s_bag_damaged_in_a_chunk(classical_run, tmp_path, capsys):
     shutil.copytree(bag, copy)
     path = next(copy.glob('*.mcap'))
     chunks = _chunk_messages(path)
-    # how many chunks the recorder closed depends on the run's wall time: damage the fullest
-    damaged = max(range(len(chunks)), key=lambda k: chunks[k][1])
+    # how many chunks the recorder closed depends on the run's wall time: damage the last (the
+    # scenario, latched at the start, stays in the first)
+    damaged = len(chunks) - 1
     start, lost = chunks[damaged]
     assert chunks and lost > 0, chunks
     with open(path, 'r+b') as stream:           # a byte of its records, 200 bytes in
