@@ -63,7 +63,16 @@ class Interrupted(KeyboardInterrupt):
 def _interrupt(signum, frame) -> None:
     if not _STOPPING:            # a second signal must not break off the clean-up of the first
         _STOPPING.append(signum)
+        # The exception lands wherever the main thread is, inside a library's constructor too
+        # (llvmlite's, while Numba compiles): the half-built object's destructor fails once the
+        # exception is let go. Such failures are the stop's own: not reported (docs: sys,
+        # unraisablehook), so that the stop stays the one line below.
+        sys.unraisablehook = _unreported
         raise Interrupted(signum)
+
+
+def _unreported(unraisable) -> None:
+    """Leave a destructor's failure after an interrupt unreported."""
 
 
 class _Parser(argparse.ArgumentParser):

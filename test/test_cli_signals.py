@@ -138,3 +138,35 @@ def test_two_ctrl_c_to_sweep_do_not_hang_it(tmp_path, second):
         assert proc.returncode == 128 + signal.SIGINT
         assert not partial(out).exists() and not out.exists()
         assert [pid for pid in workers if running(pid)] == []
+
+
+# A signal raises its exception wherever the main thread is, inside a library's constructor
+# too (CI caught one in llvmlite, compiling when SIGTERM came): the half-built object's
+# destructor then fails when the exception is let go, and Python prints "Exception ignored in
+# ... Traceback" after the tool's one line. `Half` is such an object, built when the signal lands.
+HALF_BUILT = """
+import signal, sys
+from phobos_elevator_ros import cli
+
+class Half:
+    def __init__(self):
+        signal.raise_signal(signal.SIGTERM)
+        self.handle = 1
+
+    def __del__(self):
+        self.handle
+
+
+def command(argv):
+    Half()
+
+cli._run = command
+sys.exit(cli.main(['simulate']))
+"""
+
+
+def test_a_signal_inside_a_library_constructor_still_ends_in_one_line():
+    proc = subprocess.run([TOOL[0], '-c', HALF_BUILT], capture_output=True, text=True,
+                          timeout=120)
+    assert proc.stderr.splitlines() == ['phobos-elevator: interrupted by SIGTERM'], proc.stderr
+    assert proc.returncode == 128 + signal.SIGTERM
