@@ -62,6 +62,10 @@ N_EVENTS = 4
 _DIRECTION = (0.0, 0.0, -1.0, 1.0)               # per event: the crossing that counts (0: any)
 _EVENT_ROW = types.UniTuple(types.float64, 7)     # (kind, t, f, x, y, vx, vy)
 _ROW_KIND, _ROW_T, _ROW_Z = 0, 1, 2               # kind, t (s), the state z from here on
+# a closed orbit above the air: its periapsis at least this much above the entry interface, its
+# apoapsis at least this many of Phobos's Hill radii inside Phobos's periapsis
+CLOSED_ORBIT_MARGIN = 100e3          # m
+CLOSED_ORBIT_HILL_RADII = 10.0
 
 
 @dataclass(frozen=True)
@@ -416,8 +420,11 @@ def _mars_radial_rate(orbit, z):
     return px * (z[3] + orbit.mu * rdot) + py * z[4]
 
 
-def osculating_periapsis(orbit: MarsPhobosOrbit, z) -> float:
-    """Periapsis radius (m) of the Mars-centred two-body orbit through state z."""
+def osculating_apsides(orbit: MarsPhobosOrbit, z) -> tuple[float, float]:
+    """Periapsis and apoapsis radii (m) of the Mars-centred two-body orbit through state z.
+
+    The apoapsis of an open orbit (eccentricity at least 1) is infinite.
+    """
     r, rdot, _, fdot, _ = orbit.kinematics(z[0])
     x, y, vx, vy = to_mars_inertial(orbit.mu, z[0], r, rdot, fdot, *map(float, z[1:]))
     gm = orbit.gm_mars
@@ -425,7 +432,31 @@ def osculating_periapsis(orbit: MarsPhobosOrbit, z) -> float:
     h = x * vy - y * vx
     energy = 0.5 * (vx * vx + vy * vy) - gm / rad
     ecc = math.sqrt(max(0.0, 1.0 + 2.0 * energy * h * h / (gm * gm)))
-    return h * h / (gm * (1.0 + ecc))
+    apoapsis = h * h / (gm * (1.0 - ecc)) if ecc < 1.0 else math.inf
+    return h * h / (gm * (1.0 + ecc)), apoapsis
+
+
+def osculating_periapsis(orbit: MarsPhobosOrbit, z) -> float:
+    """Periapsis radius (m) of the Mars-centred two-body orbit through state z."""
+    return osculating_apsides(orbit, z)[0]
+
+
+def closed_above_the_air(orbit: MarsPhobosOrbit, options: ProbeOptions, periapsis) -> bool:
+    """Tell whether a flight at its periapsis passage is on an orbit that stays above the air.
+
+    The passage lies `CLOSED_ORBIT_MARGIN` above the entry interface, and the osculating Mars
+    orbit there is closed with its apoapsis more than `CLOSED_ORBIT_HILL_RADII` of Phobos's Hill
+    radius a (m2 / 3 m1)^(1/3) inside Phobos's periapsis a (1 - e). What keeps it there: above
+    the interface no air, J2 in the equatorial plane a central force (the rosette keeps its
+    periapsis radius), so only Phobos's pull, a 1e-4 part of Mars's at ten Hill radii, moves the
+    periapsis: by 4 to 21 m in 2 days on the releases of docs/model.md "Entry, descent and
+    landing".
+    """
+    top = options.mars_radius + options.entry_interface_altitude
+    _, apoapsis = osculating_apsides(orbit, periapsis.z)
+    hill = orbit.semi_major_axis * (orbit.gm_phobos / (3.0 * orbit.gm_mars)) ** (1.0 / 3.0)
+    inner = orbit.semi_major_axis * (1.0 - orbit.eccentricity) - CLOSED_ORBIT_HILL_RADII * hill
+    return _mars_distance(orbit, periapsis.z) > top + CLOSED_ORBIT_MARGIN and apoapsis < inner
 
 
 def propagate(orbit: MarsPhobosOrbit, z0, options: ProbeOptions = ProbeOptions(),
@@ -434,8 +465,9 @@ def propagate(orbit: MarsPhobosOrbit, z0, options: ProbeOptions = ProbeOptions()
     """Fly the probe from z0 = (f, x, y, vx, vy) at t = 0 until an end event.
 
     Outcomes: mars_impact, phobos_impact; without an atmosphere entry_interface (crossed, with a
-    two-body periapsis above the surface) or orbit (at the time limit); with one, orbit (never
-    below the atmosphere's top, the entry interface, within the time limit) or time_limit (in
+    two-body periapsis above the surface) or orbit (at the time limit); with one, orbit (at the
+    first periapsis when `closed_above_the_air`, else never below the atmosphere's top, the
+    entry interface, within the time limit) or time_limit (in
     or through the air, still aloft at the limit), or with `stop_at_reentry` reentry (out of the
     air and in again). Without `describe` only the outcome and its time are worked out.
     """
@@ -446,6 +478,12 @@ def propagate(orbit: MarsPhobosOrbit, z0, options: ProbeOptions = ProbeOptions()
     if in_air:          # released inside the air (tests): no entry, drag from the start
         legs = [_leg(orbit, 0.0, z0, o, [True, True, stop_at_reentry, True], terminal,
                      drag=True)]
+    elif o.atmosphere:
+        # to the first event: a first periapsis above the air on a closed orbit ends the flight
+        legs = [_leg(orbit, 0.0, z0, o, [True] * 4, [True] * 4)]
+        ended = legs[0].events[PERIAPSIS]
+        if ended and not (stop_at_periapsis or closed_above_the_air(orbit, o, ended[0])):
+            legs = [_leg(orbit, 0.0, z0, o, [True] * 4, terminal)]
     else:
         legs = [_leg(orbit, 0.0, z0, o, [True] * 4, terminal)]
     ei = [] if in_air else legs[0].events[ENTRY_INTERFACE]
