@@ -1,6 +1,7 @@
-"""The README's figures and examples against the commands that make them (issue 19, section 5).
+"""The figures and examples of the README and docs/ against the commands that make them.
 
-The table's sim times are `simulate`'s t_end_s, every sweep example's combinations are runs the
+Issue 19, section 5 (the pages of docs/ since issue 20): the table's sim times
+(docs/performance.md) are `simulate`'s t_end_s, every sweep example's combinations are runs the
 scenario accepts (the release sweep gave 53 error rows past the 1.5e6 m reel travel), and every
 `plot` example names its --out.
 """
@@ -14,12 +15,14 @@ from phobos_elevator_ros.core import scenario, simulation
 from phobos_elevator_ros.core.errors import ConfigurationError
 import pytest
 
-README = (Path(__file__).resolve().parent.parent / 'README.md').read_text()
+ROOT = Path(__file__).resolve().parent.parent
+PAGES = '\n'.join(path.read_text() for path in
+                   [ROOT / 'README.md', *sorted((ROOT / 'docs').glob('*.md'))])
 
 
 def sim_time_rows() -> dict:
-    """{scenario: sim time (s)} from the README's table of defaults."""
-    rows = re.findall(r'^\| ([a-z-]+) \| 1/\d+ Hz \| ([\d,]+) s[^|]*\|$', README, re.M)
+    """{scenario: sim time (s)} from the table of defaults (docs/performance.md)."""
+    rows = re.findall(r'^\| ([a-z-]+) \| 1/\d+ Hz \| ([\d,]+) s[^|]*\|$', PAGES, re.M)
     return {name: float(time.replace(',', '')) for name, time in rows}
 
 
@@ -32,7 +35,7 @@ def test_the_sim_times_of_the_table_are_those_simulate_writes():
 
 
 def test_every_sweep_example_runs_only_accepted_combinations():
-    joined = README.replace('\\\n', ' ')          # shell line continuations
+    joined = PAGES.replace('\\\n', ' ')          # shell line continuations
     examples = [shlex.split(line) for line in
                 re.findall(r'^\.venv/bin/phobos-elevator sweep .*', joined, re.M)]
     assert len(examples) >= 3
@@ -51,5 +54,5 @@ def test_every_sweep_example_runs_only_accepted_combinations():
 
 
 def test_every_plot_example_names_its_out_folder():
-    uses = re.findall(r'phobos-elevator plot [^`\n]*', README)
+    uses = re.findall(r'phobos-elevator plot [^`\n]*', PAGES)
     assert uses and all('--out' in use for use in uses), uses
