@@ -2,7 +2,8 @@
 
 The README stays short (at most 150 lines) and cites the paper by its title; every relative link
 of the README and of docs/*.md names a committed file (and an existing heading, for #anchors);
-the README maps every docs page and names every node executable; the licence text is the
+every `phobos-elevator` example of their code blocks is one the command line takes; the README
+maps every docs page and names every node executable; the licence text is the
 Apache License 2.0 that package.xml declares; CITATION.cff is YAML with the paper's reference;
 package.xml declares what test/ imports.
 """
@@ -10,11 +11,13 @@ package.xml declares what test/ imports.
 import ast
 from pathlib import Path
 import re
+import shlex
 import subprocess
 import sys
 import xml.etree.ElementTree as ET
 
 from package_helpers import node_executables, ROOT
+from phobos_elevator_ros.cli import build_parser
 import pytest
 import yaml
 
@@ -99,6 +102,31 @@ def test_the_link_check_finds_a_missing_file_and_a_missing_anchor():
     assert broken_links(page, committed(), text) == [
         'planted.md: docs/model.md has no heading #no-such-heading',
         'planted.md: docs/gone.md is not a committed file']
+
+
+def command_examples(text: str) -> list:
+    """Return the words of every `phobos-elevator ...` line of a page's code blocks."""
+    examples = []
+    for block in re.findall(r'^```[^\n]*\n(.*?)^```', text, re.M | re.S):
+        for line in block.replace('\\\n', ' ').splitlines():
+            words = [w for w in shlex.split(line, comments=True) if w != '&']
+            if words and words[0].endswith('phobos-elevator'):
+                examples.append(words)
+    return examples
+
+
+def test_every_command_example_is_one_the_command_line_takes():
+    examples = [words for page in PAGES for words in command_examples(page.read_text())]
+    assert len(examples) >= 20
+    refused = []
+    for words in examples:
+        try:
+            build_parser().parse_args(words[1:])
+        except SystemExit:
+            refused.append(shlex.join(words))
+    assert refused == []
+    with pytest.raises(SystemExit):                 # the README's replay once asked for 10000
+        build_parser().parse_args(['replay', 'runs/ca-bag', '--rate', '10000'])
 
 
 def test_the_readme_maps_every_docs_page_and_names_every_node():
