@@ -14,7 +14,8 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 KERNEL_MODULES = ('status', 'orbit', 'rotating_frame', 'reel_law', 'elevator_dynamics',
                   'dop853', 'integrator', 'probe_propagator', 'lumped_tether',
-                  'lumped_integrator', 'block_tridiagonal', 'lumped_implicit')
+                  'lumped_integrator', 'block_tridiagonal', 'lumped_implicit',
+                  'lumped_radau')
 STAMP = 'phobos-kernels.sha256'
 
 

@@ -22,11 +22,11 @@ block tridiagonal in 3 x 3 blocks: one block Thomas solve (`block_tridiagonal`),
 The step size follows the error in node positions and velocities (and f), RMS-scaled by
 atol + rtol |y| as DOP853's, and the error of each element (the difference of its end nodes'),
 scaled by atol + rtol times its chord: h_new = h min(5, max(0.2, 0.9 err^(-1/3))). Between the
-step's ends the state is the cubic Hermite interpolant of (y, f) at both; the loop observes it
-at the step's middle and end as the explicit loop does, and when a segment's slack state
-differs there from the last observation, bisects the interpolant for the instant it changed (to
-1e-6 s) and observes that instant first, so slack, taut-again and the snap watch start where
-they happen within the step.
+step's ends the state is the cubic Hermite interpolant of (y, f) at both (`dense`); the loop
+observes it at the step's middle and end as the explicit loop does, and when a segment's slack
+state differs there from the last observation, bisects the interpolant for the instant it
+changed (to 1e-6 s) and observes that instant first, so slack, taut-again and the snap watch
+start where they happen within the step.
 """
 
 import math
@@ -224,15 +224,24 @@ def _error_norm(y, y_new, err, rtol, atol):
 
 
 @njit(cache=True)
-def hermite(t0, h, y0, f0, y1, f1, t, out):
-    """Evaluate at t the cubic Hermite interpolant of (y0, f0) at t0 and (y1, f1) at t0 + h."""
-    x = (t - t0) / h
-    h00 = (1.0 + 2.0 * x) * (1.0 - x) ** 2
-    h10 = x * (1.0 - x) ** 2
-    h01 = x * x * (3.0 - 2.0 * x)
-    h11 = x * x * (x - 1.0)
+def hermite(h, y0, f0, y1, f1, Q):
+    """Coefficients into Q (3 x n) of the cubic Hermite interpolant of (y0, f0), (y1, f1) h apart.
+
+    In `dense`'s form: y0 + Q_0 x + Q_1 x^2 + Q_2 x^3, x the fraction of the step.
+    """
     for q in range(y0.shape[0]):
-        out[q] = h00 * y0[q] + h01 * y1[q] + h * (h10 * f0[q] + h11 * f1[q])
+        rise = y1[q] - y0[q]
+        Q[0, q] = h * f0[q]
+        Q[1, q] = 3.0 * rise - h * (2.0 * f0[q] + f1[q])
+        Q[2, q] = h * (f0[q] + f1[q]) - 2.0 * rise
+
+
+@njit(cache=True)
+def dense(t0, h, y0, Q, t, out):
+    """Evaluate at t the step's interpolant y0 + sum_k Q_k x^(k+1), x = (t - t0) / h."""
+    x = (t - t0) / h
+    for q in range(y0.shape[0]):
+        out[q] = y0[q] + x * (Q[0, q] + x * (Q[1, q] + x * Q[2, q]))
     return out
 
 
@@ -258,26 +267,26 @@ def _slack_changed(t, y, model, scratch, stats):
 def _observe_located(t_prev, t_obs, step, model, scratch, point, stats, events):
     """Observe the step's interpolant at t_obs, after the instant a slack state changed if one did.
 
-    That instant in (t_prev, t_obs] is bisected to _LOCATE_S. Returns `_observe`'s (end, where)
-    and the time it ended at.
+    `step` is (t0, h, y0, Q), `dense`'s interpolant. That instant in (t_prev, t_obs] is bisected
+    to _LOCATE_S. Returns `_observe`'s (end, where) and the time it ended at.
     """
-    t0, h, y0, f0, y1, f1 = step
-    hermite(t0, h, y0, f0, y1, f1, t_obs, point)
+    t0, h, y0, Q = step
+    dense(t0, h, y0, Q, t_obs, point)
     if _slack_changed(t_obs, point, model, scratch, stats):
         lo, hi = t_prev, t_obs
         while hi - lo > _LOCATE_S:
             mid = 0.5 * (lo + hi)
-            hermite(t0, h, y0, f0, y1, f1, mid, point)
+            dense(t0, h, y0, Q, mid, point)
             if _slack_changed(mid, point, model, scratch, stats):
                 hi = mid
             else:
                 lo = mid
         if hi < t_obs:
-            hermite(t0, h, y0, f0, y1, f1, hi, point)
+            dense(t0, h, y0, Q, hi, point)
             end, where = _observe(hi, point, model, scratch, stats, events)
             if end != _NOTHING:
                 return end, where, hi
-        hermite(t0, h, y0, f0, y1, f1, t_obs, point)
+        dense(t0, h, y0, Q, t_obs, point)
     end, where = _observe(t_obs, point, model, scratch, stats, events)
     return end, where, t_obs
 
@@ -295,7 +304,7 @@ def run(t, y0, t_stop, h_abs, model, rtol, atol, max_step, samples, stats, carri
     events = List.empty_list(_EVENT)
     y = y0.copy()
     f0, f1, ft = carried[0], np.empty(n), np.empty(n)
-    U = np.empty((STAGES, n))
+    U, Q = np.empty((STAGES, n)), np.empty((3, n))
     stage, y_new, err, scratch, point = (np.empty(n), np.empty(n), np.empty(n), np.empty(n),
                                          np.empty(n))
     K, D = np.zeros((nodes, 3, 3)), np.zeros((nodes, 3, 3))
@@ -355,7 +364,8 @@ def run(t, y0, t_stop, h_abs, model, rtol, atol, max_step, samples, stats, carri
         if t_new < t_stop:
             h_next = h_abs
         chain_forces(t_new, y_new, model, f1)
-        step = (t, h, y, f0, y_new, f1)
+        hermite(h, y, f0, y_new, f1, Q)
+        step = (t, h, y, Q)
         end, where, t_end = _observe_located(stats[ST_OBS_T], t + 0.5 * h, step, model, scratch,
                                              point, stats, events)
         if end == _NOTHING:
@@ -363,12 +373,12 @@ def run(t, y0, t_stop, h_abs, model, rtol, atol, max_step, samples, stats, carri
                                                  point, stats, events)
         nfev += 3
         while k < samples.shape[0] and samples[k] <= t_end:
-            hermite(t, h, y, f0, y_new, f1, samples[k], out[k])
+            dense(t, h, y, Q, samples[k], out[k])
             k += 1
         steps += 1
         if end != _NOTHING:
             events.append((end, t_end, 0.0, where))
-            y_end = hermite(t, h, y, f0, y_new, f1, t_end, point)
+            y_end = dense(t, h, y, Q, t_end, point)
             return (STOPPED, t_end, y_end, h_next, nfev, steps, out, k, records_array(events, 4),
                     end)
         t = t_new

@@ -27,6 +27,7 @@ from .lumped_integrator import (
     ST_TOP_MAX,
     ST_TOP_MIN,
 )
+from .lumped_radau import RadauChainIntegrator
 from .lumped_tether import (
     CM_LAW1,
     CM_LAW2,
@@ -68,6 +69,7 @@ def tether_properties(s: Scenario) -> TetherProperties:
 # 1e-3 / s, on velocities): the largest factor at which it still agrees with DOP853 on the
 # classical ascent's final whip to 1e-4 rad (4e-5 at 10, 4e-4 at 100; test_core_lumped_implicit).
 IMPLICIT_TOLERANCE = 10.0
+RADAU_TOLERANCE = 10.0      # likewise for Radau IIA (docs/model.md)
 
 
 def chain_options(s: Scenario) -> ChainOptions:
@@ -75,7 +77,8 @@ def chain_options(s: Scenario) -> ChainOptions:
 
     Both times IMPLICIT_TOLERANCE for `lumped_integrator: implicit`.
     """
-    scale = IMPLICIT_TOLERANCE if s.lumped_integrator == 'implicit' else 1.0
+    scale = {'explicit': 1.0, 'implicit': IMPLICIT_TOLERANCE,
+             'radau': RADAU_TOLERANCE}[s.lumped_integrator]
     return ChainOptions(rtol=s.rtol * scale, atol=s.atol * 1e4 * scale)
 
 
@@ -227,7 +230,8 @@ def chain_integrator(s: Scenario, el, defer_signals: bool = False) -> ChainInteg
 
     Integrated by the scheme `lumped_integrator` names; `defer_signals` as `ChainIntegrator`.
     """
-    kind = ImplicitChainIntegrator if s.lumped_integrator == 'implicit' else ChainIntegrator
+    kind = {'explicit': ChainIntegrator, 'implicit': ImplicitChainIntegrator,
+            'radau': RadauChainIntegrator}[s.lumped_integrator]
     return kind(s.orbit.packed, s.anchor_radius_m, tether_properties(s), el.law1, el.law2,
                 initial_chain(s, el), chain_options(s), defer_signals=defer_signals)
 

@@ -188,8 +188,9 @@ PARAMETERS = (
        "(tether_break) when an element's tension exceeds this, N.", 0.0, INF, True),
     _s('lumped_integrator', 'explicit', 'lumped: explicit: DOP853, its step bound by the axial '
        'wave across the shortest element; implicit: the W-method ROS34PW2 with a block '
-       'tridiagonal solve, cost linear in the node count (docs/model.md).',
-       ('explicit', 'implicit')),
+       'tridiagonal solve, cost linear in the node count; radau: Radau IIA of order 5 on the '
+       'same solve (docs/model.md).',
+       ('explicit', 'implicit', 'radau')),
 )
 SPECS = {spec.name: spec for spec in PARAMETERS}
 
