@@ -1,17 +1,26 @@
-"""The implicit chain integrator (`lumped_integrator: implicit`, core/lumped_implicit.py).
+"""The implicit chain integrators (`lumped_integrator: implicit` and `radau`).
 
 Its block Thomas solve against a dense one, its chain Jacobian against finite differences, the
-W-method's order for a Jacobian that is not the system's, and its agreement with the explicit
+W-method's order for a Jacobian that is not the system's, and the agreement of both implicit
+schemes (ROS34PW2, core/lumped_implicit.py; Radau IIA, core/lumped_radau.py) with the explicit
 DOP853 on shortened hovering and classical ascents at the default elements (the issue's
 tolerances: 1e-4 rad on the chord angles, 0.1 % on the largest element tension, slack intervals
 to 1 s, snaps to 1 %; the full-length comparison is in `make validation`).
 """
 
+import functools
+
 import numpy as np
 from phobos_elevator_ros.core import block_tridiagonal, lumped_implicit, scenario, simulation
 from phobos_elevator_ros.core.lumped_implicit import ImplicitChainIntegrator
 from phobos_elevator_ros.core.lumped_integrator import ChainIntegrator
-from phobos_elevator_ros.core.lumped_simulation import chain_integrator, IMPLICIT_TOLERANCE, start
+from phobos_elevator_ros.core.lumped_radau import RadauChainIntegrator
+from phobos_elevator_ros.core.lumped_simulation import (
+    chain_integrator,
+    IMPLICIT_TOLERANCE,
+    RADAU_TOLERANCE,
+    start,
+)
 from phobos_elevator_ros.core.lumped_tether import chain_forces, NODE_SIZE
 import pytest
 
@@ -113,6 +122,11 @@ def _run(name, kind, **overrides):
     return simulation.run(s)
 
 
+@functools.cache
+def _explicit(name, reel_target_m):
+    return _run(name, 'explicit', reel_target_m=reel_target_m)
+
+
 def _agreement(explicit, implicit):
     """Return the largest difference of each figure the issue compares.
 
@@ -136,13 +150,14 @@ def _agreement(explicit, implicit):
     return angle, tension, max(times), max(snaps), a
 
 
-@pytest.mark.parametrize('name, overrides', (
-    ('hovering-ascent', {'reel_target_m': 120e3}),       # 2.8 days, the start's slack, a split
-    ('classical-ascent', {'reel_target_m': 20e3}),       # 11 hours
+@pytest.mark.parametrize('kind', ('implicit', 'radau'))
+@pytest.mark.parametrize('name, target', (
+    ('hovering-ascent', 120e3),       # 2.8 days, the start's slack, a split
+    ('classical-ascent', 20e3),       # 11 hours
 ))
-def test_implicit_and_explicit_runs_agree(name, overrides):
-    explicit = _run(name, 'explicit', **overrides)
-    implicit = _run(name, 'implicit', **overrides)
+def test_implicit_and_explicit_runs_agree(name, target, kind):
+    explicit = _explicit(name, target)
+    implicit = _run(name, kind, reel_target_m=target)
     angle, tension, times, snaps, block = _agreement(explicit, implicit)
     assert angle < 1e-4
     assert tension < 1e-3
@@ -155,10 +170,11 @@ def test_implicit_and_explicit_runs_agree(name, overrides):
 
 
 def test_lumped_integrator_chooses_the_scheme_and_its_tolerances():
-    for kind, expected in (('explicit', ChainIntegrator), ('implicit', ImplicitChainIntegrator)):
+    for kind, expected, factor in (('explicit', ChainIntegrator, 1.0),
+                                   ('implicit', ImplicitChainIntegrator, IMPLICIT_TOLERANCE),
+                                   ('radau', RadauChainIntegrator, RADAU_TOLERANCE)):
         s = scenario.load('hovering-ascent', {'tether_model': 'lumped', 'lumped_integrator': kind})
         integ = chain_integrator(s, simulation.build_elevator(s)[0])
         assert type(integ) is expected
-        factor = IMPLICIT_TOLERANCE if kind == 'implicit' else 1.0
         assert integ.options.rtol == pytest.approx(s.rtol * factor)
     assert scenario.SPECS['lumped_integrator'].default == 'explicit'

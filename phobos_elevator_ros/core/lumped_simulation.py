@@ -69,13 +69,14 @@ def tether_properties(s: Scenario) -> TetherProperties:
 # 1e-3 / s, on velocities): the largest factor at which it still agrees with DOP853 on the
 # classical ascent's final whip to 1e-4 rad (4e-5 at 10, 4e-4 at 100; test_core_lumped_implicit).
 IMPLICIT_TOLERANCE = 10.0
-RADAU_TOLERANCE = 10.0      # likewise for Radau IIA (docs/model.md)
+# Likewise for Radau IIA (order 5): on the classical ascent 3.5e-5 rad at 1e3, 5e-4 at 1e4.
+RADAU_TOLERANCE = 1e3
 
 
 def chain_options(s: Scenario) -> ChainOptions:
     """Return the scenario's rtol; atol (rad on the rigid angles) times 1e4 m on node positions.
 
-    Both times IMPLICIT_TOLERANCE for `lumped_integrator: implicit`.
+    Both times IMPLICIT_TOLERANCE for `lumped_integrator: implicit`, RADAU_TOLERANCE for radau.
     """
     scale = {'explicit': 1.0, 'implicit': IMPLICIT_TOLERANCE,
              'radau': RADAU_TOLERANCE}[s.lumped_integrator]
