@@ -2,12 +2,20 @@
 
 Its complex block Thomas solve and its complex chain system against dense numpy solves, and the
 scheme's order 5 and collocation polynomial on a linear problem, from the module's own constants
-(the transformation T, T^-1 and the eigenvalues of Hairer and Wanner's eq. IV.8.15); the
-agreement with DOP853 is in test_core_lumped_implicit.
+(the transformation T, T^-1 and the eigenvalues of Hairer and Wanner's eq. IV.8.15), and its
+runs independent of the compiled loop's chunks (the polynomial and the controller's memory
+carried over); the agreement with DOP853 is in test_core_lumped_implicit.
 """
 
 import numpy as np
-from phobos_elevator_ros.core import block_tridiagonal, lumped_implicit, lumped_radau as rd
+from phobos_elevator_ros.core import (
+    block_tridiagonal,
+    lumped_implicit,
+    lumped_integrator,
+    lumped_radau as rd,
+    lumped_simulation,
+    scenario,
+)
 from phobos_elevator_ros.core.lumped_tether import NODE_SIZE
 
 
@@ -104,3 +112,18 @@ def test_radau_iia_has_order_five_and_collocates():
     y = [integrate(n) for n in (10, 20, 40)]
     ratio = np.linalg.norm(y[0] - y[1]) / np.linalg.norm(y[1] - y[2])
     assert 4.7 < np.log2(ratio) < 5.3
+
+
+def test_chunks_of_any_size_give_the_same_radau_run(monkeypatch):
+    s = scenario.load('hovering-ascent', {'tether_model': 'lumped', 'lumped_integrator': 'radau',
+                                          'reel_target_m': 3000.0})
+    runs = []
+    for chunk_work in (10 ** 12, 20):        # one call per topology; 10 steps a call
+        monkeypatch.setattr(lumped_integrator, 'CHUNK_WORK', chunk_work)
+        runs.append(lumped_simulation.run(s))
+    whole, chunked = runs
+    assert whole.log.steps > 100
+    for name, column in whole.series.items():
+        np.testing.assert_array_equal(chunked.series[name], column, err_msg=name)
+    assert chunked.summary['solver']['rhs_evals'] == whole.summary['solver']['rhs_evals']
+    assert chunked.summary['lumped'] == whole.summary['lumped']
