@@ -48,9 +48,10 @@ $(TOOLS_STAMP): $(STAMP)
 	else echo "no ros2-tools folder: the tests with the real ros2 tools will skip"; fi
 	touch $@
 
-# the linter first (seconds), then the whole suite on TEST_WORKERS processes
+# the linter first (seconds), then the whole suite on TEST_WORKERS processes (the 25 slowest
+# tests listed at the end, where the suite's time goes)
 test: lint $(TOOLS_STAMP)
-	$(VPY) -m pytest -q $(XDIST) test $(PYTEST_ARGS)
+	$(VPY) -m pytest -q $(XDIST) --durations=25 test $(PYTEST_ARGS)
 
 # the core and unit tiers without their slow tests (test/conftest.py: tiers): no DDS, no builds
 test-fast: install
