@@ -16,6 +16,8 @@ WARM_RUNS = (('hovering-ascent', {'reel_target_m': 2e3}),
              ('hovering-ascent', {'reel_target_m': 2e3, 'tether_model': 'lumped'}),
              ('hovering-ascent', {'reel_target_m': 2e3, 'tether_model': 'lumped',
                                   'lumped_integrator': 'implicit'}),
+             ('hovering-ascent', {'reel_target_m': 2e3, 'tether_model': 'lumped',
+                                  'lumped_integrator': 'radau'}),
              ('probe-release', {'reel_target_m': 2e3, 'release_length_m': 2e3}),
              ('probe-landing', {}),                # the whole run: its flight lands
              ('hovering-retrieval-controlled', {'reel_start_m': 2e3}))
