@@ -410,12 +410,6 @@ def _mars_distance(orbit, z):
     return math.hypot(z[1] + orbit.mu * r, z[2])
 
 
-def _mars_radial_rate(orbit, z):
-    r, rdot = orbit.kinematics(z[0])[:2]
-    px, py = z[1] + orbit.mu * r, z[2]
-    return px * (z[3] + orbit.mu * rdot) + py * z[4]
-
-
 def osculating_periapsis(orbit: MarsPhobosOrbit, z) -> float:
     """Periapsis radius (m) of the Mars-centred two-body orbit through state z."""
     r, rdot, _, fdot, _ = orbit.kinematics(z[0])

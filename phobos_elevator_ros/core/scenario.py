@@ -7,7 +7,7 @@ validated here: a bad value raises ConfigurationError naming the parameter, the 
 is allowed.
 """
 
-from dataclasses import dataclass, fields, make_dataclass, replace
+from dataclasses import dataclass, fields, make_dataclass
 import math
 import os
 from pathlib import Path
@@ -549,7 +549,3 @@ def load(name_or_path: str, overrides: dict | None = None) -> Scenario:
     params = read_parameters(name_or_path)
     params.update(overrides or {})
     return from_parameters(params)
-
-
-def default_scenario() -> Scenario:
-    return replace(from_parameters({}))
