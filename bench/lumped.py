@@ -15,6 +15,7 @@ import time
 
 import numpy as np
 from phobos_elevator_ros.core import scenario as scenario_mod, simulation
+from phobos_elevator_ros.core.run import simulate
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / 'test'))
 from lumped_helpers import differences, rigid_and_lumped, stiff_light  # noqa: E402, I100
@@ -31,7 +32,7 @@ FIGURE = Path(__file__).resolve().parent.parent / 'docs' / 'figures' / 'lumped-w
 
 def _run(sc):
     t0 = time.perf_counter()
-    result = simulation.run(sc)
+    result = simulate(sc)
     return time.perf_counter() - t0, result
 
 

@@ -23,6 +23,7 @@ import timeit
 
 import numpy as np
 from phobos_elevator_ros.core import elevator_dynamics, scenario as scenario_mod, simulation
+from phobos_elevator_ros.core.run import simulate
 import yaml
 
 from . import baseline, compiled
@@ -134,7 +135,7 @@ class Suite:
         """One timed simulation.run of a paper scenario (kept for the other rows)."""
         sc = sc or scenario_mod.load(name)
         t0 = time.perf_counter()
-        result = simulation.run(sc)
+        result = simulate(sc)
         wall = time.perf_counter() - t0
         self.core_walls.setdefault(name, []).append(wall)
         self.core_results[name] = result
@@ -142,7 +143,7 @@ class Suite:
 
     def core_median(self, name) -> float:
         if name not in self.core_walls:
-            simulation.run(scenario_mod.load(name))   # loads the compiled kernels, untimed
+            simulate(scenario_mod.load(name))   # loads the compiled kernels, untimed
         while len(self.core_walls.get(name, ())) < self.args.reps:
             self.core_run(name)
         return median(self.core_walls[name])
@@ -200,7 +201,7 @@ class Suite:
         for name in ('hovering-ascent', 'classical-ascent'):
             sc = scenario_mod.load(name)
             t0 = time.perf_counter()
-            simulation.run(sc)            # loads the compiled kernels: not part of the medians
+            simulate(sc)            # loads the compiled kernels: not part of the medians
             raw[f'{name}_first_run_s'] = time.perf_counter() - t0
             base_walls = []
             for _ in range(self.args.reps):     # interleaved: load changes hit both alike
@@ -255,16 +256,17 @@ class Suite:
         self.raw['1'] = raw
 
     def compile_cost(self) -> dict:
-        """Wall of the first simulation.run(classical-ascent) in a fresh process.
+        """Wall of the first simulate(classical-ascent) in a fresh process.
 
         With an empty Numba cache (everything compiled) and again with the cache that left (only
         loaded).
         """
         cache = self.tmp / 'numba-cache'
         env = {**python_env(), 'NUMBA_CACHE_DIR': str(cache)}
-        code = ('import time; from phobos_elevator_ros.core import scenario, simulation; '
+        code = ('import time; from phobos_elevator_ros.core import scenario; '
+                'from phobos_elevator_ros.core.run import simulate; '
                 's = scenario.load("classical-ascent"); t0 = time.perf_counter(); '
-                'simulation.run(s); print(time.perf_counter() - t0)')
+                'simulate(s); print(time.perf_counter() - t0)')
         walls = []
         for _ in range(2):
             out = subprocess.run([sys.executable, '-c', code], env=env, capture_output=True,
@@ -580,7 +582,7 @@ class Suite:
         walls, result = [], None
         for _ in range(self.args.reps):
             t0 = time.perf_counter()
-            result = simulation.run(sc)
+            result = simulate(sc)
             walls.append(time.perf_counter() - t0)
         return walls, result
 
@@ -710,11 +712,11 @@ class Suite:
             sc = scenario_mod.load('hovering-ascent')
             profiler = cProfile.Profile()
             profiler.enable()
-            simulation.run(sc)
+            simulate(sc)
             profiler.disable()
             stats = pstats.Stats(profiler, stream=io.StringIO())
             self.profiles['core'] = {
-                'what': 'cProfile of simulation.run(hovering-ascent) in the bench process',
+                'what': 'cProfile of simulate(hovering-ascent) in the bench process',
                 'because': sorted({'core_vs_scipy', 'sweep_ratio'} & missed),
                 'total_s': round(stats.total_tt, 3),
                 'top5_cumulative': top_entries(stats, 'cumulative', 5),

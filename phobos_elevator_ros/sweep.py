@@ -12,7 +12,7 @@ the last parameter varying fastest) becomes one task for `run_case`, a module-le
 that local worker processes and Dask workers can import it. A task validates its parameters as
 `scenario.load(name, overrides)` does (the scenario file is read once, here, and its parameters
 travel with the task, so remote workers need the package but not the file) and runs
-`simulation.run`. A combination that is refused or whose run raises is a row with its message in
+`simulate`. A combination that is refused or whose run raises is a row with its message in
 `error`, not a failed sweep. Rows come back in the order of the combinations. A run whose memory
 (`outputs.estimate`) exceeds its share of `size_limit` (the limit over the local workers running
 at once; on Dask the limit per run) is refused so, unless `size_limit` is None (--allow-large).
@@ -47,7 +47,7 @@ import numpy as np
 
 from .core import scenario as scenario_mod
 from .core.errors import ConfigurationError, ElevatorError
-from .core.simulation import run
+from .core.run import simulate
 from .outputs import check_size, OutputFolder, provenance, SIZE_LIMIT_BYTES
 
 # The summary's key figures, after the varied parameters, in this order.
@@ -215,7 +215,7 @@ def run_case(task) -> dict:
         sc = scenario_mod.from_parameters({**parameters, **overrides})
         if budget is not None:
             check_size(sc, budget[0], files=False, per=budget[1])
-        row.update(summary_row(run(sc).summary))
+        row.update(summary_row(simulate(sc).summary))
     except ElevatorError as exc:
         error = str(exc)
     except Exception as exc:        # noqa: BLE001 - any failure of one run is that row's

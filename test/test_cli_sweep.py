@@ -13,7 +13,8 @@ import sys
 import time
 
 from graph_helpers import TOOL, wait_for
-from phobos_elevator_ros.core import scenario, simulation
+from phobos_elevator_ros.core import scenario
+from phobos_elevator_ros.core.run import simulate
 import pytest
 
 FAST_REEL = ('--set', 'reel_target_m=1.5e6', '--set', 'reel_speed_mps=10.0',
@@ -67,7 +68,7 @@ def test_local_sweep_rows_follow_the_physics(local_sweep):
 
     # One row against the core run in-process with the same parameters, field by field.
     row = rows[1]
-    summary = simulation.run(scenario.load(
+    summary = simulate(scenario.load(
         'probe-release', {**FAST_OVERRIDES, 'release_length_m': float(row['release_length_m'])})
     ).summary
     probe = summary['probe']

@@ -17,7 +17,7 @@ import time
 
 import numpy as np
 from phobos_elevator_ros.core import scenario
-from phobos_elevator_ros.core.simulation import run
+from phobos_elevator_ros.core.run import simulate
 
 TOOL = [sys.executable, '-m', 'phobos_elevator_ros.cli']
 CORE = Path(__file__).resolve().parents[1] / 'phobos_elevator_ros' / 'core'
@@ -60,7 +60,7 @@ def test_two_runs_in_one_process_are_identical():
     sc = scenario.load('classical-descent', {'reel_start_m': 6000.0, 'reel_target_m': 1000.0,
                                              'telemetry_rate_hz': 0.01,
                                              'control_rate_hz': 0.01})
-    first, second = run(sc), run(sc)
+    first, second = simulate(sc), simulate(sc)
     for name in first.series:
         assert first.series[name].tobytes() == second.series[name].tobytes(), name
     first.summary['solver'].pop('wall_s')

@@ -8,6 +8,7 @@ import numpy as np
 from phobos_elevator_ros.core import lumped_simulation, scenario, simulation
 from phobos_elevator_ros.core.elevator_model import elevator_model, LumpedElevator, RigidElevator
 from phobos_elevator_ros.core.lumped_tether import node_masses
+from phobos_elevator_ros.core.run import simulate
 import pytest
 
 SHORT = {'reel_target_m': 3000.0}
@@ -37,7 +38,7 @@ def test_stepping_by_control_periods_gives_the_samples_of_simulate(model_name):
     assert isinstance(model, RigidElevator if model_name == 'rigid' else LumpedElevator)
     samples = stepped(model, s, law)
     times = [x.t for x in samples]
-    result = simulation.run(s, sample_times=times[1:])
+    result = simulate(s, sample_times=times[1:])
     keep = result.series['t_s'] <= times[-1]     # simulate goes on to the law's end
     series = {name: column[keep] for name, column in result.series.items()}
     np.testing.assert_allclose(times, series['t_s'], rtol=0, atol=1e-9)

@@ -5,8 +5,9 @@ from package_helpers import run_without_rclpy
 
 def test_core_imports_and_runs_without_rclpy():
     code = (
-        'from phobos_elevator_ros.core import scenario, simulation\n'
-        'r = simulation.run(scenario.from_parameters({"reel_target_m": 3000.0}))\n'
+        'from phobos_elevator_ros.core import scenario\n'
+        'from phobos_elevator_ros.core.run import simulate\n'
+        'r = simulate(scenario.from_parameters({"reel_target_m": 3000.0}))\n'
         'assert r.summary["termination"]["reason"] == "completed"\n'
         'bad = [m for m in sys.modules if m.split(".")[0] in ("rclpy", "rosidl_runtime_py")]\n'
         'print("ros modules:", [m for m in bad if sys.modules[m] is not None])\n'

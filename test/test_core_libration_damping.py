@@ -14,6 +14,7 @@ from phobos_elevator_ros.core.libration_damping import (
     station_position,
 )
 from phobos_elevator_ros.core.reel_law import SampledLengthLaw
+from phobos_elevator_ros.core.run import simulate
 import pytest
 
 DAY = 86400.0
@@ -21,7 +22,7 @@ SWING_BOUND, END_AMPLITUDE = 0.15, 0.05      # retrieval targets, rad
 
 
 def run(name, **overrides):
-    return simulation.run(scenario.load(name, overrides))
+    return simulate(scenario.load(name, overrides))
 
 
 def reel_rates(result):

@@ -14,15 +14,16 @@ first hours.
 
 from lumped_helpers import stiff_light
 import numpy as np
-from phobos_elevator_ros.core import scenario, simulation
+from phobos_elevator_ros.core import scenario
+from phobos_elevator_ros.core.run import simulate
 
 DAY = 86400.0
 
 
 def test_stiff_light_controlled_retrieval_is_the_rigid_one():
     s = stiff_light('hovering-retrieval-controlled', tether_axial_stiffness_N=1e5)
-    lumped = simulation.run(s)
-    rigid = simulation.run(s.with_values(tether_model='rigid'))
+    lumped = simulate(s)
+    rigid = simulate(s.with_values(tether_model='rigid'))
     a, b = lumped.series, rigid.series
     assert np.array_equal(a['t_s'], b['t_s'])
     assert np.abs(a['theta1_rad'] - b['theta1_rad']).max() < 1e-3
@@ -40,7 +41,7 @@ def test_stiff_light_controlled_retrieval_is_the_rigid_one():
 
 def test_default_tether_controlled_retrieval_arrives_without_wind_up_after_slack_minutes():
     s = scenario.load('hovering-retrieval-controlled', {'tether_model': 'lumped'})
-    result = simulation.run(s)
+    result = simulate(s)
     su, lumped = result.summary, result.summary['lumped']
     control = su['reel_control']
     assert su['termination']['reason'] == 'completed'

@@ -13,6 +13,7 @@ from phobos_elevator_ros.core.lumped_implicit import ImplicitChainIntegrator
 from phobos_elevator_ros.core.lumped_integrator import ChainIntegrator
 from phobos_elevator_ros.core.lumped_simulation import chain_integrator, IMPLICIT_TOLERANCE, start
 from phobos_elevator_ros.core.lumped_tether import chain_forces, NODE_SIZE
+from phobos_elevator_ros.core.run import simulate
 import pytest
 
 
@@ -110,7 +111,7 @@ def test_the_w_method_keeps_order_three_with_a_wrong_jacobian():
 
 def _run(name, kind, **overrides):
     s = scenario.load(name, {'tether_model': 'lumped', 'lumped_integrator': kind, **overrides})
-    return simulation.run(s)
+    return simulate(s)
 
 
 def _agreement(explicit, implicit):

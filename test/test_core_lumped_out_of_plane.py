@@ -19,7 +19,7 @@ import numpy as np
 from phobos_elevator_ros.core import scenario
 from phobos_elevator_ros.core.lumped_tether import positions, tensions, TetherProperties
 from phobos_elevator_ros.core.orbit import MarsPhobosOrbit
-from phobos_elevator_ros.core.simulation import run
+from phobos_elevator_ros.core.run import simulate
 import pytest
 from scipy.linalg import eigh
 
@@ -64,7 +64,7 @@ def test_small_out_of_plane_swing_has_the_linearised_frequency(mode):
 def test_a_chain_started_in_the_plane_stays_in_it_exactly():
     s = scenario.load('hovering-ascent', {'tether_model': 'lumped', 'reel_target_m': 150e3,
                                           'tether_max_element_m': 25e3})
-    result = run(s)
+    result = simulate(s)
     assert result.summary['lumped']['splits'] > 0        # through topology changes too
     assert np.all(result.nodes['dz_m'] == 0.0)
     assert result.summary['lumped']['largest_out_of_plane_rad'] == {'segment1': 0.0,

@@ -12,7 +12,8 @@ import numpy as np
 from phobos_elevator_ros.core import scenario
 from phobos_elevator_ros.core.elevator_dynamics import tensions
 from phobos_elevator_ros.core.integrator import ElevatorIntegrator
-from phobos_elevator_ros.core.simulation import build_elevator, initial_state, run, solver_options
+from phobos_elevator_ros.core.run import simulate
+from phobos_elevator_ros.core.simulation import build_elevator, initial_state, solver_options
 
 
 def _rigid_pushing_interval(s):
@@ -28,7 +29,7 @@ def _rigid_pushing_interval(s):
 
 def test_hovering_ascent_goes_slack_at_the_start_and_snaps_taut():
     s = scenario.load('hovering-ascent', {'tether_model': 'lumped', 'reel_target_m': 20e3})
-    result = run(s)
+    result = simulate(s)
     lumped = result.summary['lumped']
     assert result.summary['termination']['reason'] == 'completed'
     assert lumped['smallest_element_tension_N'] == 0.0      # slack, never pushing
@@ -50,10 +51,10 @@ def test_hovering_ascent_goes_slack_at_the_start_and_snaps_taut():
 
 def test_retrieval_runs_past_the_rigid_models_end_until_the_physics_ends_it():
     s = scenario.load('hovering-descent')
-    rigid = run(s)
+    rigid = simulate(s)
     assert rigid.summary['termination']['reason'] == 'slack_segment'
     rigid_end = rigid.summary['termination']
-    lumped = run(s.with_values(tether_model='lumped'))
+    lumped = simulate(s.with_values(tether_model='lumped'))
     end = lumped.summary['termination']
     ended = lumped.summary['lumped']['ended_by']
     assert end['reason'] in ('tether_break', 'phobos_impact')

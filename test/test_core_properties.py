@@ -19,7 +19,8 @@ import numpy as np
 from phobos_elevator_ros.core import scenario
 from phobos_elevator_ros.core.errors import ConfigurationError, IntegrationError
 from phobos_elevator_ros.core.libration import l1_height_above_anchor
-from phobos_elevator_ros.core.simulation import build_elevator, COLUMNS, run
+from phobos_elevator_ros.core.run import simulate
+from phobos_elevator_ros.core.simulation import build_elevator, COLUMNS
 from phobos_elevator_ros.core.status import EventKind
 import pytest
 
@@ -143,7 +144,7 @@ def test_valid_scenarios_end_in_a_documented_way(values):
     if sc.release_length_m > 0.0:
         t_end = law.time_at_length(sc.release_length_m)
     try:
-        result = run(sc)
+        result = simulate(sc)
     except IntegrationError as exc:            # documented failure of the solver: a message
         assert str(exc).strip()
         return
@@ -194,7 +195,7 @@ HOVERING = {'configuration': 'hovering', 'l1_m': 10e3, 'reel_start_m': 10.0,
 
 @pytest.mark.parametrize('theta2', [0.0, 5e-324])
 def test_hovering_without_initial_swing_has_a_finite_summary(theta2):
-    result = run(scenario.from_parameters({**HOVERING, 'theta2_rad': theta2}))
+    result = simulate(scenario.from_parameters({**HOVERING, 'theta2_rad': theta2}))
     assert result.summary['termination']['reason'] == 'completed'
     bad = [(where, n) for where, n in numbers(result.summary) if not math.isfinite(n)]
     assert bad == []
@@ -206,7 +207,7 @@ def test_ramp_time_at_the_documented_bound_runs():
                                    'reel_target_m': 10.0 + travel, 'reel_speed_mps': speed,
                                    'ramp_time_s': math.pi * travel / (4.0 * speed),
                                    'telemetry_rate_hz': RATE_HZ, 'control_rate_hz': RATE_HZ})
-    assert run(sc).summary['termination']['reason'] in ENDINGS + STOPS
+    assert simulate(sc).summary['termination']['reason'] in ENDINGS + STOPS
 
 
 # ---- invalid parameters --------------------------------------------------------------------
@@ -352,7 +353,7 @@ def test_absurdly_slow_reel_is_refused_before_running():
     with pytest.raises(ConfigurationError) as info:
         sc = scenario.from_parameters({'reel_speed_mps': 1e-300, 'reel_target_m': 20.0,
                                        'ramp_time_s': 1.0})
-        run(sc)
+        simulate(sc)
     assert info.value.parameter in scenario.SPECS      # reel_speed_mps, most likely
 
 

@@ -13,8 +13,8 @@ from phobos_elevator_ros.core.probe_propagator import (
     ProbeOptions,
     rest_release_state,
 )
+from phobos_elevator_ros.core.run import simulate
 from phobos_elevator_ros.core.scenario import load
-from phobos_elevator_ros.core.simulation import run
 from phobos_elevator_ros.core.status import EventKind, Status
 
 
@@ -31,7 +31,7 @@ def test_the_probe_s_events_are_the_first_kinds_and_index_their_event_functions(
 
 
 def test_a_rigid_run_stopped_by_slack_reports_a_typed_event():
-    result = run(load('classical-ascent', {'reel_speed_mps': 2.5}))
+    result = simulate(load('classical-ascent', {'reel_speed_mps': 2.5}))
     event = result.log.events[0]
     assert type(event.kind) is EventKind and event.kind is EventKind.SLACK
     assert event.kind.label == 'slack' and event.segment in (1, 2)

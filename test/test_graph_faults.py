@@ -114,9 +114,10 @@ def test_a_slack_segment_is_an_error_diagnostic_with_time_and_segment(tmp_path):
     # the bag's summary tells what the core tells, the slack between samples included (the
     # graph restarts its integration every control period: extremes agree to 1e-5)
     from phobos_elevator_ros.bag.summary import bag_summary
-    from phobos_elevator_ros.core import scenario, simulation
+    from phobos_elevator_ros.core import scenario
+    from phobos_elevator_ros.core.run import simulate
     bag_sum = bag_summary(tmp_path / 'bag')
-    core = simulation.run(scenario.load('hovering-ascent', {'reel_target_m': 20000.0})).summary
+    core = simulate(scenario.load('hovering-ascent', {'reel_target_m': 20000.0})).summary
     assert bag_sum['slack_events'] == core['slack_events'] == 1
     assert bag_sum['tension2_N']['min'] < 0.0 < min(run['series']['tension2_N'])
     for key in ('theta1_rad', 'theta2_rad', 'tension1_N', 'tension2_N'):

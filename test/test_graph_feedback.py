@@ -15,7 +15,8 @@ from graph_helpers import example_process, launch
 import numpy as np
 from phobos_elevator_ros.bag.reader import read_messages
 from phobos_elevator_ros.bag.summary import bag_summary, read_run
-from phobos_elevator_ros.core import scenario, simulation
+from phobos_elevator_ros.core import scenario
+from phobos_elevator_ros.core.run import simulate
 import pytest
 
 DAY = 86400.0
@@ -38,7 +39,7 @@ def _hold_amplitude(series, hold_s, key='theta2_rad'):
 
 def _assert_matches_core(run):
     g = run['series']
-    core = simulation.run(run['scenario'], sample_times=g['t_s'][1:])
+    core = simulate(run['scenario'], sample_times=g['t_s'][1:])
     c = core.series
     assert np.array_equal(c['t_s'], g['t_s'])
     for key in ('theta1_rad', 'theta2_rad', 'l1_m', 'l2_m'):
@@ -89,7 +90,7 @@ def test_shaped_climber_in_lockstep_arrives_with_little_swing(tmp_path):
     run = _recorded(tmp_path, 'classical-ascent-shaped')
     g, term = run['series'], run['termination']
     assert term['reason'] == 'completed' and g['l1_m'][-1] == run['scenario'].reel_target_m
-    three_phase = simulation.run(scenario.load('classical-ascent'))
+    three_phase = simulate(scenario.load('classical-ascent'))
     arrival_swing = _hold_amplitude(g, SWING_WINDOW_S, 'theta1_rad')
     before = _hold_amplitude(three_phase.series, SWING_WINDOW_S, 'theta1_rad')
     assert arrival_swing <= before / 3

@@ -11,6 +11,7 @@ from graph_helpers import Launch, launch, raw_messages, SHORT_CLASSICAL, UserToo
 import numpy as np
 from phobos_elevator_ros.bag.summary import bag_summary, read_run
 from phobos_elevator_ros.core import scenario, simulation
+from phobos_elevator_ros.core.run import simulate
 import pytest
 
 JOINTS = ['tether1_angle', 'tether2_angle', 'tether1_length', 'tether2_length']
@@ -92,7 +93,7 @@ def test_bag_summary_equals_the_core_at_the_same_instants(classical_run):
     t = run['series']['t_s']
     s = scenario.load('classical-ascent', {'reel_target_m': 3000.0})
     _, law = simulation.build_elevator(s)
-    core = simulation.run(s.with_values(hold_time_s=float(t[-1]) - law.t_end),
+    core = simulate(s.with_values(hold_time_s=float(t[-1]) - law.t_end),
                           sample_times=list(t[1:]))
     assert np.array_equal(core.series['t_s'], t)
     # the graph integrates period by period through the sampled (quintic Hermite) reel
@@ -128,7 +129,7 @@ def test_a_release_flies_like_the_core(tmp_path, mode):
     assert done.returncode == 0, done.stderr[-3000:]
     probe = read_run(tmp_path / 'bag')['probe']
     values = dict(scenario.parse_override(o) for o in overrides[1::2])
-    core = simulation.run(scenario.load('probe-release', values))
+    core = simulate(scenario.load('probe-release', values))
     # eq. (36) release on the primary line at rest, circular flight: the release instant
     # (the graph's first control instant after the law's end) does not change the flight
     assert probe['outcome'] == core.summary['probe']['outcome'] == 'mars_impact'

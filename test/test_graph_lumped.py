@@ -11,6 +11,7 @@ from phobos_elevator_ros import markers
 from phobos_elevator_ros.bag.reader import read_messages
 from phobos_elevator_ros.bag.summary import read_run
 from phobos_elevator_ros.core import scenario, simulation
+from phobos_elevator_ros.core.run import simulate
 import pytest
 
 LUMPED = ['--set', 'tether_model=lumped']
@@ -55,7 +56,7 @@ def test_the_joint_states_equal_the_core_lumped_run(classical):
     series = run['series']
     s = scenario.load('classical-ascent', {'reel_target_m': 3000.0, 'tether_model': 'lumped',
                                            'tether_max_element_m': 20000.0})
-    core = simulation.run(s, sample_times=series['t_s'][1:]).series
+    core = simulate(s, sample_times=series['t_s'][1:]).series
     # the core ends with the law (5998.2 s), the graph at the next control instant
     n = int(np.sum(series['t_s'] < core['t_s'][-1]))
     assert n == 100
@@ -187,7 +188,7 @@ def test_the_bag_summary_reports_the_slack_start_and_its_snap_as_the_core_does(t
     assert done.returncode == 0, done.stderr[-3000:]
     import json
     graph = json.loads((tmp_path / 'bag' / 'summary.json').read_text())['lumped']
-    core = simulation.run(scenario.load('hovering-ascent', overrides)).summary['lumped']
+    core = simulate(scenario.load('hovering-ascent', overrides)).summary['lumped']
     assert core['slack_intervals'], 'the core run has no slack at the start'
     # the chain bounces: slack, snap, slack again (11 intervals in the first 830 s)
     assert len(graph['slack_intervals']) == len(core['slack_intervals']) >= 3

@@ -26,6 +26,7 @@ from phobos_elevator_ros import interfaces as ifc
 from phobos_elevator_ros.bag.reader import read_messages
 from phobos_elevator_ros.bag.summary import bag_summary, read_run
 from phobos_elevator_ros.core import scenario, simulation
+from phobos_elevator_ros.core.run import simulate
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -289,7 +290,7 @@ def test_launch_runs_the_classical_ascent_to_its_end_by_itself(runs):
     s = scenario.load('classical-ascent', dict([scenario.parse_override(SHORT_CLASSICAL)]))
     t = read_run(bag)['series']['t_s']
     _, law = simulation.build_elevator(s)
-    core = simulation.run(s.with_values(hold_time_s=float(t[-1]) - law.t_end),
+    core = simulate(s.with_values(hold_time_s=float(t[-1]) - law.t_end),
                           sample_times=list(t[1:])).summary
     recorded = bag_summary(bag)
     assert recorded['termination']['reason'] == 'completed'
@@ -310,7 +311,7 @@ def test_launch_records_the_probe_s_flight(runs):
     assert 'probe propagator spawned (process)' in output
     probe = read_run(bag)['probe']
     values = dict(scenario.parse_override(item) for item in SHORT_RELEASE.split())
-    core = simulation.run(scenario.load('probe-release', values)).summary['probe']
+    core = simulate(scenario.load('probe-release', values)).summary['probe']
     assert probe['outcome'] == core['outcome'] == 'mars_impact'
     assert probe['time_of_flight_s'] == pytest.approx(core['time_of_flight_s'], rel=1e-6)
     assert len(raw_messages(bag, ifc.PROBE_ODOMETRY)) > 5 and raw_messages(bag, ifc.PROBE_PATH)

@@ -3,7 +3,8 @@
 Every `import` and `from ... import` of every module is an edge of the package's import graph,
 marked module level (run when the module is imported: at the top, in a class body, under an
 `if` or `try`) or function level (run only when the function is called). The rules:
-- no import cycle among the package's modules through module-level imports;
+- no import cycle among the package's modules, through imports of either kind: a function-level
+  import that closes a loop is a cycle too (it only defers the loop to the first call);
 - `core/` imports nothing of the package outside `core/` and nothing of ROS, at any level;
 - `interfaces.py` (the topic contract) imports nothing of ROS, at any level;
 - `bag/` and `commands/` reach ROS only from inside functions: no chain of module-level
@@ -95,11 +96,11 @@ def import_graph(root: Path = PACKAGE) -> list[Edge]:
 
 
 def find_cycle(edges) -> list[str] | None:
-    """Return a cycle of module-level imports among package modules ([a, b, ..., a]) or None."""
+    """Return a cycle of imports of either kind among package modules ([a, b, ..., a]) or None."""
     inside = {e.source for e in edges}
     graph = {}
     for e in edges:
-        if e.module_level and e.target in inside and e.target != e.source:
+        if e.target in inside and e.target != e.source:
             graph.setdefault(e.source, set()).add(e.target)
     state = {}                 # module -> 'open' while on the DFS path, 'done' after
 
@@ -169,7 +170,7 @@ def test_the_graph_sees_the_package_s_modules_and_both_kinds_of_import():
 
 def test_no_import_cycle_among_the_package_s_modules():
     cycle = find_cycle(EDGES)
-    assert cycle is None, 'import cycle (module level): ' + ' -> '.join(cycle)
+    assert cycle is None, 'import cycle: ' + ' -> '.join(cycle)
 
 
 def _outside_core(module_level_only: bool) -> list[str]:
@@ -215,3 +216,18 @@ def test_the_checks_find_a_cycle_and_a_ros_import_planted_in_a_package(tmp_path)
     assert find_cycle(edges) == ['pkg.c', 'pkg.sub.b', 'pkg.c']
     assert ros_chains(edges, ['pkg.sub']) == ['pkg.sub -> pkg.sub.b -> pkg.c -> rclpy (line 2)']
     assert ros_chains(edges, ['pkg.a']) == []
+
+
+def test_a_cycle_closed_by_a_function_level_import_is_found(tmp_path):
+    root = tmp_path / 'pkg'
+    (root / 'model').mkdir(parents=True)
+    (root / '__init__.py').write_text('')
+    (root / 'model' / '__init__.py').write_text('')
+    # the dispatcher shape: run() picks a model inside the function, the model imports run
+    (root / 'run.py').write_text('import math\n\n\ndef run():\n    from .model import lumped\n')
+    (root / 'model' / 'lumped.py').write_text('from ..run import math\n')
+    edges = import_graph(root)
+    assert Edge('pkg.run', 'pkg.model.lumped', 5, False) in edges
+    assert find_cycle(edges) == ['pkg.model.lumped', 'pkg.run', 'pkg.model.lumped']
+    (root / 'model' / 'lumped.py').write_text('import math\n')    # the loop opened
+    assert find_cycle(import_graph(root)) is None

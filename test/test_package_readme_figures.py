@@ -10,8 +10,9 @@ import re
 import shlex
 
 from phobos_elevator_ros import sweep
-from phobos_elevator_ros.core import scenario, simulation
+from phobos_elevator_ros.core import scenario
 from phobos_elevator_ros.core.errors import ConfigurationError
+from phobos_elevator_ros.core.run import simulate
 import pytest
 
 README = (Path(__file__).resolve().parent.parent / 'README.md').read_text()
@@ -27,7 +28,7 @@ def test_the_sim_times_of_the_table_are_those_simulate_writes():
     rows = sim_time_rows()
     assert set(rows) == set(scenario.builtin_names())
     for name, t_end in rows.items():
-        t_end_s = simulation.run(scenario.load(name)).summary['t_end_s']
+        t_end_s = simulate(scenario.load(name)).summary['t_end_s']
         assert t_end_s == pytest.approx(t_end, abs=0.5), name
 
 

@@ -6,6 +6,7 @@ from matplotlib.image import imread
 import numpy as np
 from phobos_elevator_ros import plotting
 from phobos_elevator_ros.core import scenario, simulation
+from phobos_elevator_ros.core.run import simulate
 import pytest
 
 PNG_SIGNATURE = b'\x89PNG\r\n\x1a\n'
@@ -138,7 +139,7 @@ def test_probe_trajectories_geometry_and_legend(tmp_path):
 
 
 def test_write_figures_for_a_real_classical_run(tmp_path):
-    result = simulation.run(scenario.from_parameters({'configuration': 'classical',
+    result = simulate(scenario.from_parameters({'configuration': 'classical',
                                                       'reel_target_m': 5000.0}))
     out = tmp_path / 'new' / 'figures'
     paths = plotting.write_figures(result, out)

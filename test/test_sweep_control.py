@@ -6,7 +6,8 @@ comparison figure.
 
 import numpy as np
 from phobos_elevator_ros import plotting, sweep
-from phobos_elevator_ros.core import scenario, simulation
+from phobos_elevator_ros.core import scenario
+from phobos_elevator_ros.core.run import simulate
 
 
 def test_gain_sweep_tells_the_runs_that_meet_the_targets(tmp_path):
@@ -27,7 +28,7 @@ def test_gain_sweep_tells_the_runs_that_meet_the_targets(tmp_path):
 
 
 def test_retrieval_comparison_sets_both_runs_side_by_side():
-    runs = {name: simulation.run(scenario.load(name)).series
+    runs = {name: simulate(scenario.load(name)).series
             for name in ('hovering-descent', 'hovering-retrieval-controlled')}
     swing, tension = plotting.figure_retrieval_comparison(runs).axes
     for ax, key in ((swing, 'theta2_rad'), (tension, 'tension2_N')):

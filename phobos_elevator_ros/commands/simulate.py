@@ -22,7 +22,8 @@ from tqdm import tqdm
 
 from . import add_scenario_arguments
 from ..core import scenario
-from ..core.simulation import COLUMNS, run, SimulationResult
+from ..core.run import simulate
+from ..core.simulation import COLUMNS, SimulationResult
 from ..outputs import (
     check_size,
     default_folder,
@@ -169,7 +170,7 @@ def handle(args) -> int:
                   bar_format='{l_bar}{bar}| sim time {n:.0f}% [{elapsed}<{remaining}]') as bar:
             def progress(t, t_end):
                 bar.update(100.0 * min(1.0, t / t_end) - bar.n)
-            result = run(sc, progress)
+            result = simulate(sc, progress)
         result.summary.update(provenance(sc.as_parameters(), overrides))
         write_files(result, folder.work)
     print(format_summary(result.summary))

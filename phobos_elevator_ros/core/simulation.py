@@ -1,8 +1,9 @@
-"""One scenario run of the core: the elevator's manoeuvre, then the probe's flight if released.
+"""A rigid-tether run: the elevator's manoeuvre, then the probe's flight if released.
 
 `run(scenario)` builds the model from a validated `Scenario`, integrates it across the reel
 law's phase boundaries, samples the time series, detects the events, flies the probe and
-returns a `SimulationResult` whose `summary` is what `summary.json` holds.
+returns a `SimulationResult` whose `summary` is what `summary.json` holds. `core.run` decides
+which model a scenario runs; the helpers here (schedule, probe, release) serve all of them.
 """
 
 from dataclasses import dataclass, field, replace
@@ -197,20 +198,12 @@ def fly_probe(s: Scenario, source: MarsPhobosOrbit, z) -> tuple[ProbeFlight, dic
 
 
 def run(s: Scenario, progress=None, sample_times=None) -> SimulationResult:
-    """Integrate the scenario; `progress(t, t_end)` is called after each phase segment.
+    """Integrate the rigid tether under the prescribed reel law (`core.run` chooses the model).
 
-    A feedback reel law (`reel_law` other than three_phase) runs in `controlled_run`, a lumped
-    tether under the prescribed law in `lumped_simulation`.
-
-    The time series is sampled at the telemetry instants, the phase boundaries and the end, or
-    at `sample_times` when given (to compare with a recorded run).
+    `progress(t, t_end)` is called after each phase segment. The time series is sampled at the
+    telemetry instants, the phase boundaries and the end, or at `sample_times` when given (to
+    compare with a recorded run).
     """
-    if s.reel_law != 'three_phase':
-        from .controlled_run import run_controlled
-        return run_controlled(s, progress, sample_times)
-    if s.tether_model == 'lumped':
-        from . import lumped_simulation
-        return lumped_simulation.run(s, progress, sample_times)
     wall0 = time.perf_counter()
     el, law = build_elevator(s)
     t_end, release_t, marks, samples = schedule(s, law, sample_times)

@@ -9,7 +9,8 @@ kernel's source is compiled again on first use (`kernel_cache`).
 import sys
 import time
 
-from . import scenario, simulation
+from . import scenario
+from .run import simulate
 
 # (scenario, overrides) whose runs reach every compiled kernel, each in a few seconds of sim
 WARM_RUNS = (('hovering-ascent', {'reel_target_m': 2e3}),
@@ -24,7 +25,7 @@ WARM_RUNS = (('hovering-ascent', {'reel_target_m': 2e3}),
 def warm_up() -> None:
     """Run each of WARM_RUNS once (their results are not kept)."""
     for name, values in WARM_RUNS:
-        simulation.run(scenario.load(name, values))
+        simulate(scenario.load(name, values))
 
 
 def main() -> int:

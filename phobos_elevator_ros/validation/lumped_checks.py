@@ -29,6 +29,7 @@ from ..core.lumped_tether import (
 )
 from ..core.orbit import MarsPhobosOrbit
 from ..core.reel_law import ConstantLength
+from ..core.run import simulate
 from ..core.scenario import TETHER_AXIAL_STIFFNESS, TETHER_LINEAR_DENSITY
 
 
@@ -264,8 +265,8 @@ def rigid_difference(name: str, span: float, count: int, items: tuple) -> dict:
     """
     s = stiff_light(name, **dict(items))
     times = ((np.arange(count) + 0.5) * (span / count)).tolist()
-    lumped = simulation.run(s, sample_times=times).series
-    rigid = simulation.run(s.with_values(tether_model='rigid'), sample_times=times).series
+    lumped = simulate(s, sample_times=times).series
+    rigid = simulate(s.with_values(tether_model='rigid'), sample_times=times).series
     a = {key: v[np.isin(rigid['t_s'], times)] for key, v in rigid.items()}
     b = {key: v[np.isin(lumped['t_s'], times)] for key, v in lumped.items()}
     long = a['l2_m'] >= 100.0

@@ -10,6 +10,7 @@ import numpy as np
 
 from ..core import scenario, simulation
 from ..core.integrator import ElevatorIntegrator
+from ..core.run import simulate
 
 DAY = 86400.0
 CHUNK_S = 2e4            # sim seconds integrated between two reads of the fine samples
@@ -17,11 +18,11 @@ CHUNK_S = 2e4            # sim seconds integrated between two reads of the fine 
 
 @cache
 def _run(name: str, items: tuple) -> simulation.SimulationResult:
-    return simulation.run(scenario.load(name, dict(items)))
+    return simulate(scenario.load(name, dict(items)))
 
 
 def run(name: str, **overrides) -> simulation.SimulationResult:
-    """`simulation.run` of a built-in scenario with `overrides`, once per process."""
+    """`simulate` of a built-in scenario with `overrides`, once per process."""
     return _run(name, tuple(sorted(overrides.items())))
 
 

@@ -9,7 +9,8 @@ import sys
 import tempfile
 import time
 
-from ..core import scenario, simulation
+from ..core import scenario
+from ..core.run import simulate
 
 
 @cache
@@ -33,10 +34,10 @@ def fresh_simulate(name: str) -> dict:
 def in_process(name: str, repeats: int = 3) -> float:
     """Median wall of `repeats` runs of the core in this process, after one untimed run, s."""
     s = scenario.load(name)
-    simulation.run(s)
+    simulate(s)
     walls = []
     for _ in range(repeats):
         start = time.perf_counter()
-        simulation.run(s)
+        simulate(s)
         walls.append(time.perf_counter() - start)
     return statistics.median(walls)
