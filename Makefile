@@ -60,7 +60,7 @@ test-fast: install
 # docs/validation.md from runs of the core (phobos_elevator_ros/validation), then the same
 # document required of a generic CPU (test_validation: Numba generic, NumPy's baseline kernels)
 validation: install
-	$(VPY) -m phobos_elevator_ros.validation
+	$(VPY) -m validation
 	PHOBOS_GENERIC_CPU=1 $(VPY) -m pytest -q -p no:cacheprovider test/test_validation.py \
 		-k test_the_document_holds_on_a_generic_cpu
 

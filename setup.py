@@ -9,10 +9,10 @@ package_name = 'phobos_elevator_ros'
 # ROS node console scripts are added here, one line each, as
 # 'name = module:main'.
 NODE_EXECUTABLES = [
-    'elevator_dynamics = phobos_elevator_ros.nodes.elevator_dynamics:main',
+    'elevator_dynamics = phobos_elevator_ros.nodes.dynamics_node:main',
     'climber_controller = phobos_elevator_ros.nodes.climber_controller:main',
     'separation = phobos_elevator_ros.nodes.separation:main',
-    'probe_propagator = phobos_elevator_ros.nodes.probe_propagator:main',
+    'probe_propagator = phobos_elevator_ros.nodes.probe_node:main',
     'recorder = phobos_elevator_ros.nodes.recorder:main',
 ]
 
@@ -27,7 +27,8 @@ building_wheel = not WHEEL_COMMANDS.isdisjoint(sys.argv[1:])
 setup(
     name=package_name,
     version='0.1.0',
-    packages=find_packages(exclude=['test', 'test.*']),
+    # the package alone: test/, bench/ and validation/ run from the source tree
+    packages=find_packages(include=[package_name, package_name + '.*']),
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),

@@ -1,6 +1,6 @@
 """The reference a scientist would write in an afternoon: plain `solve_ivp(method='DOP853')`.
 
-Same equations as `phobos_elevator_ros/core/elevator_dynamics.py` (docs/model.md), written the
+Same equations as `phobos_elevator_ros/core/rigid/dynamics.py` (docs/model.md), written the
 obvious way: NumPy 2-vectors for the positions, velocities and unit vectors, and
 `np.linalg.solve` of the 4x4 linear system in (th1'', th2'', T1, T2) at every call, instead of
 the core's closed-form projection. Only the reel law is imported from the core
@@ -25,7 +25,7 @@ with a_i = l_i'' - l_i th_i'^2, b_i = 2 l_i' th_i'.
 import time
 
 import numpy as np
-from phobos_elevator_ros.core.reel_law import ThreePhaseReel
+from phobos_elevator_ros.core.control.reel_law import ThreePhaseReel
 from scipy.integrate import solve_ivp
 
 

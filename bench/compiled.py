@@ -13,9 +13,9 @@ import subprocess
 
 from numba import njit
 import numpy as np
-from phobos_elevator_ros.core.dop853 import derivative
-from phobos_elevator_ros.core.elevator_dynamics import Y_W1  # and registers its derivative
-from phobos_elevator_ros.core.reel_law import ThreePhaseReel
+from phobos_elevator_ros.core.control.reel_law import ThreePhaseReel
+from phobos_elevator_ros.core.integration.dop853 import derivative
+from phobos_elevator_ros.core.rigid.dynamics import Y_W1  # and registers its derivative
 
 HERE = Path(__file__).resolve().parent
 SOURCE = HERE / 'rhs.c'

@@ -18,11 +18,12 @@ import sys
 import time
 
 from geometry_msgs.msg import Pose, PoseArray
-from phobos_elevator_ros import interfaces as ifc, markers
+from phobos_elevator_ros import interfaces as ifc
 from phobos_elevator_ros.core import scenario
 from phobos_elevator_ros.core.elevator_model import elevator_model
-from phobos_elevator_ros.core.libration import l1_distance_from_phobos
-from phobos_elevator_ros.core.simulation import build_elevator
+from phobos_elevator_ros.core.rigid.libration import l1_distance_from_phobos
+from phobos_elevator_ros.core.rigid.simulation import build_elevator
+from phobos_elevator_ros.nodes import markers
 from phobos_elevator_ros.nodes.qos import qos_profile
 import rclpy
 from rclpy.experimental import EventsExecutor

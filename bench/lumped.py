@@ -14,7 +14,8 @@ import sys
 import time
 
 import numpy as np
-from phobos_elevator_ros.core import scenario as scenario_mod, simulation
+from phobos_elevator_ros.core import scenario as scenario_mod
+from phobos_elevator_ros.core.rigid import simulation
 from phobos_elevator_ros.core.run import simulate
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / 'test'))

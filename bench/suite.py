@@ -22,7 +22,8 @@ import time
 import timeit
 
 import numpy as np
-from phobos_elevator_ros.core import elevator_dynamics, scenario as scenario_mod, simulation
+from phobos_elevator_ros.core import scenario as scenario_mod
+from phobos_elevator_ros.core.rigid import dynamics as elevator_dynamics, simulation
 from phobos_elevator_ros.core.run import simulate
 import yaml
 

@@ -1,5 +1,5 @@
 # Hovering elevator, end-mass reeled in from 250 km with feedback damping (libration_damping).
-# Issue 13: the libration_damping law (core/libration_damping.py, docs/model.md) damps the
+# Issue 13: the libration_damping law (core/control/libration_damping.py, docs/model.md) damps the
 # swing that the constant-speed retrieval of hovering-descent winds up until slack at 13.85 km.
 /**:
   ros__parameters:

@@ -25,7 +25,7 @@ import math
 import sys
 
 from external_controller import ExternalController, main
-from phobos_elevator_ros.core.reel_law import SampledLengthLaw
+from phobos_elevator_ros.core.control.reel_law import SampledLengthLaw
 from sensor_msgs.msg import JointState
 
 FRAME_ID = 'feedback_controller'

@@ -17,7 +17,7 @@ from diagnostic_msgs.msg import DiagnosticStatus
 from phobos_elevator_ros import interfaces as ifc
 from phobos_elevator_ros.core import scenario
 from phobos_elevator_ros.nodes.climber_controller import ClimberController
-from phobos_elevator_ros.nodes.elevator_dynamics import ElevatorDynamics
+from phobos_elevator_ros.nodes.dynamics_node import ElevatorDynamics
 from phobos_elevator_ros.nodes.qos import known_topics, qos_profile
 from phobos_elevator_ros.nodes.recorder import BagRecorder
 import rclpy

@@ -33,8 +33,8 @@ _EARLY_SIGNALS = []
 for _sig in (signal.SIGINT, signal.SIGTERM):
     signal.signal(_sig, lambda number, frame: _EARLY_SIGNALS.append(number))
 
-from phobos_elevator_ros import __version__  # noqa: E402
-from phobos_elevator_ros.commands import (  # noqa: E402
+from . import __version__  # noqa: E402
+from .commands import (  # noqa: E402
     launch,
     plot,
     recover,
@@ -44,7 +44,7 @@ from phobos_elevator_ros.commands import (  # noqa: E402
     summarize,
     sweep,
 )
-from phobos_elevator_ros.core.errors import ElevatorError  # noqa: E402
+from .core.errors import ElevatorError  # noqa: E402
 
 # Sub-command modules, each exposing register(subparsers).
 _COMMANDS = [simulate, launch, summarize, plot, scenarios, replay, recover, sweep]

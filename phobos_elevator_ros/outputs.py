@@ -78,8 +78,8 @@ class SizeEstimate:
 def estimate(sc) -> SizeEstimate:
     """Bound the outputs and the memory of a run of scenario `sc` before it starts."""
     from .core import scenario
-    from .core.lumped_simulation import node_bound, NODE_COLUMNS
-    from .core.simulation import COLUMNS
+    from .core.lumped.simulation import node_bound, NODE_COLUMNS
+    from .core.rigid.simulation import COLUMNS
     # the telemetry instants, t = 0, the law's phase boundaries (at most 4) and the end
     samples = int(scenario.planned_duration_s(sc) * sc.telemetry_rate_hz) + 6
     nodes = node_bound(sc) if sc.tether_model == 'lumped' else 0

@@ -14,7 +14,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 import numpy as np
 
-from .core import constants
+from .core.environment import constants
 
 DPI = 150
 SERIES_SIZE = (8.0, 6.0)      # inches: 1200 x 900 px at DPI
@@ -210,7 +210,7 @@ def figure_probe_descent(flight, mars_radius_m: float, rotation_rate: float, top
     Altitude against downrange (from the point below the release, Mars-fixed), and the speed
     relative to the air and the aerodynamic deceleration against altitude, below `top_m`.
     """
-    from .core.probe_propagator import TABLE_COLUMNS
+    from .core.probe.propagator import TABLE_COLUMNS
     fig, axes = _new_figure(1, title, size=PROBE_SIZE, sharex=False, cols=3)
     column = {name: flight.table[:, i] for i, name in enumerate(TABLE_COLUMNS)}
     angle = np.unwrap(column['inertial_angle_rad'])

@@ -194,7 +194,7 @@ def summary_row(summary: dict) -> dict:
 
 def descent_row(probe: dict) -> dict:
     """DESCENT_COLUMNS of a probe summary (None without a probe or where it did not happen)."""
-    from .core.probe_propagator import flat_descent
+    from .core.probe.propagator import flat_descent
     flat = flat_descent(probe) if probe else {}
     return {name: flat.get(name) for name in DESCENT_COLUMNS}
 

@@ -15,7 +15,8 @@ import sys
 import threading
 import time
 
-from phobos_elevator_ros import conversions as conv, interfaces as ifc
+from phobos_elevator_ros import interfaces as ifc
+from phobos_elevator_ros.nodes import conversions as conv
 from phobos_elevator_ros.nodes.qos import qos_profile
 import rclpy
 import rclpy.context
@@ -274,7 +275,8 @@ class ScriptedController(UserTool):
     """
 
     def __init__(self, scenario_name, values, faults=None, name='scripted_controller'):
-        from phobos_elevator_ros.core import scenario, simulation
+        from phobos_elevator_ros.core import scenario
+        from phobos_elevator_ros.core.rigid import simulation
         super().__init__(name)
         s = scenario.load(scenario_name, values)
         _, self.law = simulation.build_elevator(s)

@@ -5,23 +5,23 @@ A scenario's rigid and lumped integrations side by side, and a chain integrator 
 
 import numpy as np
 from phobos_elevator_ros.core import scenario
-from phobos_elevator_ros.core.elevator_dynamics import Elevator, evaluate, tensions
-from phobos_elevator_ros.core.integrator import ElevatorIntegrator
-from phobos_elevator_ros.core.lumped_integrator import ChainIntegrator, ChainOptions
-from phobos_elevator_ros.core.lumped_simulation import (
+from phobos_elevator_ros.core.control.reel_law import ConstantLength
+from phobos_elevator_ros.core.lumped.integrator import ChainIntegrator, ChainOptions
+from phobos_elevator_ros.core.lumped.simulation import (
     chain_options,
     chord_state,
     initial_chain,
     tether_properties,
 )
-from phobos_elevator_ros.core.lumped_tether import (
+from phobos_elevator_ros.core.lumped.tether import (
     m1_node,
     straight_start,
     tensions as chain_tensions,
     TetherProperties,
 )
-from phobos_elevator_ros.core.reel_law import ConstantLength
-from phobos_elevator_ros.core.simulation import (
+from phobos_elevator_ros.core.rigid.dynamics import Elevator, evaluate, tensions
+from phobos_elevator_ros.core.rigid.integrator import ElevatorIntegrator
+from phobos_elevator_ros.core.rigid.simulation import (
     build_elevator,
     initial_state,
     sample_instants,

@@ -28,4 +28,4 @@ def run_without_rclpy(code: str, timeout: float = 120.0) -> subprocess.Completed
     """Run `code` in a fresh interpreter in which any import of rclpy raises ImportError."""
     blocked = 'import sys\nsys.modules["rclpy"] = None\n'
     return subprocess.run([sys.executable, '-c', blocked + code], capture_output=True, text=True,
-                          timeout=timeout)
+                          timeout=timeout, cwd=ROOT)   # validation/ is importable from the root

@@ -15,8 +15,8 @@ import numpy as np
 from phobos_elevator_ros import cli
 from phobos_elevator_ros.core import scenario
 from phobos_elevator_ros.core.errors import ConfigurationError
-from phobos_elevator_ros.core.lumped_simulation import NODE_COLUMNS
-from phobos_elevator_ros.core.simulation import COLUMNS
+from phobos_elevator_ros.core.lumped.simulation import NODE_COLUMNS
+from phobos_elevator_ros.core.rigid.simulation import COLUMNS
 import pytest
 
 TOOL = [sys.executable, '-m', 'phobos_elevator_ros.cli']

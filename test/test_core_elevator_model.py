@@ -5,9 +5,11 @@ takes the end-mass out of the model.
 """
 
 import numpy as np
-from phobos_elevator_ros.core import lumped_simulation, scenario, simulation
+from phobos_elevator_ros.core import scenario
 from phobos_elevator_ros.core.elevator_model import elevator_model, LumpedElevator, RigidElevator
-from phobos_elevator_ros.core.lumped_tether import node_masses
+from phobos_elevator_ros.core.lumped import simulation as lumped_simulation
+from phobos_elevator_ros.core.lumped.tether import node_masses
+from phobos_elevator_ros.core.rigid import simulation
 from phobos_elevator_ros.core.run import simulate
 import pytest
 

@@ -7,9 +7,9 @@ SciPy's solution (solve_ivp's event location, and a fine sampling of its dense o
 
 import numpy as np
 from phobos_elevator_ros.core import scenario
-from phobos_elevator_ros.core.elevator_dynamics import rhs, tensions
-from phobos_elevator_ros.core.integrator import ElevatorIntegrator
-from phobos_elevator_ros.core.simulation import build_elevator, initial_state, solver_options
+from phobos_elevator_ros.core.rigid.dynamics import rhs, tensions
+from phobos_elevator_ros.core.rigid.integrator import ElevatorIntegrator
+from phobos_elevator_ros.core.rigid.simulation import build_elevator, initial_state, solver_options
 import pytest
 from scipy.integrate import DOP853, solve_ivp
 

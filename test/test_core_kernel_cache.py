@@ -1,6 +1,6 @@
 """The core's guard against stale Numba caches: a changed callee source drops the cache."""
 
-from phobos_elevator_ros.core import kernel_cache
+from phobos_elevator_ros.core.integration import kernel_cache
 
 
 def _fake_cache(folder, modules):
@@ -35,6 +35,6 @@ def test_cache_files_go_when_any_kernel_source_changes(tmp_path):
 def test_the_stamp_beside_the_real_cache_matches_the_sources():
     folder = kernel_cache.cache_folder()
     assert folder is not None
-    expected = kernel_cache.digest(kernel_cache.HERE / f'{name}.py'
+    expected = kernel_cache.digest(kernel_cache.CORE / f'{name}.py'
                                    for name in kernel_cache.KERNEL_MODULES)
     assert (folder / kernel_cache.STAMP).read_text() == expected

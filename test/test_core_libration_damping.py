@@ -3,17 +3,18 @@
 import math
 
 import numpy as np
-from phobos_elevator_ros.core import scenario, simulation
-from phobos_elevator_ros.core.controlled_run import final_amplitude, measure, swing_window
-from phobos_elevator_ros.core.elevator_dynamics import tensions
-from phobos_elevator_ros.core.errors import ConfigurationError
-from phobos_elevator_ros.core.libration_damping import (
+from phobos_elevator_ros.core import scenario
+from phobos_elevator_ros.core.control.controlled_run import final_amplitude, measure, swing_window
+from phobos_elevator_ros.core.control.libration_damping import (
     LibrationDamping,
     Measurement,
     net_pull,
     station_position,
 )
-from phobos_elevator_ros.core.reel_law import SampledLengthLaw
+from phobos_elevator_ros.core.control.reel_law import SampledLengthLaw
+from phobos_elevator_ros.core.errors import ConfigurationError
+from phobos_elevator_ros.core.rigid import simulation
+from phobos_elevator_ros.core.rigid.dynamics import tensions
 from phobos_elevator_ros.core.run import simulate
 import pytest
 

@@ -10,7 +10,12 @@ import signal
 import threading
 
 import numpy as np
-from phobos_elevator_ros.core import lumped_integrator, lumped_simulation, scenario, simulation
+from phobos_elevator_ros.core import scenario
+from phobos_elevator_ros.core.lumped import (
+    integrator as lumped_integrator,
+    simulation as lumped_simulation,
+)
+from phobos_elevator_ros.core.rigid import simulation
 import pytest
 
 SHORT = {'tether_model': 'lumped', 'reel_target_m': 3000.0}

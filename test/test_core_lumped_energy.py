@@ -5,8 +5,8 @@ Conserved without damping on fixed lengths in the circular problem, only decreas
 
 from lumped_helpers import fixed_chain
 import numpy as np
-from phobos_elevator_ros.core.lumped_tether import jacobi_energy, positions, TetherProperties
-from phobos_elevator_ros.core.orbit import MarsPhobosOrbit
+from phobos_elevator_ros.core.environment.orbit import MarsPhobosOrbit
+from phobos_elevator_ros.core.lumped.tether import jacobi_energy, positions, TetherProperties
 from phobos_elevator_ros.core.scenario import TETHER_AXIAL_STIFFNESS, TETHER_LINEAR_DENSITY
 
 CIRCULAR = MarsPhobosOrbit(eccentricity=0.0)

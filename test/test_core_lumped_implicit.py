@@ -1,4 +1,4 @@
-"""The implicit chain integrator (`lumped_integrator: implicit`, core/lumped_implicit.py).
+"""The implicit chain integrator (`lumped_integrator: implicit`, core/lumped/implicit.py).
 
 Its block Thomas solve against a dense one, its chain Jacobian against finite differences, the
 W-method's order for a Jacobian that is not the system's, and its agreement with the explicit
@@ -8,11 +8,14 @@ to 1 s, snaps to 1 %; the full-length comparison is in `make validation`).
 """
 
 import numpy as np
-from phobos_elevator_ros.core import block_tridiagonal, lumped_implicit, scenario, simulation
-from phobos_elevator_ros.core.lumped_implicit import ImplicitChainIntegrator
-from phobos_elevator_ros.core.lumped_integrator import ChainIntegrator
-from phobos_elevator_ros.core.lumped_simulation import chain_integrator, IMPLICIT_TOLERANCE, start
-from phobos_elevator_ros.core.lumped_tether import chain_forces, NODE_SIZE
+from phobos_elevator_ros.core import scenario
+from phobos_elevator_ros.core.integration import block_tridiagonal
+from phobos_elevator_ros.core.lumped import implicit as lumped_implicit
+from phobos_elevator_ros.core.lumped.implicit import ImplicitChainIntegrator
+from phobos_elevator_ros.core.lumped.integrator import ChainIntegrator
+from phobos_elevator_ros.core.lumped.simulation import chain_integrator, IMPLICIT_TOLERANCE, start
+from phobos_elevator_ros.core.lumped.tether import chain_forces, NODE_SIZE
+from phobos_elevator_ros.core.rigid import simulation
 from phobos_elevator_ros.core.run import simulate
 import pytest
 

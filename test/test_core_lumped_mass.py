@@ -7,20 +7,20 @@ momentum.
 
 import numpy as np
 from phobos_elevator_ros.core import scenario
-from phobos_elevator_ros.core.lumped_integrator import ChainIntegrator
-from phobos_elevator_ros.core.lumped_simulation import (
+from phobos_elevator_ros.core.lumped.integrator import ChainIntegrator
+from phobos_elevator_ros.core.lumped.simulation import (
     chain_options,
     initial_chain,
     tether_properties,
 )
-from phobos_elevator_ros.core.lumped_tether import (
+from phobos_elevator_ros.core.lumped.tether import (
     CM_POINT_MASS,
     m1_node,
     node_masses,
     unstretched_lengths,
     velocities,
 )
-from phobos_elevator_ros.core.simulation import build_elevator
+from phobos_elevator_ros.core.rigid.simulation import build_elevator
 import pytest
 
 CASES = {   # climbing up and down, reeling out and in: (scenario, values, splits, merges)

@@ -17,8 +17,8 @@ import math
 from lumped_helpers import fixed_chain, period
 import numpy as np
 from phobos_elevator_ros.core import scenario
-from phobos_elevator_ros.core.lumped_tether import positions, tensions, TetherProperties
-from phobos_elevator_ros.core.orbit import MarsPhobosOrbit
+from phobos_elevator_ros.core.environment.orbit import MarsPhobosOrbit
+from phobos_elevator_ros.core.lumped.tether import positions, tensions, TetherProperties
 from phobos_elevator_ros.core.run import simulate
 import pytest
 from scipy.linalg import eigh

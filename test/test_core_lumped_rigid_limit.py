@@ -24,8 +24,8 @@ th2 after the slack, the slack's doing; bench row 7). Its segments carry 0.2-0.6
 
 from lumped_helpers import differences, rigid_and_lumped, stiff_light
 import numpy as np
-from phobos_elevator_ros.core.lumped_simulation import slack_intervals
-from phobos_elevator_ros.core.simulation import build_elevator
+from phobos_elevator_ros.core.lumped.simulation import slack_intervals
+from phobos_elevator_ros.core.rigid.simulation import build_elevator
 
 ANGLE, TENSION = 1e-3, 0.01      # rad, relative: issue 12's tolerances
 

@@ -10,10 +10,10 @@ in `make bench`); the retrieval runs in full.
 
 import numpy as np
 from phobos_elevator_ros.core import scenario
-from phobos_elevator_ros.core.elevator_dynamics import tensions
-from phobos_elevator_ros.core.integrator import ElevatorIntegrator
+from phobos_elevator_ros.core.rigid.dynamics import tensions
+from phobos_elevator_ros.core.rigid.integrator import ElevatorIntegrator
+from phobos_elevator_ros.core.rigid.simulation import build_elevator, initial_state, solver_options
 from phobos_elevator_ros.core.run import simulate
-from phobos_elevator_ros.core.simulation import build_elevator, initial_state, solver_options
 
 
 def _rigid_pushing_interval(s):

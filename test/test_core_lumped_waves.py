@@ -13,10 +13,10 @@ import math
 
 from lumped_helpers import period
 import numpy as np
-from phobos_elevator_ros.core.lumped_integrator import ChainIntegrator, ChainOptions
-from phobos_elevator_ros.core.lumped_tether import positions, straight_start, TetherProperties
-from phobos_elevator_ros.core.orbit import MarsPhobosOrbit
-from phobos_elevator_ros.core.reel_law import ConstantLength
+from phobos_elevator_ros.core.control.reel_law import ConstantLength
+from phobos_elevator_ros.core.environment.orbit import MarsPhobosOrbit
+from phobos_elevator_ros.core.lumped.integrator import ChainIntegrator, ChainOptions
+from phobos_elevator_ros.core.lumped.tether import positions, straight_start, TetherProperties
 from phobos_elevator_ros.core.scenario import TETHER_AXIAL_STIFFNESS, TETHER_LINEAR_DENSITY
 import pytest
 

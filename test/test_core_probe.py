@@ -7,9 +7,9 @@ test_validation.
 import math
 
 import numpy as np
-from phobos_elevator_ros.core import constants
-from phobos_elevator_ros.core.orbit import MarsPhobosOrbit
-from phobos_elevator_ros.core.probe_propagator import (
+from phobos_elevator_ros.core.environment import constants
+from phobos_elevator_ros.core.environment.orbit import MarsPhobosOrbit
+from phobos_elevator_ros.core.probe.propagator import (
     osculating_periapsis,
     ProbeOptions,
     propagate,

@@ -11,9 +11,10 @@ from dataclasses import replace
 import math
 
 import numpy as np
-from phobos_elevator_ros.core import constants, mars_atmosphere as atm
-from phobos_elevator_ros.core.orbit import MarsPhobosOrbit
-from phobos_elevator_ros.core.probe_propagator import (
+from phobos_elevator_ros.core.environment import constants
+from phobos_elevator_ros.core.environment.orbit import MarsPhobosOrbit
+from phobos_elevator_ros.core.probe import atmosphere as atm
+from phobos_elevator_ros.core.probe.propagator import (
     ProbeOptions,
     propagate,
     rest_release_state,
@@ -78,7 +79,8 @@ def test_vacuum_results_unchanged_and_independent_of_the_aero_parameters():
     assert plain.descent['peak_deceleration_mps2'] is None
     assert plain.descent['entry']['t_s'] == plain.entry_interface_time
     # and the validated shortest releases (docs/validation.md, to 0.1 km; here to 1 m)
-    from phobos_elevator_ros.core import scenario, simulation
+    from phobos_elevator_ros.core import scenario
+    from phobos_elevator_ros.core.rigid import simulation
     s = scenario.load('probe-release')
     found = simulation.shortest_releases(s, simulation.probe_orbit(s))
     assert found['shortest_release_to_surface_km'] == pytest.approx(1441.8679263, abs=1e-3)
@@ -180,7 +182,8 @@ def test_jacobi_integral_kept_without_drag_and_only_lost_with_it():
 
 
 def test_a_periapsis_in_the_air_lands_and_the_root_finders_know_it():
-    from phobos_elevator_ros.core import scenario, simulation
+    from phobos_elevator_ros.core import scenario
+    from phobos_elevator_ros.core.rigid import simulation
     s = scenario.load('probe-landing')
     orbit = simulation.probe_orbit(s)
     air = simulation.shortest_releases(s, orbit)
@@ -203,7 +206,7 @@ def test_a_periapsis_in_the_air_lands_and_the_root_finders_know_it():
 
 def test_the_descent_survives_the_outcome_message_as_text():
     # the graph's /probe/outcome carries text values (DiagnosticStatus); bag.summary reads them
-    from phobos_elevator_ros.core.probe_propagator import descent_from_flat, flat_descent
+    from phobos_elevator_ros.core.probe.propagator import descent_from_flat, flat_descent
     top = R + AIR.entry_interface_altitude
     flight = propagate(LONE_MARS, mars_state(LONE_MARS, top + 1e3, 0.0, -1e3, 3.5e3), AIR)
     summary = flight.summary()

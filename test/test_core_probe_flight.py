@@ -8,14 +8,14 @@ built from the core's Python-level orbit, gravity and frame terms.
 import math
 
 import numpy as np
-from phobos_elevator_ros.core.orbit import MarsPhobosOrbit
-from phobos_elevator_ros.core.probe_propagator import (
+from phobos_elevator_ros.core.environment.orbit import MarsPhobosOrbit
+from phobos_elevator_ros.core.environment.rotating_frame import frame_terms, gravity_kernel
+from phobos_elevator_ros.core.probe.propagator import (
     osculating_periapsis,
     ProbeOptions,
     propagate,
     rest_release_state,
 )
-from phobos_elevator_ros.core.rotating_frame import frame_terms, gravity_kernel
 import pytest
 from scipy.integrate import solve_ivp
 

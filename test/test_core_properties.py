@@ -18,9 +18,9 @@ from hypothesis import assume, given, HealthCheck, settings, strategies as st
 import numpy as np
 from phobos_elevator_ros.core import scenario
 from phobos_elevator_ros.core.errors import ConfigurationError, IntegrationError
-from phobos_elevator_ros.core.libration import l1_height_above_anchor
+from phobos_elevator_ros.core.rigid.libration import l1_height_above_anchor
+from phobos_elevator_ros.core.rigid.simulation import build_elevator, COLUMNS
 from phobos_elevator_ros.core.run import simulate
-from phobos_elevator_ros.core.simulation import build_elevator, COLUMNS
 from phobos_elevator_ros.core.status import EventKind
 import pytest
 

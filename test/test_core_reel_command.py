@@ -5,13 +5,13 @@ them.
 """
 
 import numpy as np
-from phobos_elevator_ros.core.reel_command import (
+from phobos_elevator_ros.core.control.reel_command import (
     _BASIS,
     check_points,
     CommandError,
     hermite_ranges,
 )
-from phobos_elevator_ros.core.reel_law import SampledLengthLaw, ThreePhaseReel
+from phobos_elevator_ros.core.control.reel_law import SampledLengthLaw, ThreePhaseReel
 from phobos_elevator_ros.core.scenario import from_parameters, load
 import pytest
 

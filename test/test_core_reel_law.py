@@ -3,8 +3,8 @@
 import math
 
 import numpy as np
+from phobos_elevator_ros.core.control.reel_law import ComplementLength, ThreePhaseReel
 from phobos_elevator_ros.core.errors import ConfigurationError
-from phobos_elevator_ros.core.reel_law import ComplementLength, ThreePhaseReel
 import pytest
 
 

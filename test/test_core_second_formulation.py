@@ -11,15 +11,15 @@ docs/validation.md, asserted by test_validation.
 import math
 
 import numpy as np
-from phobos_elevator_ros.core.orbit import MarsPhobosOrbit
-from phobos_elevator_ros.validation import cartesian_reference as ref
-from phobos_elevator_ros.validation.measures import (
+from phobos_elevator_ros.core.environment.orbit import MarsPhobosOrbit
+import pytest
+from validation import cartesian_reference as ref
+from validation.measures import (
     angle_difference,
     second_formulation,
     second_formulation_cases,
     SECOND_WINDOW as WINDOW,
 )
-import pytest
 
 ORBIT = MarsPhobosOrbit()           # real eccentricity 0.0151
 ANCHOR_RADIUS = 13000.0             # m

@@ -6,9 +6,9 @@ asserted by test_validation.
 
 import math
 
-from phobos_elevator_ros.core.elevator_dynamics import Elevator, evaluate
-from phobos_elevator_ros.core.orbit import MarsPhobosOrbit
-from phobos_elevator_ros.core.reel_law import ConstantLength
+from phobos_elevator_ros.core.control.reel_law import ConstantLength
+from phobos_elevator_ros.core.environment.orbit import MarsPhobosOrbit
+from phobos_elevator_ros.core.rigid.dynamics import Elevator, evaluate
 
 
 def test_station_below_l1_is_pushed_not_pulled():

@@ -6,8 +6,8 @@ not a float.
 
 import numpy as np
 from phobos_elevator_ros.core import status
-from phobos_elevator_ros.core.orbit import MarsPhobosOrbit
-from phobos_elevator_ros.core.probe_propagator import (
+from phobos_elevator_ros.core.environment.orbit import MarsPhobosOrbit
+from phobos_elevator_ros.core.probe.propagator import (
     _leg,
     N_EVENTS,
     ProbeOptions,

@@ -15,9 +15,10 @@ from graph_helpers import (
     ScriptedController,
     UserTool,
 )
-from phobos_elevator_ros import conversions as conv, interfaces as ifc
+from phobos_elevator_ros import interfaces as ifc
 from phobos_elevator_ros.bag.reader import read_messages
 from phobos_elevator_ros.bag.summary import read_run
+from phobos_elevator_ros.nodes import conversions as conv
 import pytest
 from sensor_msgs.msg import JointState
 

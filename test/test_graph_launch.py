@@ -10,7 +10,8 @@ import json
 from graph_helpers import Launch, launch, raw_messages, SHORT_CLASSICAL, UserTool
 import numpy as np
 from phobos_elevator_ros.bag.summary import bag_summary, read_run
-from phobos_elevator_ros.core import scenario, simulation
+from phobos_elevator_ros.core import scenario
+from phobos_elevator_ros.core.rigid import simulation
 from phobos_elevator_ros.core.run import simulate
 import pytest
 
@@ -223,8 +224,8 @@ def test_the_bag_holds_the_scene_drawn_from_the_state(classical_run):
     The rigid tether's two strips run anchor - m1 - m2 through /elevator/positions, coloured by the
     joint states' tensions.
     """
-    from phobos_elevator_ros import markers
     from phobos_elevator_ros.bag.reader import read_messages
+    from phobos_elevator_ros.nodes import markers
     _, bag, _ = classical_run
     s = scenario.load('classical-ascent')
     found = {'/elevator/markers': {}, '/elevator/positions': {}, '/elevator/joint_states': {}}

@@ -7,11 +7,12 @@ scene's markers follow the nodes, and a release leaves the tether in place.
 
 from graph_helpers import launch, SHORT_CLASSICAL
 import numpy as np
-from phobos_elevator_ros import markers
 from phobos_elevator_ros.bag.reader import read_messages
 from phobos_elevator_ros.bag.summary import read_run
-from phobos_elevator_ros.core import scenario, simulation
+from phobos_elevator_ros.core import scenario
+from phobos_elevator_ros.core.rigid import simulation
 from phobos_elevator_ros.core.run import simulate
+from phobos_elevator_ros.nodes import markers
 import pytest
 
 LUMPED = ['--set', 'tether_model=lumped']

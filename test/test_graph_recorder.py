@@ -3,7 +3,8 @@
 import signal
 
 from graph_helpers import recorder_process, UserTool
-from phobos_elevator_ros import conversions as conv, interfaces
+from phobos_elevator_ros import interfaces
+from phobos_elevator_ros.nodes import conversions as conv
 from phobos_elevator_ros.nodes.qos import qos_profile
 from rclpy.duration import Duration
 from rosbags.highlevel import AnyReader

@@ -19,9 +19,9 @@ import sys
 from builtin_interfaces.msg import Time
 from graph_helpers import TOOL, UserTool
 from phobos_elevator_ros import interfaces
-from phobos_elevator_ros.bag.replay import replay
 from phobos_elevator_ros.bag.writer import Rosbag2McapWriter
 from phobos_elevator_ros.core.errors import ConfigurationError
+from phobos_elevator_ros.nodes.player import replay
 from phobos_elevator_ros.nodes.qos import qos_profile
 import pytest
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy

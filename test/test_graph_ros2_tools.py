@@ -25,7 +25,8 @@ from graph_helpers import EXAMPLES, raw_messages, wait_for
 from phobos_elevator_ros import interfaces as ifc
 from phobos_elevator_ros.bag.reader import read_messages
 from phobos_elevator_ros.bag.summary import bag_summary, read_run
-from phobos_elevator_ros.core import scenario, simulation
+from phobos_elevator_ros.core import scenario
+from phobos_elevator_ros.core.rigid import simulation
 from phobos_elevator_ros.core.run import simulate
 import pytest
 

@@ -156,10 +156,10 @@ def test_an_early_command_is_rejected_not_kept_for_later():
 
 
 def test_the_real_command_check_refuses_an_early_stamp():
-    from phobos_elevator_ros import conversions as conv
-    from phobos_elevator_ros.core.reel_law import ThreePhaseReel
+    from phobos_elevator_ros.core.control.reel_law import ThreePhaseReel
     from phobos_elevator_ros.core.scenario import from_parameters
-    from phobos_elevator_ros.nodes.elevator_dynamics import check_command
+    from phobos_elevator_ros.nodes import conversions as conv
+    from phobos_elevator_ros.nodes.dynamics_node import check_command
     law = ThreePhaseReel(10.0, 5000.0, 0.5, 25.0)
     command = conv.trajectory(conv.reel_command_cdr(CONTROL, 'tether1_length',
                                                     law.command_points(60.0, 120.0)))

@@ -1,4 +1,4 @@
-"""The scene's markers (markers.py) from model samples.
+"""The scene's markers (nodes/markers.py) from model samples.
 
 The tether strips run through the sample's polyline, colours follow the tensions, Phobos, Mars and
 L1 sit to scale.
@@ -7,9 +7,10 @@ L1 sit to scale.
 import math
 
 import numpy as np
-from phobos_elevator_ros import markers
-from phobos_elevator_ros.core import scenario, simulation
+from phobos_elevator_ros.core import scenario
 from phobos_elevator_ros.core.elevator_model import elevator_model
+from phobos_elevator_ros.core.rigid import simulation
+from phobos_elevator_ros.nodes import markers
 import pytest
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import CompressedImage
@@ -100,7 +101,7 @@ def test_a_marker_written_by_hand_decodes_to_its_fields(texts):
     Every field, with points or none, and texts of every length modulo 4 shifting the next marker's
     alignment.
     """
-    from phobos_elevator_ros import cdr
+    from phobos_elevator_ros.nodes import cdr
     expected, w = [], cdr.Writer()
     w.u32(2 * len(texts))
     stamp_ns = 1_234 * 10**9 + 5678

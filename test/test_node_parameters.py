@@ -4,9 +4,10 @@ Fixed ones are read-only, live ones are validated like the file and take effect;
 cannot turn the /clock owner onto its own clock.
 """
 
-from phobos_elevator_ros import conversions as conv, interfaces as ifc
+from phobos_elevator_ros import interfaces as ifc
+from phobos_elevator_ros.nodes import conversions as conv
 from phobos_elevator_ros.nodes.climber_controller import ClimberController
-from phobos_elevator_ros.nodes.elevator_dynamics import ElevatorDynamics
+from phobos_elevator_ros.nodes.dynamics_node import ElevatorDynamics
 import rclpy
 import rclpy.context
 from rclpy.parameter import Parameter
@@ -80,7 +81,7 @@ def test_parameter_service_of_a_running_node_refuses_fixed_values():
     from graph_helpers import UserTool
     from rclpy.parameter_client import AsyncParameterClient
     # a lone node ends its run (and exits) when no command comes: not within this test
-    proc = subprocess.Popen([sys.executable, '-m', 'phobos_elevator_ros.nodes.elevator_dynamics',
+    proc = subprocess.Popen([sys.executable, '-m', 'phobos_elevator_ros.nodes.dynamics_node',
                              '--ros-args', '-p', 'command_timeout_s:=3600.0'],
                             env=os.environ.copy(), stdout=subprocess.DEVNULL,
                             stderr=subprocess.PIPE, text=True)

@@ -231,3 +231,13 @@ def test_a_cycle_closed_by_a_function_level_import_is_found(tmp_path):
     assert find_cycle(edges) == ['pkg.model.lumped', 'pkg.run', 'pkg.model.lumped']
     (root / 'model' / 'lumped.py').write_text('import math\n')    # the loop opened
     assert find_cycle(import_graph(root)) is None
+
+
+def test_bag_storage_imports_nothing_of_ros_nor_of_the_nodes_at_any_level():
+    # storage apart from transport: the player is in nodes/; ament_index_python only finds the
+    # message definitions' files (bag/types.py) and speaks no DDS
+    bag = 'phobos_elevator_ros.bag'
+    bad = [str(e) for e in EDGES if _in(bag, e.source) and (
+        (is_ros(e.target) and e.target != 'ament_index_python') or
+        _in('phobos_elevator_ros.nodes', e.target))]
+    assert not bad, 'bag/ (storage) imports the ROS side:\n' + '\n'.join(bad)

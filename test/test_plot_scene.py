@@ -8,10 +8,12 @@ starts at the anchor, segment 2 at the climber; the lumped tether gets the out-o
 """
 
 import numpy as np
-from phobos_elevator_ros import conversions as conv, interfaces as ifc, markers, scene_plot
+from phobos_elevator_ros import interfaces as ifc, scene_plot
 from phobos_elevator_ros.bag import read_messages, Rosbag2McapWriter
-from phobos_elevator_ros.core import scenario, simulation
+from phobos_elevator_ros.core import scenario
 from phobos_elevator_ros.core.elevator_model import elevator_model
+from phobos_elevator_ros.core.rigid import simulation
+from phobos_elevator_ros.nodes import conversions as conv, markers
 import pytest
 
 TELEMETRY_S = 600.0

@@ -5,7 +5,8 @@ from types import SimpleNamespace
 from matplotlib.image import imread
 import numpy as np
 from phobos_elevator_ros import plotting
-from phobos_elevator_ros.core import scenario, simulation
+from phobos_elevator_ros.core import scenario
+from phobos_elevator_ros.core.rigid import simulation
 from phobos_elevator_ros.core.run import simulate
 import pytest
 

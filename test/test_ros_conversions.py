@@ -5,10 +5,10 @@ from types import SimpleNamespace
 
 from geometry_msgs.msg import PoseArray
 import numpy as np
-from phobos_elevator_ros import cdr, conversions as conv
-from phobos_elevator_ros.core.reel_law import SampledLengthLaw, ThreePhaseReel
+from phobos_elevator_ros.core.control.reel_law import SampledLengthLaw, ThreePhaseReel
 from phobos_elevator_ros.core.scenario import from_parameters
-from phobos_elevator_ros.nodes.elevator_dynamics import check_command
+from phobos_elevator_ros.nodes import cdr, conversions as conv
+from phobos_elevator_ros.nodes.dynamics_node import check_command
 import pytest
 from rclpy.serialization import deserialize_message, serialize_message
 from rosgraph_msgs.msg import Clock

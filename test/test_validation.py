@@ -5,7 +5,7 @@ a generic CPU: the same text, each figure within its spread across machines
 (`validation.figures.accepts`), but for the machine figures (wall times) and the long runs,
 which only the generator measures.
 
-The runs behind the figures are computed once per session (phobos_elevator_ros.validation.runs
+The runs behind the figures are computed once per session (validation.runs
 caches them), so the document test costs nothing beyond the figures' own.
 """
 
@@ -15,10 +15,10 @@ import subprocess
 import sys
 
 from package_helpers import run_without_rclpy
-from phobos_elevator_ros.validation import document
-from phobos_elevator_ros.validation.checks import FIGURES
-from phobos_elevator_ros.validation.figures import accepts, CHECKED, Figure, printed_within, sci
 import pytest
+from validation import document
+from validation.checks import FIGURES
+from validation.figures import accepts, CHECKED, Figure, printed_within, sci
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCUMENT = ROOT / 'docs' / 'validation.md'
@@ -83,7 +83,7 @@ def test_the_document_holds_on_a_generic_cpu(tmp_path):
     """
     env = {**os.environ, 'NUMBA_CPU_NAME': 'generic', 'NUMBA_CACHE_DIR': str(tmp_path / 'nb'),
            'NPY_DISABLE_CPU_FEATURES': NUMPY_DISPATCHED, 'MPLBACKEND': 'Agg'}
-    done = subprocess.run([sys.executable, '-m', 'phobos_elevator_ros.validation', '--check',
+    done = subprocess.run([sys.executable, '-m', 'validation', '--check',
                            str(DOCUMENT)], cwd=ROOT, env=env, capture_output=True, text=True,
                           timeout=1800)
     assert done.returncode == 0, done.stdout[-6000:] + done.stderr[-3000:]
@@ -91,7 +91,7 @@ def test_the_document_holds_on_a_generic_cpu(tmp_path):
 
 
 def test_the_validation_package_runs_without_rclpy():
-    code = ('from phobos_elevator_ros.validation import document, measures\n'
+    code = ('from validation import document, measures\n'
             'assert measures.l1_balance() < 1e-12\n'
             'print(sorted(m for m in sys.modules if m.startswith("rclpy") and sys.modules[m]))\n')
     out = run_without_rclpy(code, timeout=120)

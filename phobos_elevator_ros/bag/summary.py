@@ -21,15 +21,15 @@ from .layout import open_bag
 from .reader import read_messages
 from .. import interfaces as ifc
 from ..core import scenario as core_scenario
-from ..core.controlled_run import control_summary
+from ..core.control.controlled_run import control_summary
 from ..core.elevator_model import CHAIN_EVENTS
 from ..core.errors import ConfigurationError
-from ..core.integrator import RunLog
-from ..core.libration import l1_height_above_anchor
-from ..core.lumped_simulation import NODE_COLUMNS, slack_intervals
-from ..core.probe_propagator import descent_from_flat
-from ..core.simulation import COLUMNS
-from ..core.summary import summarize
+from ..core.lumped.simulation import NODE_COLUMNS, slack_intervals
+from ..core.probe.propagator import descent_from_flat
+from ..core.rigid.integrator import RunLog
+from ..core.rigid.libration import l1_height_above_anchor
+from ..core.rigid.simulation import COLUMNS
+from ..core.run_summary import summarize
 
 _FLOAT_KEYS = ('periapsis_altitude_km', 'time_of_flight_s', 'entry_interface_time_s',
                'shortest_release_to_surface_km', 'shortest_release_to_entry_interface_km')

@@ -10,9 +10,10 @@ import os
 from pathlib import Path
 import sys
 
-from phobos_elevator_ros.core.errors import ElevatorError
 from rosbags.typesys import get_types_from_msg, get_typestore, Stores
 from rosbags.typesys.base import Nodetype
+
+from ..core.errors import ElevatorError
 
 
 class UnknownTypeError(ElevatorError):

@@ -26,9 +26,10 @@ import threading
 import time
 
 from mcap.writer import CompressionType, Writer
-from phobos_elevator_ros.bag import types
-from phobos_elevator_ros.core.errors import ElevatorError
 import yaml
+
+from . import types
+from ..core.errors import ElevatorError
 
 ROS_DISTRO = 'jazzy'
 METADATA_VERSION = 9

@@ -1,6 +1,6 @@
 """`phobos-elevator replay BAG`: republish a recorded bag with its timing (as `ros2 bag play`).
 
-The logic lives in :func:`phobos_elevator_ros.bag.replay.replay`; see there for timing, QoS
+The logic lives in :func:`phobos_elevator_ros.nodes.player.replay`; see there for timing, QoS
 and the /clock rules (with ``--clock`` the recorded /clock messages are skipped and /clock is
 published at ``--clock-rate`` Hz from the bag's timeline, best effort keep-last-1) and the
 start (``--wait-for-subscribers N``: once N nodes read the replayed topics and every publisher
@@ -17,7 +17,7 @@ MAX_WAIT_S = 86400.0       # --wait-timeout
 
 
 def handle(args) -> int:
-    from ..bag.replay import replay
+    from ..nodes.player import replay
     try:
         counts = replay(args.bag, rate=args.rate, clock=args.clock, clock_rate=args.clock_rate,
                         topics=args.topics, wait_for_subscribers=args.wait_for_subscribers,

@@ -22,8 +22,8 @@ from tqdm import tqdm
 
 from . import add_scenario_arguments
 from ..core import scenario
+from ..core.rigid.simulation import COLUMNS, SimulationResult
 from ..core.run import simulate
-from ..core.simulation import COLUMNS, SimulationResult
 from ..outputs import (
     check_size,
     default_folder,
@@ -54,7 +54,7 @@ def write_files(result: SimulationResult, folder: Path) -> None:
         write_nodes(result.nodes, folder / 'tether_nodes.csv')
     plotting.write_figures(result, folder)
     if result.probe is not None:
-        from ..core.probe_propagator import TABLE_COLUMNS
+        from ..core.probe.propagator import TABLE_COLUMNS
         fl = result.probe
         extra = fl.table[:, [TABLE_COLUMNS.index(c) for c in PROBE_TABLE_COLUMNS]]
         np.savetxt(folder / 'probe_trajectory.csv', np.column_stack((fl.t, fl.rotating,
@@ -67,7 +67,7 @@ def write_files(result: SimulationResult, folder: Path) -> None:
 
 def write_nodes(nodes: dict, path: Path, rows: int = 65536) -> None:
     """tether_nodes.csv (lumped_simulation.NODE_COLUMNS), `rows` rows at a time."""
-    from ..core.lumped_simulation import NODE_COLUMNS
+    from ..core.lumped.simulation import NODE_COLUMNS
     with path.open('w') as handle:
         handle.write(','.join(NODE_COLUMNS) + '\n')
         for k in range(0, len(nodes['t_s']), rows):
@@ -77,9 +77,9 @@ def write_nodes(nodes: dict, path: Path, rows: int = 65536) -> None:
 
 def probe_family(result: SimulationResult) -> list:
     """Return the run's probe with rest releases at a few other lengths (paper Fig. 7)."""
-    from ..core.orbit import MarsPhobosOrbit
-    from ..core.probe_propagator import propagate, rest_release_state
-    from ..core.simulation import probe_options
+    from ..core.environment.orbit import MarsPhobosOrbit
+    from ..core.probe.propagator import propagate, rest_release_state
+    from ..core.rigid.simulation import probe_options
     s = result.scenario
     orbit = MarsPhobosOrbit(s.gm_mars_m3ps2, s.gm_phobos_m3ps2, s.semi_major_axis_m, 0.0)
     flights = []

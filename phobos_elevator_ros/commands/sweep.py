@@ -1,7 +1,7 @@
 """`phobos-elevator sweep`: the core run over a grid of parameter values, in parallel.
 
 `--vary name=start:stop:count` (repeatable) gives `count` values from start to stop inclusive;
-every combination of them (the cartesian product) is one run of `simulation.run`, validated as
+every combination of them (the cartesian product) is one run of `core.run.simulate`, validated as
 `--set` is. DIR receives sweep.csv (one row per combination, in their order), sweep.json (the
 scenario's parameters, the --set overrides, the varied values, package version and git revision)
 and sweep.png, written as `outputs.OutputFolder` says. At most `sweep.MAX_RUNS` combinations.

@@ -4,6 +4,6 @@ Everything here takes and returns plain SI floats and NumPy arrays (metres, seco
 kilograms, radians, newtons) and never imports rclpy; the ROS nodes are thin adapters over it.
 """
 
-from . import kernel_cache
+from .integration import kernel_cache
 
 kernel_cache.refresh()

@@ -1,7 +1,7 @@
 """The elevator as the ROS graph steps it: one interface over the rigid and the lumped tether.
 
 `RigidElevator` (the paper's two massless segments) and `LumpedElevator` (the elastic chain of
-`lumped_tether`) take a scenario, take the reeled segment's length law period by period
+`lumped.tether`) take a scenario, take the reeled segment's length law period by period
 (`set_reeled_law`), advance to a stop time sampling at given instants (`advance`) and describe
 each sample as the graph publishes it (`Sample`), in the Phobos-fixed frame: origin Phobos's
 centre, x from Mars towards Phobos, z along the orbit normal.
@@ -12,9 +12,7 @@ import math
 
 import numpy as np
 
-from .elevator_dynamics import evaluate
-from .integrator import ElevatorIntegrator, stop_reason
-from .lumped_integrator import (
+from .lumped.integrator import (
     ChainIntegrator,
     ST_PHI,
     ST_SLACK,
@@ -25,10 +23,18 @@ from .lumped_integrator import (
     ST_TOP_MAX,
     ST_TOP_MIN,
 )
-from .lumped_simulation import chain_integrator, chain_release_state, chord_state
-from .lumped_tether import m1_node, positions, tensions
+from .lumped.simulation import chain_integrator, chain_release_state, chord_state
+from .lumped.tether import m1_node, positions, tensions
+from .rigid.dynamics import evaluate
+from .rigid.integrator import ElevatorIntegrator, stop_reason
+from .rigid.simulation import (
+    build_elevator,
+    initial_state,
+    release_state,
+    solver_options,
+    with_reel,
+)
 from .scenario import Scenario
-from .simulation import build_elevator, initial_state, release_state, solver_options, with_reel
 from .status import EventKind
 
 

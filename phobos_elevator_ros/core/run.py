@@ -1,14 +1,15 @@
 """One scenario run of the core, whichever model it asks for: the one place that chooses.
 
-A feedback reel law (`reel_law` other than three_phase) runs in `controlled_run` (rigid or
-lumped tether), a lumped tether under the prescribed law in `lumped_simulation`, the rigid
-tether under the prescribed law in `simulation`. Each returns a `SimulationResult`.
+A feedback reel law (`reel_law` other than three_phase) runs in `control.controlled_run` (rigid
+or lumped tether), a lumped tether under the prescribed law in `lumped.simulation`, the rigid
+tether under the prescribed law in `rigid.simulation`. Each returns a `SimulationResult`.
 """
 
-from . import lumped_simulation, simulation
-from .controlled_run import run_controlled
+from .control.controlled_run import run_controlled
+from .lumped import simulation as lumped
+from .rigid import simulation as rigid
+from .rigid.simulation import SimulationResult
 from .scenario import Scenario
-from .simulation import SimulationResult
 
 
 def simulate(s: Scenario, progress=None, sample_times=None) -> SimulationResult:
@@ -20,5 +21,5 @@ def simulate(s: Scenario, progress=None, sample_times=None) -> SimulationResult:
     if s.reel_law != 'three_phase':
         return run_controlled(s, progress, sample_times)
     if s.tether_model == 'lumped':
-        return lumped_simulation.run(s, progress, sample_times)
-    return simulation.run(s, progress, sample_times)
+        return lumped.run(s, progress, sample_times)
+    return rigid.run(s, progress, sample_times)

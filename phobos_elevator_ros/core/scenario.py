@@ -16,11 +16,12 @@ import sys
 
 import yaml
 
-from . import constants, mars_atmosphere
+from .control.reel_law import ramps_fit
+from .environment import constants
+from .environment.orbit import MarsPhobosOrbit
 from .errors import ConfigurationError
-from .libration import l1_height_above_anchor
-from .orbit import MarsPhobosOrbit
-from .reel_law import ramps_fit
+from .probe import atmosphere as mars_atmosphere
+from .rigid.libration import l1_height_above_anchor
 
 INF = math.inf
 # the default tether (docs/model.md): Zylon AS (PBO) fibre, 1560 kg/m^3, E = 180 GPa,
@@ -132,7 +133,7 @@ PARAMETERS = (
     _f('probe_max_time_s', 2.0 * 86400.0, 'Longest free flight propagated, s.', 0.0, 1e9, True),
     _s('mars_atmosphere', 'none', "none: the paper's vacuum; exponential: the probe flies "
        'through mars_surface_density_kg_per_m3 exp(-h / mars_scale_height_m) below the entry '
-       'interface, rotating with Mars (core/mars_atmosphere.py).', ('none', 'exponential')),
+       'interface, rotating with Mars (core/probe/atmosphere.py).', ('none', 'exponential')),
     _f('mars_surface_density_kg_per_m3', mars_atmosphere.SURFACE_DENSITY,
        "Density of Mars's atmosphere at mars_radius_m, kg/m^3.", 0.0, 10.0, True),
     _f('mars_scale_height_m', mars_atmosphere.SCALE_HEIGHT, 'Scale height of the exponential '
@@ -151,7 +152,7 @@ PARAMETERS = (
     _s('reel_law', 'three_phase', "three_phase: the paper's prescribed law (reel_speed_mps, "
        'ramp_time_s); libration_damping: a sampled feedback law that reels towards '
        'reel_target_m and damps the swing through the Coriolis force of reeling '
-       '(core/libration_damping.py).', ('three_phase', 'libration_damping')),
+       '(core/control/libration_damping.py).', ('three_phase', 'libration_damping')),
     _f('damping_gain', 1.0, 'libration_damping: gain kappa of the reel rate on the transverse '
        'speed of the swinging mass relative to its pivot, dimensionless (0: no damping).',
        0.0, 1e3),

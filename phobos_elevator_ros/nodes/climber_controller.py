@@ -22,13 +22,14 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
 from trajectory_msgs.msg import JointTrajectory
 
+from . import cdr, conversions as conv
 from .parameters import declare_scenario
 from .qos import qos_profile
 from .readiness import graph_readers, HeldPublisher
 from .runner import run
-from .. import cdr, conversions as conv, interfaces as ifc
-from ..core.libration_damping import LibrationDamping, Measurement
-from ..core.simulation import build_elevator
+from .. import interfaces as ifc
+from ..core.control.libration_damping import LibrationDamping, Measurement
+from ..core.rigid.simulation import build_elevator
 
 
 class ClimberController(Node):

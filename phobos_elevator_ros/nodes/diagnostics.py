@@ -6,7 +6,7 @@ empty.
 
 from diagnostic_msgs.msg import DiagnosticStatus
 
-from .. import cdr
+from . import cdr
 
 OK, WARN, ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
 _EMPTY = cdr.string('')

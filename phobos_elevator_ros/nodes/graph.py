@@ -47,7 +47,7 @@ from ..core.scenario import Scenario
 
 # each node's process: `python -m MODULE` (the module of its lib/phobos_elevator_ros executable)
 NODE_MODULES = {ifc.RECORDER_NODE: 'phobos_elevator_ros.nodes.recorder',
-                ifc.DYNAMICS_NODE: 'phobos_elevator_ros.nodes.elevator_dynamics',
+                ifc.DYNAMICS_NODE: 'phobos_elevator_ros.nodes.dynamics_node',
                 ifc.CONTROLLER_NODE: 'phobos_elevator_ros.nodes.climber_controller',
                 ifc.SEPARATION_NODE: 'phobos_elevator_ros.nodes.separation'}
 
@@ -179,7 +179,7 @@ def run_graph(s: Scenario, bag: Path, controller: bool = True, processes: bool =
 
 def _run_in_process(names, doc, params_file, monitor, max_wall_s, stop):
     from .climber_controller import ClimberController
-    from .elevator_dynamics import ElevatorDynamics
+    from .dynamics_node import ElevatorDynamics
     from .recorder import BagRecorder
     from .separation import Separation
     classes = {ifc.RECORDER_NODE: BagRecorder, ifc.DYNAMICS_NODE: ElevatorDynamics,

@@ -28,16 +28,17 @@ import signal
 import sys
 import time
 
-from phobos_elevator_ros import interfaces
-from phobos_elevator_ros.bag.writer import CHUNK_SIZE, RecordingError, Rosbag2McapWriter
-from phobos_elevator_ros.nodes.qos import known_topics, message_class, type_name_of
-from phobos_elevator_ros.nodes.runner import BAD_INPUT, make_executor, refused
 import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 import rclpy.signals
+
+from .qos import known_topics, message_class, type_name_of
+from .runner import BAD_INPUT, make_executor, refused
+from .. import interfaces
+from ..bag.writer import CHUNK_SIZE, RecordingError, Rosbag2McapWriter
 
 EXCLUDED_TOPICS = frozenset({'/rosout', '/parameter_events'})
 DISCOVERY_PERIOD_S = 0.1

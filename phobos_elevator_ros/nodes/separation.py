@@ -19,14 +19,15 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
 from std_srvs.srv import Trigger
 
+from . import conversions as conv
 from .parameters import declare_scenario
-from .probe_propagator import ProbePropagator
+from .probe_node import ProbePropagator
 from .qos import qos_profile
 from .readiness import graph_readers, HeldPublisher
 from .runner import run
-from .. import conversions as conv, interfaces as ifc
-from ..core.probe_propagator import ProbeOptions, propagate, rest_release_state
-from ..core.simulation import probe_options, probe_orbit
+from .. import interfaces as ifc
+from ..core.probe.propagator import ProbeOptions, propagate, rest_release_state
+from ..core.rigid.simulation import probe_options, probe_orbit
 
 
 def warm_up_flight(s) -> None:
@@ -97,7 +98,7 @@ class Separation(Node):
         if mode == 'process':
             params = self.get_parameter('params_file').value
             self.probe = subprocess.Popen(
-                [sys.executable, '-m', 'phobos_elevator_ros.nodes.probe_propagator',
+                [sys.executable, '-m', 'phobos_elevator_ros.nodes.probe_node',
                  '--ros-args', '--params-file', params, '-p', 'use_sim_time:=true'])
             self.probe_process = self.probe
         else:

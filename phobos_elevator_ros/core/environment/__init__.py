@@ -1,0 +1,1 @@
+"""The Mars-Phobos system: constants, the eccentric orbit, the rotating frame's terms."""

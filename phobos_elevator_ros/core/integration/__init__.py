@@ -1,0 +1,1 @@
+"""The stepping machinery the models share: the DOP853 scheme, the block solver, the cache."""

@@ -1,0 +1,1 @@
+"""The lumped-mass tether (elastic, massive): chain model, integrators, run."""

@@ -1,0 +1,1 @@
+"""The released probe: its flight in the Mars-Phobos frame and the Mars atmosphere."""

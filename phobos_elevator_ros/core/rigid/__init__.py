@@ -1,0 +1,1 @@
+"""The rigid (massless, inextensible) two-segment tether: model, integrator, run."""
