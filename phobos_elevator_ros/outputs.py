@@ -281,3 +281,36 @@ def provenance(parameters: dict, overrides: dict) -> dict:
     """Return what made an output: resolved parameters, --set overrides, version and revision."""
     return {'parameters': dict(parameters), 'overrides': dict(overrides),
             'package_version': __version__, 'git_revision': git_revision()}
+
+
+# a bag's folder (launch, the launch file): writer.CHUNK_SIZE + 256 KiB, as the recorder
+BAG_MIN_FREE_BYTES = 768 * 1024 + 256 * 1024
+
+
+def check_bag_path(bag: Path) -> None:
+    """Raise ConfigurationError('--bag', ...) if a bag cannot be created at `bag`."""
+    check_output_path(bag, '--bag', BAG_MIN_FREE_BYTES, 'a bag needs')
+
+
+def make_bag_dir(bag: Path) -> list[Path]:
+    """Create `bag` and its missing parents; return the folders created, outermost first."""
+    missing = []
+    path = Path(os.path.abspath(bag))
+    while not path.exists():
+        missing.append(path)
+        path = path.parent
+    created = []
+    try:
+        for folder in reversed(missing):
+            folder.mkdir()
+            created.append(folder)
+    except OSError as error:
+        remove_folders(created)
+        raise ConfigurationError('--bag', str(bag), f'cannot be created: {error.strerror}')
+    return created
+
+
+def remove_folders(created) -> None:
+    """Remove the folders `make_bag_dir` created (innermost first), whatever they hold."""
+    for folder in reversed(created):
+        shutil.rmtree(folder, ignore_errors=True)

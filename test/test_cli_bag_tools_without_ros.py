@@ -14,7 +14,7 @@ from matplotlib.image import imread
 from phobos_elevator_ros import plotting
 from phobos_elevator_ros.bag.reader import topic_counts
 from phobos_elevator_ros.bag.summary import bag_summary
-from phobos_elevator_ros.commands.simulate import format_summary
+from phobos_elevator_ros.report import format_summary
 
 BLOCKED = ('rclpy', 'rosidl_runtime_py', 'sensor_msgs', 'std_msgs', 'rosgraph_msgs',
            'diagnostic_msgs', 'nav_msgs', 'geometry_msgs', 'visualization_msgs',

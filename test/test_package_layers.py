@@ -4,9 +4,11 @@ Every `import` and `from ... import` of every module is an edge of the package's
 marked module level (run when the module is imported: at the top, in a class body, under an
 `if` or `try`) or function level (run only when the function is called). The rules:
 - no import cycle among the package's modules, through imports of either kind: a function-level
-  import that closes a loop is a cycle too (it only defers the loop to the first call);
+  import that closes a loop is a cycle too (it only defers the loop to the first call); and
+  none between its layers (sub-packages and top-level modules);
 - `core/` imports nothing of the package outside `core/` and nothing of ROS, at any level;
 - `interfaces.py` (the topic contract) imports nothing of ROS, at any level;
+- `bag/` (storage) imports nothing of `nodes/` (the ROS side) and no ROS transport;
 - `bag/` and `commands/` reach ROS only from inside functions: no chain of module-level
   imports leads from them to rclpy or a ROS message package, so that the bag tools and the
   CLI work where rclpy is absent.
@@ -241,3 +243,22 @@ def test_bag_storage_imports_nothing_of_ros_nor_of_the_nodes_at_any_level():
         (is_ros(e.target) and e.target != 'ament_index_python') or
         _in('phobos_elevator_ros.nodes', e.target))]
     assert not bad, 'bag/ (storage) imports the ROS side:\n' + '\n'.join(bad)
+
+
+def layer_edges(edges, package: str = 'phobos_elevator_ros') -> list[Edge]:
+    """Return the edges between the package's layers (its sub-packages and top modules)."""
+    def layer(module):
+        return '.'.join(module.split('.')[:2])
+    inside = {e.source for e in edges}
+    return [Edge(layer(e.source), layer(e.target), e.line, e.module_level) for e in edges
+            if e.target in inside and e.target.startswith(package + '.') and
+            layer(e.source) != layer(e.target)]
+
+
+def test_no_import_cycle_between_the_package_s_layers():
+    layers = layer_edges(EDGES)
+    pairs = {(e.source, e.target) for e in layers}
+    assert ('phobos_elevator_ros.commands', 'phobos_elevator_ros.nodes') in pairs   # launch
+    assert ('phobos_elevator_ros.nodes', 'phobos_elevator_ros.commands') not in pairs
+    cycle = find_cycle(layers)
+    assert cycle is None, 'layers importing each other: ' + ' -> '.join(cycle)

@@ -232,3 +232,10 @@ def bag_summary(bag_dir, run: dict | None = None) -> dict:
             sc, series, [], float(series['t_s'][arrived[0]]) if arrived.size else None,
             summary['messages'].get(ifc.REEL_COMMAND, 0))
     return summary
+
+
+def recorded_termination(bag) -> dict:
+    """Return the recorded /elevator/termination status's reason and values, or {}."""
+    for _, _, _, _, msg in read_messages(bag, [ifc.TERMINATION]):
+        return {'reason': msg.message, **{kv.key: kv.value for kv in msg.values}}
+    return {}

@@ -10,58 +10,33 @@ t = ...`, the stamp of the last recorded joint state.
 
 `--bag DIR` is checked before anything starts: it must not exist or be an empty folder; the
 nearest existing ancestor must be a folder (not a file) on a writable file system (os.access,
-which for root still refuses a read-only file system) with at least MIN_FREE_BYTES free (one
-chunk and 256 KiB: what the recorder needs to stop cleanly). Folders created for it are removed
+which for root still refuses a read-only file system) with at least
+`outputs.BAG_MIN_FREE_BYTES` free (one chunk and 256 KiB: what the recorder needs to stop
+cleanly). Folders created for it are removed
 again if the run cannot start. A run whose estimated size (`outputs.estimate`, as for
 `simulate`) exceeds `outputs.SIZE_LIMIT_BYTES` is refused before anything starts, unless
 `--allow-large`.
 """
 
 import json
-import os
 from pathlib import Path
-import shutil
 import signal
 import sys
 
 from . import add_scenario_arguments, bounded, MAX_READERS
-from .simulate import format_summary
 from ..bag.layout import anything_recorded
 from ..core import scenario
-from ..core.errors import ConfigurationError
-from ..outputs import check_output_path, check_size, SIZE_LIMIT_BYTES
+from ..outputs import (
+    check_bag_path,
+    check_size,
+    make_bag_dir,
+    remove_folders,
+    SIZE_LIMIT_BYTES,
+)
+from ..report import format_summary
 
 # ends of a run that are failures of the run, not events of the physics (slack, swing)
 DISCOVERY_RANGES = ('localhost', 'subnet', 'off', 'system_default')
-MIN_FREE_BYTES = 768 * 1024 + 256 * 1024     # writer.CHUNK_SIZE + 256 KiB, as the recorder
-
-
-def check_bag_path(bag: Path) -> None:
-    """Raise ConfigurationError('--bag', ...) if a bag cannot be created at `bag`."""
-    check_output_path(bag, '--bag', MIN_FREE_BYTES, 'a bag needs')
-
-
-def _make_bag_dir(bag: Path) -> list[Path]:
-    """Create `bag` and its missing parents; return the folders created, outermost first."""
-    missing = []
-    path = Path(os.path.abspath(bag))
-    while not path.exists():
-        missing.append(path)
-        path = path.parent
-    created = []
-    try:
-        for folder in reversed(missing):
-            folder.mkdir()
-            created.append(folder)
-    except OSError as error:
-        _remove(created)
-        raise ConfigurationError('--bag', str(bag), f'cannot be created: {error.strerror}')
-    return created
-
-
-def _remove(created) -> None:
-    for folder in reversed(created):
-        shutil.rmtree(folder, ignore_errors=True)
 
 
 def last_joint_state_s(bag) -> float | None:
@@ -78,15 +53,6 @@ def last_joint_state_s(bag) -> float | None:
                     message.data, 'sensor_msgs/msg/JointState')
                 return msg.header.stamp.sec + msg.header.stamp.nanosec / 1e9
     return None
-
-
-def _termination(bag) -> dict:
-    """Return the recorded /elevator/termination status's reason and values, or {}."""
-    from .. import interfaces as ifc
-    from ..bag.reader import read_messages
-    for _, _, _, _, msg in read_messages(bag, [ifc.TERMINATION]):
-        return {'reason': msg.message, **{kv.key: kv.value for kv in msg.values}}
-    return {}
 
 
 def _end_reason(run) -> str | None:
@@ -115,19 +81,19 @@ def _launch(args, stop) -> int:
     from ..nodes.graph import run_graph
     from ..nodes.runner import restrict_discovery
     restrict_discovery(args.discovery_range.upper())      # for every node process too
-    created = _make_bag_dir(bag)
+    created = make_bag_dir(bag)
     try:
         run = run_graph(sc, bag, controller=not args.no_controller, processes=args.processes,
                         extra_subscribers=args.wait_for_subscribers, stop=stop)
     except BaseException:
         if not bag.is_dir() or not any(bag.iterdir()):
-            _remove(created)
+            remove_folders(created)
         raise
     reason = _end_reason(run)
     stopped_by = signal.Signals(run.signal).name if run.signal is not None else None
     status = 128 + run.signal if run.signal is not None else None
     if not anything_recorded(bag):
-        _remove(created)
+        remove_folders(created)
         print(f'phobos-elevator: {"stopped by " + stopped_by if stopped_by else "error"}: '
               f'{run.failure or reason or "the run ended"} before anything was recorded; '
               f'{bag} not kept', file=sys.stderr)
@@ -141,11 +107,12 @@ def _launch(args, stop) -> int:
         summary = bag_summary(bag)
     except (ValueError, IndexError):   # ended before the first state
         if stopped_by:                 # a signal in start-up (waiting for readers): nothing ran
-            _remove(created)
+            remove_folders(created)
             print(f'phobos-elevator: stopped by {stopped_by}: {reason} before a state was '
                   f'recorded; {bag} not kept', file=sys.stderr)
             return status
-        end = _termination(bag)
+        from ..bag.summary import recorded_termination
+        end = recorded_termination(bag)
         print(f'phobos-elevator: error: {reason or end.get("reason", "run ended")} before a state '
               f'was recorded{": " + end["detail"] if "detail" in end else ""}; bag {bag}',
               file=sys.stderr)

@@ -3,7 +3,7 @@
 import json
 from pathlib import Path
 
-from .simulate import format_summary
+from ..report import format_summary
 
 
 def handle(args) -> int:

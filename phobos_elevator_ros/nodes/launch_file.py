@@ -47,6 +47,8 @@ from .runner import restrict_discovery
 from .. import interfaces as ifc
 from ..core import scenario
 from ..core.errors import ConfigurationError
+from ..outputs import check_bag_path, make_bag_dir, remove_folders
+from ..report import format_summary
 
 PACKAGE = 'phobos_elevator_ros'
 EXECUTABLES = {ifc.RECORDER_NODE: 'recorder', ifc.DYNAMICS_NODE: 'elevator_dynamics',
@@ -73,7 +75,6 @@ def read_arguments(values: dict):
 
     Raises ConfigurationError naming the argument, as `phobos-elevator launch` does.
     """
-    from ..commands.launch import check_bag_path
     controller = values['controller'].strip().lower()
     if controller not in ('true', 'false'):
         raise ConfigurationError('controller', values['controller'], 'must be true or false')
@@ -85,7 +86,6 @@ def read_arguments(values: dict):
 
 
 def _graph(context):
-    from ..commands.launch import _make_bag_dir
     sc, bag, controller = read_arguments(
         {name: LaunchConfiguration(name).perform(context) for name, _, _ in ARGUMENTS})
     restrict_discovery()                  # localhost, unless the environment says otherwise
@@ -93,7 +93,7 @@ def _graph(context):
     watcher = _DomainWatcher()
     watcher.check()
     names = node_names(sc, controller)
-    created = _make_bag_dir(bag)
+    created = make_bag_dir(bag)
     params_file = bag.parent.resolve() / f'.{bag.name}.params.yaml'
     doc = parameters_document(sc, bag.resolve(), names, params_file, processes=True)
     doc[ifc.DYNAMICS_NODE]['ros__parameters']['exit_at_end'] = True
@@ -177,17 +177,15 @@ class GraphEnd:
 def end_failure(bag, exited: dict, created) -> str | None:
     """Print the summary of a closed bag (summary.json beside it); return a failure, or None."""
     from ..bag.layout import anything_recorded
-    from ..bag.summary import bag_summary
-    from ..commands.launch import _remove, _termination
-    from ..commands.simulate import format_summary
+    from ..bag.summary import bag_summary, recorded_termination
     if not (bag / 'metadata.yaml').is_file():
         if not anything_recorded(bag):
-            _remove(created)
+            remove_folders(created)
         return f'the bag was not closed (exit statuses {exited})'
     try:
         summary = bag_summary(bag)
     except (ValueError, IndexError):      # ended before the first state
-        end = _termination(bag)
+        end = recorded_termination(bag)
         return (f'{end.get("reason", "the run ended")} before a state was recorded'
                 f'{": " + end["detail"] if "detail" in end else ""}')
     (bag / 'summary.json').write_text(json.dumps(summary, indent=2, allow_nan=False) + '\n')
