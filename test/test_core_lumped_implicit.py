@@ -2,7 +2,7 @@
 
 Its block Thomas solve against a dense one, its chain Jacobian against finite differences, the
 W-method's order for a Jacobian that is not the system's, and the agreement of both implicit
-schemes (ROS34PW2, core/lumped_implicit.py; Radau IIA, core/lumped_radau.py) with the explicit
+schemes (ROS34PW2, core/lumped/implicit.py; Radau IIA, core/lumped/radau.py) with the explicit
 DOP853 on shortened hovering and classical ascents at the default elements (the issue's
 tolerances: 1e-4 rad on the chord angles, 0.1 % on the largest element tension, slack intervals
 to 1 s, snaps to 1 %; the full-length comparison is in `make validation`).
@@ -11,17 +11,21 @@ to 1 s, snaps to 1 %; the full-length comparison is in `make validation`).
 import functools
 
 import numpy as np
-from phobos_elevator_ros.core import block_tridiagonal, lumped_implicit, scenario, simulation
-from phobos_elevator_ros.core.lumped_implicit import ImplicitChainIntegrator
-from phobos_elevator_ros.core.lumped_integrator import ChainIntegrator
-from phobos_elevator_ros.core.lumped_radau import RadauChainIntegrator
-from phobos_elevator_ros.core.lumped_simulation import (
+from phobos_elevator_ros.core import scenario
+from phobos_elevator_ros.core.integration import block_tridiagonal
+from phobos_elevator_ros.core.lumped import implicit as lumped_implicit
+from phobos_elevator_ros.core.lumped.implicit import ImplicitChainIntegrator
+from phobos_elevator_ros.core.lumped.integrator import ChainIntegrator
+from phobos_elevator_ros.core.lumped.radau import RadauChainIntegrator
+from phobos_elevator_ros.core.lumped.simulation import (
     chain_integrator,
     IMPLICIT_TOLERANCE,
     RADAU_TOLERANCE,
     start,
 )
-from phobos_elevator_ros.core.lumped_tether import chain_forces, NODE_SIZE
+from phobos_elevator_ros.core.lumped.tether import chain_forces, NODE_SIZE
+from phobos_elevator_ros.core.rigid import simulation
+from phobos_elevator_ros.core.run import simulate
 import pytest
 
 
@@ -119,7 +123,7 @@ def test_the_w_method_keeps_order_three_with_a_wrong_jacobian():
 
 def _run(name, kind, **overrides):
     s = scenario.load(name, {'tether_model': 'lumped', 'lumped_integrator': kind, **overrides})
-    return simulation.run(s)
+    return simulate(s)
 
 
 @functools.cache

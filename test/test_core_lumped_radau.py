@@ -8,15 +8,15 @@ carried over); the agreement with DOP853 is in test_core_lumped_implicit.
 """
 
 import numpy as np
-from phobos_elevator_ros.core import (
-    block_tridiagonal,
-    lumped_implicit,
-    lumped_integrator,
-    lumped_radau as rd,
-    lumped_simulation,
-    scenario,
+from phobos_elevator_ros.core import scenario
+from phobos_elevator_ros.core.integration import block_tridiagonal
+from phobos_elevator_ros.core.lumped import (
+    implicit as lumped_implicit,
+    integrator as lumped_integrator,
+    radau as rd,
+    simulation as lumped_simulation,
 )
-from phobos_elevator_ros.core.lumped_tether import NODE_SIZE
+from phobos_elevator_ros.core.lumped.tether import NODE_SIZE
 
 
 def _dense(lower, diag, upper):

@@ -1,12 +1,15 @@
 """With Mars's air on, a flight on a closed orbit above it ends at its first periapsis.
 
-`probe_propagator.closed_above_the_air`: the passage `CLOSED_ORBIT_MARGIN` above the entry
+`probe.propagator.closed_above_the_air`: the passage `CLOSED_ORBIT_MARGIN` above the entry
 interface, the apoapsis ten Hill radii inside Phobos's periapsis. Flown on to the time limit
 with the rule off, such a flight must indeed never come down to the air.
 """
 
-from phobos_elevator_ros.core import constants, probe_propagator, scenario, simulation
-from phobos_elevator_ros.core.probe_propagator import propagate, rest_release_state
+from phobos_elevator_ros.core import scenario
+from phobos_elevator_ros.core.environment import constants
+from phobos_elevator_ros.core.probe import propagator as probe_propagator
+from phobos_elevator_ros.core.probe.propagator import propagate, rest_release_state
+from phobos_elevator_ros.core.rigid import simulation
 import pytest
 
 LANDING = scenario.load('probe-landing')          # air, J2, rotating Mars

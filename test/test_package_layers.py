@@ -3,9 +3,12 @@
 Every `import` and `from ... import` of every module is an edge of the package's import graph,
 marked module level (run when the module is imported: at the top, in a class body, under an
 `if` or `try`) or function level (run only when the function is called). The rules:
-- no import cycle among the package's modules through module-level imports;
+- no import cycle among the package's modules, through imports of either kind: a function-level
+  import that closes a loop is a cycle too (it only defers the loop to the first call); and
+  none between its layers (sub-packages and top-level modules);
 - `core/` imports nothing of the package outside `core/` and nothing of ROS, at any level;
 - `interfaces.py` (the topic contract) imports nothing of ROS, at any level;
+- `bag/` (storage) imports nothing of `nodes/` (the ROS side) and no ROS transport;
 - `bag/` and `commands/` reach ROS only from inside functions: no chain of module-level
   imports leads from them to rclpy or a ROS message package, so that the bag tools and the
   CLI work where rclpy is absent.
@@ -95,11 +98,11 @@ def import_graph(root: Path = PACKAGE) -> list[Edge]:
 
 
 def find_cycle(edges) -> list[str] | None:
-    """Return a cycle of module-level imports among package modules ([a, b, ..., a]) or None."""
+    """Return a cycle of imports of either kind among package modules ([a, b, ..., a]) or None."""
     inside = {e.source for e in edges}
     graph = {}
     for e in edges:
-        if e.module_level and e.target in inside and e.target != e.source:
+        if e.target in inside and e.target != e.source:
             graph.setdefault(e.source, set()).add(e.target)
     state = {}                 # module -> 'open' while on the DFS path, 'done' after
 
@@ -169,7 +172,7 @@ def test_the_graph_sees_the_package_s_modules_and_both_kinds_of_import():
 
 def test_no_import_cycle_among_the_package_s_modules():
     cycle = find_cycle(EDGES)
-    assert cycle is None, 'import cycle (module level): ' + ' -> '.join(cycle)
+    assert cycle is None, 'import cycle: ' + ' -> '.join(cycle)
 
 
 def _outside_core(module_level_only: bool) -> list[str]:
@@ -215,3 +218,47 @@ def test_the_checks_find_a_cycle_and_a_ros_import_planted_in_a_package(tmp_path)
     assert find_cycle(edges) == ['pkg.c', 'pkg.sub.b', 'pkg.c']
     assert ros_chains(edges, ['pkg.sub']) == ['pkg.sub -> pkg.sub.b -> pkg.c -> rclpy (line 2)']
     assert ros_chains(edges, ['pkg.a']) == []
+
+
+def test_a_cycle_closed_by_a_function_level_import_is_found(tmp_path):
+    root = tmp_path / 'pkg'
+    (root / 'model').mkdir(parents=True)
+    (root / '__init__.py').write_text('')
+    (root / 'model' / '__init__.py').write_text('')
+    # the dispatcher shape: run() picks a model inside the function, the model imports run
+    (root / 'run.py').write_text('import math\n\n\ndef run():\n    from .model import lumped\n')
+    (root / 'model' / 'lumped.py').write_text('from ..run import math\n')
+    edges = import_graph(root)
+    assert Edge('pkg.run', 'pkg.model.lumped', 5, False) in edges
+    assert find_cycle(edges) == ['pkg.model.lumped', 'pkg.run', 'pkg.model.lumped']
+    (root / 'model' / 'lumped.py').write_text('import math\n')    # the loop opened
+    assert find_cycle(import_graph(root)) is None
+
+
+def test_bag_storage_imports_nothing_of_ros_nor_of_the_nodes_at_any_level():
+    # storage apart from transport: the player is in nodes/; ament_index_python only finds the
+    # message definitions' files (bag/types.py) and speaks no DDS
+    bag = 'phobos_elevator_ros.bag'
+    bad = [str(e) for e in EDGES if _in(bag, e.source) and (
+        (is_ros(e.target) and e.target != 'ament_index_python') or
+        _in('phobos_elevator_ros.nodes', e.target))]
+    assert not bad, 'bag/ (storage) imports the ROS side:\n' + '\n'.join(bad)
+
+
+def layer_edges(edges, package: str = 'phobos_elevator_ros') -> list[Edge]:
+    """Return the edges between the package's layers (its sub-packages and top modules)."""
+    def layer(module):
+        return '.'.join(module.split('.')[:2])
+    inside = {e.source for e in edges}
+    return [Edge(layer(e.source), layer(e.target), e.line, e.module_level) for e in edges
+            if e.target in inside and e.target.startswith(package + '.') and
+            layer(e.source) != layer(e.target)]
+
+
+def test_no_import_cycle_between_the_package_s_layers():
+    layers = layer_edges(EDGES)
+    pairs = {(e.source, e.target) for e in layers}
+    assert ('phobos_elevator_ros.commands', 'phobos_elevator_ros.nodes') in pairs   # launch
+    assert ('phobos_elevator_ros.nodes', 'phobos_elevator_ros.commands') not in pairs
+    cycle = find_cycle(layers)
+    assert cycle is None, 'layers importing each other: ' + ' -> '.join(cycle)

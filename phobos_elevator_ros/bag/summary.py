@@ -21,15 +21,15 @@ from .layout import open_bag
 from .reader import read_messages
 from .. import interfaces as ifc
 from ..core import scenario as core_scenario
-from ..core.controlled_run import control_summary
+from ..core.control.controlled_run import control_summary
 from ..core.elevator_model import CHAIN_EVENTS
 from ..core.errors import ConfigurationError
-from ..core.integrator import RunLog
-from ..core.libration import l1_height_above_anchor
-from ..core.lumped_simulation import NODE_COLUMNS, slack_intervals
-from ..core.probe_propagator import descent_from_flat
-from ..core.simulation import COLUMNS
-from ..core.summary import summarize
+from ..core.lumped.simulation import NODE_COLUMNS, slack_intervals
+from ..core.probe.propagator import descent_from_flat
+from ..core.rigid.integrator import RunLog
+from ..core.rigid.libration import l1_height_above_anchor
+from ..core.rigid.simulation import COLUMNS
+from ..core.run_summary import summarize
 
 _FLOAT_KEYS = ('periapsis_altitude_km', 'time_of_flight_s', 'entry_interface_time_s',
                'shortest_release_to_surface_km', 'shortest_release_to_entry_interface_km')
@@ -232,3 +232,10 @@ def bag_summary(bag_dir, run: dict | None = None) -> dict:
             sc, series, [], float(series['t_s'][arrived[0]]) if arrived.size else None,
             summary['messages'].get(ifc.REEL_COMMAND, 0))
     return summary
+
+
+def recorded_termination(bag) -> dict:
+    """Return the recorded /elevator/termination status's reason and values, or {}."""
+    for _, _, _, _, msg in read_messages(bag, [ifc.TERMINATION]):
+        return {'reason': msg.message, **{kv.key: kv.value for kv in msg.values}}
+    return {}
