@@ -3,6 +3,8 @@ VENV := .venv
 VPY := $(VENV)/bin/python
 PIP := $(VPY) -m pip
 STAMP := $(VENV)/.stamp-install
+TF2_MSGS_STAMP := $(VENV)/.stamp-tf2-msgs
+TF2_BUILD := build/tf2_msgs
 PYTEST_ARGS ?=
 # pytest-xdist workers for make test (each graph test in a ROS domain of its worker's own)
 TEST_WORKERS ?= 2
@@ -18,7 +20,7 @@ $(VPY):
 	$(PYTHON) -m venv $(VENV)
 	$(PIP) install -q --upgrade pip
 
-install: $(STAMP)
+install: $(STAMP) $(TF2_MSGS_STAMP)
 
 # The editable wheel gives bin/phobos-elevator only; tools/ament_install.py then adds the
 # ament index entry, share/phobos_elevator_ros/ and the nodes in lib/phobos_elevator_ros/.
@@ -29,6 +31,21 @@ $(STAMP): $(VPY) requirements.txt requirements-dev.txt setup.py setup.cfg packag
 	$(PIP) install -q --disable-pip-version-check -e .
 	$(VPY) tools/ament_install.py
 	$(VPY) -m phobos_elevator_ros.core.warm_up
+	touch $@
+
+# tf2_msgs/msg/TFMessage (for /tf) has no wheel: generated from its definition
+# (tools/tf2_msgs) with the ROS code generators of PyPI (requirements-tf.txt) and the system's
+# C compiler, installed into the venv's prefix as the message wheels are (about a minute).
+$(TF2_MSGS_STAMP): $(STAMP) requirements-tf.txt tools/tf2_msgs/CMakeLists.txt \
+		tools/tf2_msgs/package.xml tools/tf2_msgs/msg/TFMessage.msg
+	$(PIP) install -q --disable-pip-version-check -r requirements-tf.txt
+	rm -rf $(TF2_BUILD) && mkdir -p $(TF2_BUILD)
+	AMENT_PREFIX_PATH=$(abspath $(VENV)) CMAKE_PREFIX_PATH=$(abspath $(VENV)) \
+		$(VENV)/bin/cmake -S tools/tf2_msgs -B $(TF2_BUILD) -DBUILD_TESTING=OFF \
+		-DCMAKE_INSTALL_PREFIX=$(abspath $(VENV)) -DPython3_EXECUTABLE=$(abspath $(VPY)) \
+		-DCMAKE_BUILD_TYPE=Release > $(TF2_BUILD)/make.log
+	$(VENV)/bin/cmake --build $(TF2_BUILD) -j 2 >> $(TF2_BUILD)/make.log
+	$(VENV)/bin/cmake --install $(TF2_BUILD) >> $(TF2_BUILD)/make.log
 	touch $@
 
 run: install
