@@ -126,6 +126,28 @@ def pose_array(stamp_ns: int, frame: bytes, points) -> bytes:
     return w.value()
 
 
+_TRANSFORM = struct.Struct('<7d').pack
+
+
+def tf_message(stamp_ns: int, transforms) -> bytes:
+    """tf2_msgs/TFMessage of TransformStamped at one stamp.
+
+    `transforms` tuples (parent, child: serialized `string`s, (x, y, z, qx, qy, qz, qw)).
+    """
+    w = Writer()
+    w.u32(len(transforms))
+    time = stamp(stamp_ns)
+    for parent, child, values in transforms:
+        w.align(4)
+        w.put(time)
+        w.put(parent)
+        w.align(4)
+        w.put(child)
+        w.align(8)
+        w.put(_TRANSFORM(*values))
+    return w.value()
+
+
 def joint_trajectory(stamp_ns: int, frame: bytes, names: bytes, points) -> bytes:
     """trajectory_msgs/JointTrajectory.
 

@@ -6,6 +6,7 @@ cost more than sending them.
 """
 
 import functools
+import math
 from typing import NamedTuple
 
 from builtin_interfaces.msg import Duration, Time
@@ -53,6 +54,24 @@ def joint_state(stamp_ns: int, y, lengths, tensions, attached: bool = True) -> b
 def positions(stamp_ns: int, points) -> bytes:
     """Points (x, y, z) in the Phobos-fixed frame as a serialized PoseArray (identity poses)."""
     return cdr.pose_array(stamp_ns, _FRAME, points)
+
+
+_INERTIAL = cdr.string(ifc.MARS_INERTIAL)
+_MASS_FRAMES = tuple(cdr.string(frame) for frame in ifc.MASS_FRAMES)
+
+
+def transforms(stamp_ns: int, f: float, r: float, masses) -> bytes:
+    """/tf at a sample: mars_inertial to phobos_fixed, and phobos_fixed to each mass's frame.
+
+    Phobos at distance r and true anomaly f from Mars, its x axis along the Mars-Phobos line
+    (the z rotation by f); `masses` (n, 3) in phobos_fixed (`positions`), n = 1 after a release.
+    """
+    half = 0.5 * f
+    phobos = (_INERTIAL, _FRAME, (r * math.cos(f), r * math.sin(f), 0.0,
+                                  0.0, 0.0, math.sin(half), math.cos(half)))
+    return cdr.tf_message(stamp_ns, [phobos] + [
+        (_FRAME, frame, (*map(float, point), 0.0, 0.0, 0.0, 1.0))
+        for frame, point in zip(_MASS_FRAMES, masses)])
 
 
 @functools.lru_cache(maxsize=64)

@@ -36,6 +36,7 @@ POSITIONS = '/elevator/positions'
 TETHER_NODES = '/elevator/tether/nodes'        # lumped tether: every node's position
 TETHER_ELEMENTS = '/elevator/tether/elements'  # lumped tether: element lengths, tensions
 MARKERS = '/elevator/markers'
+TF = '/tf'                               # mars_inertial > phobos_fixed > MASS_FRAMES
 REEL_COMMAND = '/elevator/reel_command'
 DIAGNOSTICS = '/diagnostics'
 MANEUVER_COMPLETE = '/elevator/maneuver_complete'
@@ -96,6 +97,7 @@ TOPICS = {
     TETHER_NODES: Topic('geometry_msgs/msg/PoseArray', RELIABLE),
     TETHER_ELEMENTS: Topic('sensor_msgs/msg/JointState', RELIABLE),
     MARKERS: Topic('visualization_msgs/msg/MarkerArray', RELIABLE),
+    TF: Topic('tf2_msgs/msg/TFMessage', RELIABLE),
     DIAGNOSTICS: Topic('diagnostic_msgs/msg/DiagnosticArray', RELIABLE),
     REEL_COMMAND: Topic('trajectory_msgs/msg/JointTrajectory', RELIABLE),
     SEPARATION_STATUS: Topic('std_msgs/msg/Header', RELIABLE),

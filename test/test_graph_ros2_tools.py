@@ -10,6 +10,7 @@ here runs with the daemon, which is stopped at the end on each domain used.
 """
 
 import importlib.util
+import math
 import os
 from pathlib import Path
 import re
@@ -26,6 +27,7 @@ from phobos_elevator_ros import interfaces as ifc
 from phobos_elevator_ros.bag.reader import read_messages
 from phobos_elevator_ros.bag.summary import bag_summary, read_run
 from phobos_elevator_ros.core import scenario, simulation
+from phobos_elevator_ros.core.orbit import MarsPhobosOrbit
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -50,6 +52,7 @@ SHORT_RELEASE = ('reel_speed_mps=10.0 ramp_time_s=5000.0 reel_target_m=1450000.0
 LIVE = {'stepping': 'free_run', 'real_time_factor': 400.0, 'telemetry_rate_hz': 1.0 / 60.0,
         'reel_target_m': 5000.0, 'hold_time_s': 100000.0, 'probe_max_time_s': 2000.0}
 RUN_TIMEOUT_S = 300.0
+ORBIT = MarsPhobosOrbit()
 
 
 def domain(offset: int) -> str:
@@ -204,6 +207,20 @@ def test_topic_echo_once_gets_a_joint_state_and_a_marker_array(tools, live):
     # the array's markers, one line: '<sequence type: visualization_msgs/msg/Marker, length: N>'
     assert re.match(r"markers: '<sequence type: visualization_msgs/msg/Marker, length: [1-9]",
                     done.stdout), done.stdout[:500]
+
+
+def test_topic_echo_once_gets_the_tf_frames(tools, live):
+    done = ros2(tools, 'topic', 'echo', '--once', '--timeout', '30', ifc.TF,
+                'tf2_msgs/msg/TFMessage')
+    assert done.returncode == 0, done.stderr
+    frames = re.findall(r'frame_id: (\w+)\n\s+child_frame_id: (\w+)', done.stdout)
+    assert frames == [(ifc.MARS_INERTIAL, ifc.PHOBOS_FIXED),
+                      *((ifc.PHOBOS_FIXED, frame) for frame in ifc.MASS_FRAMES)], done.stdout
+    # Phobos from Mars: between the orbit's periapsis and apoapsis
+    x, y = (float(v) for v in re.search(r'translation:\n\s+x: (\S+)\n\s+y: (\S+)',
+                                        done.stdout).groups())
+    a, e = ORBIT.semi_major_axis, ORBIT.eccentricity
+    assert a * (1 - e) <= math.hypot(x, y) <= a * (1 + e), (x, y)
 
 
 def test_topic_hz_of_the_joint_states_is_the_free_run_rate(tools, live):

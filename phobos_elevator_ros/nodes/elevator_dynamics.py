@@ -23,6 +23,7 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Header, String
+from tf2_msgs.msg import TFMessage
 from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 import yaml
@@ -94,9 +95,9 @@ def check_command(command: conv.Trajectory, joint: str, t_ns: int | None, scenar
 class ElevatorDynamics(Node):
     """Integrates the elevator (rigid or lumped tether).
 
-    Publishes /clock, the joint states, positions, the tether's shape (lumped), the scene's markers
-    and diagnostics. The stepping protocol is `lockstep.Stepping`: messages in are its events, its
-    actions are done here.
+    Publishes /clock, the joint states, positions, the tether's shape (lumped), the scene's
+    markers, /tf and diagnostics. The stepping protocol is `lockstep.Stepping`: messages in are
+    its events, its actions are done here.
     """
 
     def __init__(self, **kwargs):
@@ -137,6 +138,7 @@ class ElevatorDynamics(Node):
         self.state_pub = self.create_publisher(JointState, ifc.JOINT_STATES, reliable)
         self.pos_pub = self.create_publisher(PoseArray, ifc.POSITIONS, reliable)
         self.marker_pub = self.create_publisher(MarkerArray, ifc.MARKERS, reliable)
+        self.tf_pub = self.create_publisher(TFMessage, ifc.TF, reliable)
         self.shape_pubs = ()
         if self.lumped:
             self.shape_pubs = (self.create_publisher(PoseArray, ifc.TETHER_NODES, reliable),
@@ -215,8 +217,8 @@ class ElevatorDynamics(Node):
         required = [recorder] if recorder else []
         readers = [n for n in self.get_parameter('reader_nodes').value.split(',') if n]
         for pub in (self.state_pub, self.clock_pub, self.pos_pub, self.marker_pub,
-                    *self.shape_pubs, self.diag_pub, self.term_pub, self.release_pub,
-                    self.scenario_pub):
+                    self.tf_pub, *self.shape_pubs, self.diag_pub, self.term_pub,
+                    self.release_pub, self.scenario_pub):
             if pub is self.state_pub:
                 missing = missing_readers(self, pub, [*required, *readers],
                                           self.get_parameter('wait_for_subscribers').value)
@@ -374,12 +376,14 @@ class ElevatorDynamics(Node):
         self.state_pub.publish(conv.joint_state(t_ns, (0.0, *sample.theta, *sample.theta_rate),
                                                 sample.lengths, sample.tensions,
                                                 self.model.attached))
-        self.pos_pub.publish(conv.positions(t_ns, sample.points[list(sample.masses)]))
+        masses = sample.points[list(sample.masses)]
+        self.pos_pub.publish(conv.positions(t_ns, masses))
         if self.shape_pubs:
             self.shape_pubs[0].publish(conv.positions(t_ns, sample.points[1:]))
             self.shape_pubs[1].publish(conv.tether_elements(t_ns, sample))
         r = s.orbit.kinematics(sample.f)[0]
         self.marker_pub.publish(self.scene.update(t_ns, sample, r))
+        self.tf_pub.publish(conv.transforms(t_ns, sample.f, r, masses))
         self.published[ifc.CLOCK] += 1
         self.published[ifc.JOINT_STATES] += 1
         self.last_sample = sample
