@@ -296,6 +296,36 @@ def test_a_late_probe_gets_the_clock_again_then_times_out():
         'time', CONTROL)]
 
 
+def test_a_probe_propagator_starting_slower_than_the_command_timeout_gets_the_startup_one():
+    # seen: probe-landing under `ros2 launch` on 2 loaded cores, its spawned process (rclpy,
+    # Numba, the flight) first heard from 11 s after the release: command_timeout at 10 s
+    startup_s = 6 * TIMEOUT_S
+    m, clock = machine(release_configured=True)
+    command(m, 0)
+    m.separation(0, True)
+    m.reached(CONTROL)
+    command(m, CONTROL)
+    clock.t += startup_s
+    assert m.tick(TIMEOUT_S, startup_s) == [RepublishClock(CONTROL)]
+    clock.t += 1e-3
+    assert m.tick(TIMEOUT_S, startup_s)[-1] == Finish(
+        'command_timeout', 'ERROR', 'no probe odometry for t = 60.000 s within 60 s of wall '
+        "time (startup_timeout_s: the probe propagator's start)", CONTROL)
+
+
+def test_once_the_probe_propagator_is_heard_from_the_command_timeout_holds_again():
+    m, clock = machine(release_configured=True)
+    command(m, 0)
+    m.separation(0, True)
+    m.reached(CONTROL)
+    m.probe(CONTROL)
+    command(m, CONTROL)
+    m.reached(2 * CONTROL)
+    command(m, 2 * CONTROL)
+    clock.t += TIMEOUT_S + 1e-3
+    assert m.tick(TIMEOUT_S, 6 * TIMEOUT_S)[-1].reason == 'command_timeout'
+
+
 def test_no_clock_is_repeated_while_the_probe_keeps_up():
     m, clock = machine(release_configured=True)
     command(m, 0)

@@ -274,7 +274,8 @@ class ElevatorDynamics(Node):
         if conflict is not None:
             self._conflict(conflict)
             return
-        self._do(self.stepping.tick(self.scenario.command_timeout_s))
+        self._do(self.stepping.tick(self.scenario.command_timeout_s,
+                                    self.scenario.startup_timeout_s))
 
     def free_run_callback(self):
         self._do(self.stepping.free_run_tick())

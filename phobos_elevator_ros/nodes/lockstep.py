@@ -175,23 +175,29 @@ class Stepping:
             return self._step()
         return [self._finish('completed', 'OK', 'manoeuvre complete')] if self._done() else []
 
-    def tick(self, timeout_s: float) -> list:
+    def tick(self, timeout_s: float, startup_timeout_s: float | None = None) -> list:
         """Run the watchdog (lockstep).
 
         The run ends when no progress came within timeout_s of wall time; a probe propagator
-        that is behind gets /clock again.
+        that is behind gets /clock again. One not heard from since the release is still starting
+        (a process of its own: rclpy, the flight's kernels): it has startup_timeout_s.
         """
         if not self.running or not self.lockstep:
             return []
         idle = self.clock() - self.last_progress
         actions = []
-        if self._probe_behind() and idle > PROBE_CLOCK_REPEAT_S:
-            # a probe propagator that started late may have missed this instant's /clock
-            actions.append(RepublishClock(self.t_ns))
+        starting = ''
+        if self._probe_behind():
+            if idle > PROBE_CLOCK_REPEAT_S:
+                # a probe propagator that started late may have missed this instant's /clock
+                actions.append(RepublishClock(self.t_ns))
+            if self.probe_stamp < 0 and startup_timeout_s is not None:
+                timeout_s = max(timeout_s, startup_timeout_s)
+                starting = " (startup_timeout_s: the probe propagator's start)"
         if idle > timeout_s:
             actions.append(self._finish('command_timeout', 'ERROR',
                                         f'no {self.waiting_for()} for t = {self.t_ns / 1e9:.3f} '
-                                        f's within {timeout_s:g} s of wall time'))
+                                        f's within {timeout_s:g} s of wall time{starting}'))
         return actions
 
     def free_run_tick(self) -> list:
