@@ -9,16 +9,13 @@ Ctrl-C); a run failing at start-up follows the classical one on its domain. Ever
 here runs with the daemon, which is stopped at the end on each domain used.
 """
 
-import importlib.util
 import math
 import os
 from pathlib import Path
 import re
 import signal
-import site
 import subprocess
 import sys
-import sysconfig
 import time
 
 from conftest import worker_domain
@@ -29,17 +26,17 @@ from phobos_elevator_ros.bag.summary import bag_summary, read_run
 from phobos_elevator_ros.core import scenario, simulation
 from phobos_elevator_ros.core.orbit import MarsPhobosOrbit
 import pytest
+from ros2_helpers import (
+    ended_cleanly,
+    PKG,
+    ROOT,
+    ROS2,
+    Ros2Launch,
+    SKIP_WITHOUT_TOOLS,
+    tools_environment,
+)
 
-ROOT = Path(__file__).resolve().parents[1]
-PKG = 'phobos_elevator_ros'
-TOOLS = next((path for path in (ROOT.parent / 'shared' / 'ros2-tools',
-                                Path('/work/shared/ros2-tools')) if (path / 'install').is_file()),
-             None)
-pytestmark = pytest.mark.skipif(
-    TOOLS is None, reason='the real ROS 2 tools are not here (../shared/ros2-tools, the wheels '
-                          'of ros2cli and ros2 launch: not on PyPI)')
-VENV = Path(sys.prefix)
-ROS2 = VENV / 'bin' / 'ros2'
+pytestmark = SKIP_WITHOUT_TOOLS
 NODE_EXECUTABLES = {'elevator_dynamics', 'climber_controller', 'separation', 'probe_propagator',
                     'recorder'}
 SHORT_CLASSICAL = 'reel_target_m=3000.0'
@@ -51,7 +48,6 @@ SHORT_RELEASE = ('reel_speed_mps=10.0 ramp_time_s=5000.0 reel_target_m=1450000.0
 # release, a call, last) come before; then a SIGINT ends it
 LIVE = {'stepping': 'free_run', 'real_time_factor': 400.0, 'telemetry_rate_hz': 1.0 / 60.0,
         'reel_target_m': 5000.0, 'hold_time_s': 100000.0, 'probe_max_time_s': 2000.0}
-RUN_TIMEOUT_S = 300.0
 ORBIT = MarsPhobosOrbit()
 
 
@@ -62,19 +58,8 @@ def domain(offset: int) -> str:
 
 @pytest.fixture(scope='module')
 def tools():
-    """Return the environment of the venv's ros2 tools, installed from TOOLS if missing."""
-    if sys.prefix == sys.base_prefix:
-        pytest.skip('the tests do not run in a venv: the ros2 tools are installed into one')
-    if not (VENV / 'share' / 'ament_index' / 'resource_index' / 'packages' / PKG).is_file():
-        pytest.skip(f'{PKG} has no ament index entry in {VENV} (make install)')
-    if not ROS2.is_file() or importlib.util.find_spec('launch_ros') is None:
-        subprocess.run([str(TOOLS / 'install'), str(VENV)], check=True, capture_output=True,
-                       timeout=600)
-        # the install's .pth files (the composition_interfaces stub) for this process too
-        site.addsitedir(sysconfig.get_path('purelib'))
-        importlib.invalidate_caches()
-    env = {**os.environ, 'AMENT_PREFIX_PATH': str(VENV), 'MPLBACKEND': 'Agg',
-           'PYTHONUNBUFFERED': '1'}
+    """Return the environment of the venv's ros2 tools; stop their daemons at the end."""
+    env = tools_environment()
     yield env
     for offset in range(4):
         subprocess.run([str(ROS2), 'daemon', 'stop'], env={**env, 'ROS_DOMAIN_ID': domain(offset)},
@@ -85,44 +70,6 @@ def ros2(env, *args, offset=0, timeout=60.0) -> subprocess.CompletedProcess:
     """`ros2 ARGS` on the test domain + offset, to its end."""
     return subprocess.run([str(ROS2), *args], env={**env, 'ROS_DOMAIN_ID': domain(offset)},
                           capture_output=True, text=True, timeout=timeout)
-
-
-class Ros2Launch:
-    """`ros2 launch phobos_elevator_ros elevator.launch.py ARG:=VALUE...` in its own process.
-
-    Its output (stdout and stderr together) in LOG.
-    """
-
-    def __init__(self, env, log: Path, offset: int, **arguments):
-        self.log = log
-        self._out = open(log, 'w')
-        self.process = subprocess.Popen(
-            [str(ROS2), 'launch', PKG, 'elevator.launch.py',
-             *(f'{name}:={value}' for name, value in arguments.items())],
-            stdout=self._out, stderr=subprocess.STDOUT, text=True,
-            env={**env, 'ROS_DOMAIN_ID': domain(offset)}, start_new_session=True)
-
-    def output(self) -> str:
-        return self.log.read_text()
-
-    def finish(self, timeout=RUN_TIMEOUT_S) -> tuple[int, str]:
-        """Wait for the launch to end by itself: (its exit status, its output)."""
-        try:
-            self.process.wait(timeout)
-        except subprocess.TimeoutExpired:
-            pytest.fail(f'ros2 launch did not end by itself within {timeout:g} s: '
-                        f'{self.output()[-3000:]}')
-        return self.process.returncode, self.output()
-
-    def close(self):
-        if self.process.poll() is None:       # what a failed test left running
-            os.killpg(self.process.pid, signal.SIGINT)
-            try:
-                self.process.wait(30)
-            except subprocess.TimeoutExpired:
-                os.killpg(self.process.pid, signal.SIGKILL)
-                self.process.wait()
-        self._out.close()
 
 
 @pytest.fixture(scope='module')
@@ -289,13 +236,6 @@ def test_service_call_releases_the_end_mass(tools, live):
 
 
 # -- whole runs through ros2 launch --------------------------------------------------------
-def ended_cleanly(output: str, executables) -> None:
-    """Each node's process finished by itself or on the launch's SIGINT, with status 0."""
-    for executable in executables:
-        assert re.search(rf'\[{executable}-\d+\]: process has finished cleanly', output), \
-            (executable, output[-3000:])
-
-
 def test_launch_runs_the_classical_ascent_to_its_end_by_itself(runs):
     launch, bag = runs['classical']
     status, output = launch.finish()
@@ -391,3 +331,15 @@ def test_launch_arguments_are_checked_as_launch_checks_them(tools, tmp_path, mon
     (tmp_path / 'full' / 'x').write_text('')
     with pytest.raises(ConfigurationError, match='--bag'):
         read_arguments({**defaults, 'bag': str(tmp_path / 'full')})
+
+
+def test_a_launched_node_has_time_to_stop_its_probe_process_before_sigterm(tools):
+    # seen: probe-landing's separation node, asked to stop (SIGINT) while its probe process
+    # was busy, waited the 5 s it gives that process; launch's SIGTERM came at 5 s: exit -15
+    from launch.utilities import perform_substitutions
+    from phobos_elevator_ros.nodes import launch_file, separation
+
+    from launch import LaunchContext
+    node = launch_file.node_action(ifc.SEPARATION_NODE, 'params.yaml')
+    sigterm_s = float(perform_substitutions(LaunchContext(), node.sigterm_timeout))
+    assert sigterm_s >= separation.PROBE_STOP_TIMEOUT_S + 5.0

@@ -51,6 +51,7 @@ from ..core.errors import ConfigurationError
 PACKAGE = 'phobos_elevator_ros'
 EXECUTABLES = {ifc.RECORDER_NODE: 'recorder', ifc.DYNAMICS_NODE: 'elevator_dynamics',
                ifc.CONTROLLER_NODE: 'climber_controller', ifc.SEPARATION_NODE: 'separation'}
+STOP_TIMEOUT_S = 10.0       # graph._stop's SIGINT-to-SIGKILL time
 ARGUMENTS = (
     ('scenario', 'classical-ascent', 'a built-in scenario (phobos-elevator scenarios) or a '
                                      'scenario file'),
@@ -98,11 +99,20 @@ def _graph(context):
     doc = parameters_document(sc, bag.resolve(), names, params_file, processes=True)
     doc[ifc.DYNAMICS_NODE]['ros__parameters']['exit_at_end'] = True
     params_file.write_text(yaml.safe_dump(doc, sort_keys=False))
-    nodes = {name: Node(package=PACKAGE, executable=EXECUTABLES[name], output='screen',
-                        parameters=[str(params_file)]) for name in names}
+    nodes = {name: node_action(name, params_file) for name in names}
     ending = GraphEnd(nodes, bag, created, params_file, watcher)
     return [*nodes.values(), RegisterEventHandler(OnProcessExit(on_exit=ending.on_exit)),
             RegisterEventHandler(OnShutdown(on_shutdown=ending.on_shutdown))]
+
+
+def node_action(name: str, params_file) -> Node:
+    """Return the launch_ros `Node` of a graph node: one process, the graph's parameters file.
+
+    Stopped as run_graph stops its processes: SIGINT, then SIGTERM only after STOP_TIMEOUT_S
+    (launch's default of 5 s is the separation node's own wait for its probe process).
+    """
+    return Node(package=PACKAGE, executable=EXECUTABLES[name], output='screen',
+                parameters=[str(params_file)], sigterm_timeout=str(STOP_TIMEOUT_S))
 
 
 class _DomainWatcher:

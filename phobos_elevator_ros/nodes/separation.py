@@ -28,6 +28,9 @@ from .. import conversions as conv, interfaces as ifc
 from ..core.probe_propagator import ProbeOptions, propagate, rest_release_state
 from ..core.simulation import probe_options, probe_orbit
 
+# wall seconds a stopping node gives its probe process after SIGTERM, then SIGKILL
+PROBE_STOP_TIMEOUT_S = 5.0
+
 
 def warm_up_flight(s) -> None:
     """Compile (or load from Numba's cache) the probe's flight kernels before the run starts.
@@ -65,7 +68,7 @@ class Separation(Node):
         if self.probe_process is not None and self.probe_process.poll() is None:
             self.probe_process.terminate()
             try:
-                self.probe_process.wait(5.0)
+                self.probe_process.wait(PROBE_STOP_TIMEOUT_S)
             except subprocess.TimeoutExpired:
                 self.probe_process.kill()
         super().destroy_node()
