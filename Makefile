@@ -12,7 +12,7 @@ XDIST := -n $(TEST_WORKERS) --dist loadgroup --no-loadscope-reorder
 # The project's main job: the default scenario end to end.
 RUN_CMD ?= rm -rf runs/make-run && $(VENV)/bin/phobos-elevator launch classical-ascent --bag runs/make-run/bag && $(VENV)/bin/phobos-elevator plot runs/make-run/bag --out runs/make-run/figures
 
-.PHONY: venv install run lint test test-fast validation bench clean
+.PHONY: venv install run lint test test-fast launch-check validation bench clean
 
 venv: $(VPY)
 
@@ -73,6 +73,12 @@ test: lint $(TOOLS_STAMP)
 test-fast: install
 	$(VPY) -m pytest -q $(XDIST) test -m "(core or unit) and not slow" \
 		$(PYTEST_ARGS)
+
+# every built-in scenario whole through the real `ros2 launch`, against the core's run
+# (test/test_graph_launch_all.py, marker launch_all: about 20 minutes on 2 cores, not in CI)
+launch-check: install $(TOOLS_STAMP)
+	$(VPY) -m pytest -q -rP -n $(TEST_WORKERS) --dist load -m launch_all \
+		test/test_graph_launch_all.py $(PYTEST_ARGS)
 
 # docs/validation.md from runs of the core (phobos_elevator_ros/validation), then the same
 # document required of a generic CPU (test_validation: Numba generic, NumPy's baseline kernels)
