@@ -75,7 +75,7 @@ test-fast: install
 		$(PYTEST_ARGS)
 
 # every built-in scenario whole through the real `ros2 launch`, against the core's run
-# (test/test_graph_launch_all.py, marker launch_all: about 20 minutes on 2 cores, not in CI)
+# (test/test_graph_launch_all.py, marker launch_all: about 10 minutes on 2 cores, not in CI)
 launch-check: install $(TOOLS_STAMP)
 	$(VPY) -m pytest -q -rP -n $(TEST_WORKERS) --dist load -m launch_all \
 		test/test_graph_launch_all.py $(PYTEST_ARGS)

@@ -5,9 +5,9 @@
 Each run to its natural end with the real `ros2 launch` (test/ros2_helpers.py), as a user starts
 it: exit status 0, every launched node finished cleanly, the termination the scenario ends with,
 the bag closed and complete (every file whole, metadata.yaml's counts, every state the dynamics
-counted), and its summary that of `simulate` (the core) for the same scenario. About 20 minutes of
-wall time on 2 shared cores, one to five minutes a scenario (the report: docs/ros2-tools.md), so
-it is not in `make test` nor in CI.
+counted), and its summary that of `simulate` (the core) for the same scenario. About 10 minutes of
+wall time on 2 shared cores, two runs at a time of one to three minutes each (docs/ros2-tools.md),
+so it is not in `make test` nor in CI.
 
 The graph and the core agree to 1e-9 where both follow the same reel law (libration_damping's
 sampled command, the controlled retrieval); under the three-phase law the graph's reel follows
@@ -94,17 +94,28 @@ def test_ros2_launch_runs_the_scenario_to_its_end(tools, name, tmp_path):
     states = int(read_run(bag)['termination']['joint_states'])
     assert counts[ifc.JOINT_STATES] == counts[ifc.TF] == states
     core = core_summary(name, recorded['t_end_s'])
-    assert core['termination']['reason'] == term['reason']
-    assert recorded['t_end_s'] == pytest.approx(core['t_end_s'], abs=1e-3)
-    assert recorded['slack_events'] == core['slack_events']
+    compared = {'theta1_rad': ANGLE_TOL_RAD, 'theta2_rad': ANGLE_TOL_RAD, 'l1_m': LENGTH_TOL_M,
+                'l2_m': LENGTH_TOL_M}
     largest = max(core['tension1_N']['max'], core['tension2_N']['max'])
-    for key, tol in (('theta1_rad', ANGLE_TOL_RAD), ('theta2_rad', ANGLE_TOL_RAD),
-                     ('tension1_N', TENSION_TOL * largest), ('tension2_N', TENSION_TOL * largest),
-                     ('l1_m', LENGTH_TOL_M), ('l2_m', LENGTH_TOL_M)):
+    compared.update(dict.fromkeys(('tension1_N', 'tension2_N'), TENSION_TOL * largest))
+    skipped = set()
+    if core['termination']['reason'] == 'released':
+        # the core ends at the release; the graph releases at the control instant after the
+        # length is reached and ends once the probe's outcome is in: 'completed', a control
+        # period later, the station alone meanwhile (its final values and tether 1's least
+        # tension are after the release)
+        assert 0.0 <= recorded['t_end_s'] - core['t_end_s'] <= s.control_period_ns / 1e9
+        skipped = {('tension1_N', 'min')} | {(key, 'final') for key in compared}
+    else:
+        assert core['termination']['reason'] == term['reason']
+        assert recorded['t_end_s'] == pytest.approx(core['t_end_s'], abs=1e-3)
+    assert recorded['slack_events'] == core['slack_events']
+    for key, tol in compared.items():
         for stat, value in core[key].items():
-            assert recorded[key][stat] == pytest.approx(value, abs=tol), (key, stat)
+            if (key, stat) not in skipped:
+                assert recorded[key][stat] == pytest.approx(value, abs=tol), (key, stat)
     if core['probe'] is not None:
         probe = recorded['probe']
         assert probe['outcome'] == core['probe']['outcome']
-        assert probe['time_of_flight_s'] == pytest.approx(core['probe']['time_of_flight_s'],
-                                                          rel=1e-6)
+        for key in ('time_of_flight_s', 'periapsis_altitude_km'):
+            assert probe[key] == pytest.approx(core['probe'][key], rel=1e-6), key
