@@ -8,9 +8,9 @@ import math
 from geometry_msgs.msg import Quaternion, Transform, TransformStamped, Vector3
 import numpy as np
 from phobos_elevator_ros import interfaces as ifc
-from phobos_elevator_ros.nodes import conversions as conv
 from phobos_elevator_ros.core.environment.orbit import MarsPhobosOrbit
 from phobos_elevator_ros.core.environment.rotating_frame import to_mars_inertial
+from phobos_elevator_ros.nodes import conversions as conv
 import pytest
 from rclpy.serialization import deserialize_message, serialize_message
 from std_msgs.msg import Header
