@@ -28,7 +28,6 @@ from phobos_elevator_ros.bag.summary import bag_summary, read_run
 from phobos_elevator_ros.core import scenario
 from phobos_elevator_ros.core.run import simulate
 from phobos_elevator_ros.nodes.graph import node_names
-from phobos_elevator_ros.nodes.launch_file import EXECUTABLES
 import pytest
 from ros2_helpers import ended_cleanly, Ros2Launch, SKIP_WITHOUT_TOOLS, tools_environment
 
@@ -82,6 +81,8 @@ def test_ros2_launch_runs_the_scenario_to_its_end(tools, name, tmp_path):
     print(f'{name}: ros2 launch ended by itself after {wall:.0f} s of wall time')
     assert status == 0, output[-3000:]
     s = scenario.load(name)
+    from phobos_elevator_ros.nodes.launch_file import EXECUTABLES  # ros2 launch's `launch`
+
     ended_cleanly(output, [EXECUTABLES[n] for n in node_names(s, True)])
     assert 'bag closed' in output and 'run failed' not in output
     # closed and complete: every file whole, metadata.yaml's counts those of the files

@@ -109,6 +109,8 @@ def command_examples(text: str) -> list:
     examples = []
     for block in re.findall(r'^```[^\n]*\n(.*?)^```', text, re.M | re.S):
         for line in block.replace('\\\n', ' ').splitlines():
+            if not line.split() or not line.split()[0].endswith('phobos-elevator'):
+                continue                   # a tree or another tool's line: not shell words
             words = [w for w in shlex.split(line, comments=True) if w != '&']
             if words and words[0].endswith('phobos-elevator'):
                 examples.append(words)
