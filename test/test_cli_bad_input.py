@@ -5,13 +5,20 @@ Every case must exit with status 2 and print exactly one line on stderr,
 traceback, and must leave nothing behind: neither the --out / --bag folder nor its `.partial`
 sibling, nor a default `runs/` folder in the working directory. `launch` must refuse before
 it starts any node (about 1.5 s, the import of rclpy).
+
+`simulate`'s cases run `cli.main` in this process (the scenario is read and refused before any
+run: a process each would only add its start); a few of them, and every `launch` case, run the
+tool as a real process as well, so that the process's own line and status are held too.
 """
 
+import contextlib
 import os
 from pathlib import Path
+import signal
 import subprocess
 import sys
 
+from phobos_elevator_ros import cli
 import pytest
 
 TOOL = [sys.executable, '-m', 'phobos_elevator_ros.cli']
@@ -128,20 +135,50 @@ def expand(arg: str, folder: Path) -> str:
     return arg
 
 
-def refuse(workdir: Path, command: str, target_option: str, scenario_arg: str, extra, expected):
-    target = workdir / 'out' / 'never'
-    args = [command, expand(scenario_arg, workdir), *extra, target_option, str(target)]
+@contextlib.contextmanager
+def signal_handlers_kept():
+    """`cli.main` answers SIGINT/SIGTERM itself and ignores them once done: restore pytest's."""
+    kept = {sig: signal.getsignal(sig) for sig in cli.STOP_SIGNALS}
+    try:
+        yield
+    finally:
+        for sig, handler in kept.items():
+            signal.signal(sig, handler)
+
+
+def run_here(args: list, workdir: Path, capsys, monkeypatch) -> tuple:
+    """Run `phobos-elevator ARGS` in this process from `workdir`: (status, stdout, stderr)."""
+    monkeypatch.chdir(workdir)
+    with signal_handlers_kept():
+        try:
+            status = cli.main(args)
+        except SystemExit as stop:              # argparse's own refusals
+            status = stop.code
+    out, err = capsys.readouterr()
+    return status, out, err
+
+
+def run_process(args: list, workdir: Path) -> tuple:
+    """Run `phobos-elevator ARGS` as a process of its own in `workdir`: (status, out, err)."""
     done = subprocess.run([*TOOL, *args], capture_output=True, text=True, timeout=120,
                           cwd=workdir, env={**os.environ, 'MPLBACKEND': 'Agg'})
-    assert 'Traceback' not in done.stderr, done.stderr
-    lines = done.stderr.splitlines()
-    assert len(lines) == 1, done.stderr
-    assert done.returncode == 2, (done.returncode, done.stderr)
+    return done.returncode, done.stdout, done.stderr
+
+
+def refuse(workdir: Path, command: str, target_option: str, scenario_arg: str, extra, expected,
+           run=run_process):
+    target = workdir / 'out' / 'never'
+    args = [command, expand(scenario_arg, workdir), *extra, target_option, str(target)]
+    status, stdout, stderr = run(args, workdir)
+    assert 'Traceback' not in stderr, stderr
+    lines = stderr.splitlines()
+    assert len(lines) == 1, stderr
+    assert status == 2, (status, stderr)
     line = lines[0]
     assert line.startswith('phobos-elevator: error: ')
     for fragment in expected:
         assert fragment in line, f'{fragment!r} not in {line!r}'
-    assert done.stdout == ''
+    assert stdout == ''
     assert not target.exists() and not Path(str(target) + '.partial').exists()
     assert not (workdir / 'runs').exists()
     return line
@@ -149,7 +186,18 @@ def refuse(workdir: Path, command: str, target_option: str, scenario_arg: str, e
 
 @pytest.mark.parametrize('case, scenario_arg, extra, expected',
                          [pytest.param(*c, id=c[0]) for c in CASES] + BUGS)
-def test_simulate_refuses(workdir, case, scenario_arg, extra, expected):
+def test_simulate_refuses(workdir, capsys, monkeypatch, case, scenario_arg, extra, expected):
+    refuse(workdir, 'simulate', '--out', scenario_arg, extra, expected,
+           run=lambda args, folder: run_here(args, folder, capsys, monkeypatch))
+
+
+# one of each kind: an override, a scenario file, the command line's own form
+PROCESS_CASES = ['unknown-name', 'malformed-yaml', 'set-without-equals']
+
+
+@pytest.mark.parametrize('case, scenario_arg, extra, expected',
+                         [pytest.param(*c, id=c[0]) for c in CASES if c[0] in PROCESS_CASES])
+def test_simulate_refuses_in_a_process_of_its_own(workdir, case, scenario_arg, extra, expected):
     refuse(workdir, 'simulate', '--out', scenario_arg, extra, expected)
 
 
