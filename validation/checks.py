@@ -8,6 +8,7 @@ reference, the tolerance keeps a margin of 1.1 to 10 over the measured differenc
 targets are the paper's or the design's own.
 """
 
+from dataclasses import replace
 import math
 
 import numpy as np
@@ -1104,3 +1105,13 @@ for _m in lumped.CONVERGENCE_M:
                 sci(2), '' if _unit == '0' else _unit, kind=LONG)
     add(f'conv.{_m / 1e3:g}.wall', f'elements <= {_m / 1e3:g} km, implicit: core wall',
         lambda m=_m: lumped.convergence_row(m)['wall'], fixed(0), 's', kind=LONG)
+
+# The lumped model's runs of the whole hovering ascent (in and out of the plane, and implicit at
+# 100 km elements), of the classical ascent out of the plane and of the probe release: 10-25 s
+# each. `make validation` measures and asserts their figures; `make test` leaves them out (its
+# own runs of the lumped model are shortened).
+LONG_LUMPED = ('lumped.hovering-ascent.', 'lumped.ha.', 'lumped.classical-ascent.out_of_plane',
+               'lumped.pr.', 'long.elements.')
+for _key, _figure in FIGURES.items():
+    if _key.startswith(LONG_LUMPED) and _figure.kind == CHECKED:
+        FIGURES[_key] = replace(_figure, kind=LONG)
