@@ -59,7 +59,7 @@ SUMMARY_COLUMNS = ('termination_reason', 't_end_s', 'tension1_N_max', 'tension2_
                    'entry_longitude_deg', 'impact_t_s', 'impact_speed_mps',
                    'impact_longitude_deg', 'impact_downrange_km', 'peak_deceleration_g',
                    'peak_heat_flux_W_per_m2', 'heat_load_J_per_m2')
-# the probe's descent among them (core.probe_propagator.flat_descent's keys)
+# the probe's descent among them (core.probe.propagator.flat_descent's keys)
 DESCENT_COLUMNS = SUMMARY_COLUMNS[SUMMARY_COLUMNS.index('entry_t_s'):]
 QUANTILES = (0.05, 0.5, 0.95)
 # a feedback run meets issue 13's retrieval targets with these bounds (rad) and no slack

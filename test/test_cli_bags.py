@@ -99,15 +99,17 @@ def test_plot_into_a_file_is_one_line(tmp_path):
 
 
 def _chunk_messages(path: Path) -> list:
-    """Return [(chunk start offset, its message count)] of an MCAP file (the mcap library)."""
-    from mcap.records import Chunk, Message
+    """Return [(chunk start offset, its message count, its topics)] of an MCAP file (mcap)."""
+    from mcap.records import Channel, Chunk, Message
     from mcap.stream_reader import breakup_chunk, StreamReader
-    found, offset = [], 8
+    found, topics, offset = [], {}, 8
     with open(path, 'rb') as stream:
         for record in StreamReader(stream, emit_chunks=True, validate_crcs=True).records:
             if isinstance(record, Chunk):
-                found.append((offset, sum(isinstance(r, Message) for r in
-                                          breakup_chunk(record, validate_crc=True))))
+                inner = list(breakup_chunk(record, validate_crc=True))
+                topics.update((r.id, r.topic) for r in inner if isinstance(r, Channel))
+                messages = [r for r in inner if isinstance(r, Message)]
+                found.append((offset, len(messages), {topics[m.channel_id] for m in messages}))
             offset = stream.tell()      # unbuffered enough: StreamReader reads record by record
     return found
 
@@ -135,10 +137,12 @@ def test_a_real_run_s_bag_damaged_in_a_chunk(classical_run, tmp_path, capsys):
     shutil.copytree(bag, copy)
     path = next(copy.glob('*.mcap'))
     chunks = _chunk_messages(path)
-    # how many chunks the recorder closed depends on the run's wall time: damage the last (the
-    # scenario, latched at the start, stays in the first)
-    damaged = len(chunks) - 1
-    start, lost = chunks[damaged]
+    # how many chunks the recorder closed, and which holds the scenario (latched, recorded
+    # whenever the recorder matched it), depend on the run's timing: damage the last chunk
+    # without the scenario, so that the recovered bag is still a run's
+    damaged = max((k for k, (_, _, topics) in enumerate(chunks)
+                   if '/elevator/scenario' not in topics), default=len(chunks) - 1)
+    start, lost, _ = chunks[damaged]
     assert chunks and lost > 0, chunks
     with open(path, 'r+b') as stream:           # a byte of its records, 200 bytes in
         stream.seek(start + 200)
@@ -153,7 +157,7 @@ def test_a_real_run_s_bag_damaged_in_a_chunk(classical_run, tmp_path, capsys):
 
     assert main(['recover', str(copy), '--out', str(tmp_path / 'saved')]) == 0
     out = capsys.readouterr().out
-    total = sum(n for _, n in chunks)
+    total = sum(n for _, n, _ in chunks)
     assert f'recovered {total - lost} messages into {tmp_path / "saved"} ({lost} messages ' \
            'dropped)' in out, out
     if total > lost:           # a run recorded in one chunk leaves nothing to summarize

@@ -40,7 +40,7 @@ def test_a_second_graph_on_the_domain_is_refused_and_the_first_runs_on(tmp_path)
                                  str(tmp_path / 'b')], capture_output=True, text=True,
                                 timeout=120)
         lone = subprocess.run([sys.executable, '-m', 'phobos_elevator_ros.nodes.'
-                               'elevator_dynamics'], capture_output=True, text=True, timeout=120)
+                               'dynamics_node'], capture_output=True, text=True, timeout=120)
         states = tool.received(JointState, '/elevator/joint_states')
         done = first.finish(120.0, tool)
     launchers = {n for n in seen if n.startswith(ifc.LAUNCHER_PREFIX)}
@@ -71,7 +71,7 @@ def test_a_graph_of_this_host_is_refused_at_once_without_discovery(tmp_path):
                                  str(tmp_path / 'b')], capture_output=True, text=True,
                                 timeout=120)
         lone = subprocess.run([sys.executable, '-m', 'phobos_elevator_ros.nodes.'
-                               'elevator_dynamics'], capture_output=True, text=True, timeout=120)
+                               'dynamics_node'], capture_output=True, text=True, timeout=120)
     holder = f'(process {os.getpid()} on this host holds '
     lines = second.stderr.strip().splitlines()
     assert second.returncode == 2 and len(lines) == 1, second.stderr[-3000:]
@@ -87,7 +87,7 @@ def test_a_lone_dynamics_node_exits_when_its_run_ends(tmp_path):
     with UserTool() as tool:
         ends = tool.received(DiagnosticStatus, ifc.TERMINATION, qos_profile(ifc.LATCHED))
         lone = subprocess.run([sys.executable, '-m', 'phobos_elevator_ros.nodes.'
-                               'elevator_dynamics', '--ros-args', '-p', 'command_timeout_s:=2.0'],
+                               'dynamics_node', '--ros-args', '-p', 'command_timeout_s:=2.0'],
                               capture_output=True, text=True, timeout=120)
         tool.wait(lambda: ends, what='the termination')
     assert lone.returncode == 1, lone.stderr[-3000:]

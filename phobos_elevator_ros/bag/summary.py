@@ -115,7 +115,7 @@ def _stamp_ns(msg) -> int:
 
 
 def _node_table(sc, shape: dict, elements: dict) -> dict | None:
-    """Return a lumped run's node table (core.lumped_simulation.NODE_COLUMNS).
+    """Return a lumped run's node table (core.lumped.simulation.NODE_COLUMNS).
 
     Built from its recorded shape; `arc_m` is the stretched arc here (the bag holds the elements'
     stretched lengths).

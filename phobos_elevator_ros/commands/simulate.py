@@ -39,7 +39,7 @@ FIG7_RELEASE_LENGTHS_M = (500e3, 1000e3, 1400e3)
 OUTPUT_NAMES = ('summary.json', 'timeseries.csv', 'tether_nodes.csv', 'probe_trajectory.csv',
                 'angles.png', 'tensions.png', 'lengths.png', 'tether_shape.png',
                 'tether_tension.png', 'probe.png', 'probe_family.png')
-# of the flight's table (core.probe_propagator.TABLE_COLUMNS), after the frames' columns
+# of the flight's table (core.probe.propagator.TABLE_COLUMNS), after the frames' columns
 PROBE_TABLE_COLUMNS = PROBE_COLUMNS[PROBE_COLUMNS.index('altitude_m'):]
 
 
