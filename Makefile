@@ -4,6 +4,7 @@ VPY := $(VENV)/bin/python
 PIP := $(VPY) -m pip
 STAMP := $(VENV)/.stamp-install
 TF2_MSGS_STAMP := $(VENV)/.stamp-tf2-msgs
+WARM_STAMP := $(VENV)/.stamp-kernels
 TF2_BUILD := build/tf2_msgs
 PYTEST_ARGS ?=
 # pytest-xdist workers for make test (each graph test in a ROS domain of its worker's own)
@@ -20,16 +21,21 @@ $(VPY):
 	$(PYTHON) -m venv $(VENV)
 	$(PIP) install -q --upgrade pip
 
-install: $(STAMP) $(TF2_MSGS_STAMP)
+# the kernels' compilation and the tf2_msgs build side by side (two cores), once the package is in
+install:
+	@$(MAKE) --no-print-directory -j 2 --output-sync=target $(WARM_STAMP) $(TF2_MSGS_STAMP)
 
 # The editable wheel gives bin/phobos-elevator only; tools/ament_install.py then adds the
 # ament index entry, share/phobos_elevator_ros/ and the nodes in lib/phobos_elevator_ros/.
-# core.warm_up compiles the kernels into Numba's cache once, for every process after it.
 $(STAMP): $(VPY) requirements.txt requirements-dev.txt setup.py setup.cfg package.xml \
 		tools/ament_install.py resource config launch
 	$(PIP) install -q --disable-pip-version-check -r requirements-dev.txt
 	$(PIP) install -q --disable-pip-version-check -e .
 	$(VPY) tools/ament_install.py
+	touch $@
+
+# core.warm_up compiles the kernels into Numba's cache once, for every process after it.
+$(WARM_STAMP): $(STAMP)
 	$(VPY) -m phobos_elevator_ros.core.warm_up
 	touch $@
 
