@@ -251,14 +251,16 @@ def test_a_reader_started_before_the_replay_receives_its_first_message(bag, list
 
 
 def test_a_replay_whose_readers_do_not_come_stops_with_one_line(bag, listener):
+    # 20 readers: more than this process's one and any other node on the worker's domain (a
+    # wait for 2 once found a second reader there and replayed)
     path, _ = bag
-    code, output = listener.run_replay(path, '--wait-timeout', '1', wait_for=2)
+    code, output = listener.run_replay(path, '--wait-timeout', '1', wait_for=20)
     assert code == 1, output
     lines = output.strip().splitlines()
     assert len(lines) == 1, output
-    assert lines[0].startswith('phobos-elevator: error: --wait-for-subscribers 2: not there '
+    assert lines[0].startswith('phobos-elevator: error: --wait-for-subscribers 20: not there '
                                'after --wait-timeout 1 s ('), output
-    assert 'of 2 nodes read the replayed topics' in lines[0], output
+    assert 'of 20 nodes read the replayed topics' in lines[0], output
     assert listener.received[interfaces.JOINT_STATES] == []
 
 
