@@ -18,9 +18,9 @@ roots of the next derivative (sign changes on a 64-cell grid, refined by bisecti
 
 import math
 
-from numba import njit
 import numpy as np
 
+from ..integration.kernel_cache import njit
 from ..scenario import reel_length_bounds, Scenario
 
 LENGTH_TOL_M = 1e-6        # continuity of the first point with the current length

@@ -18,11 +18,11 @@ from functools import cached_property
 import math
 from typing import Protocol
 
-from numba import njit
 import numpy as np
 from scipy.optimize import brentq
 
 from ..errors import ConfigurationError
+from ..integration.kernel_cache import njit
 
 # A law's compiled form `spec` = (head, times, values): the law is
 # head[L_OFFSET] + head[L_SCALE] * base(t) (a complement is the same base with another offset

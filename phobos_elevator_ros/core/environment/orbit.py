@@ -10,10 +10,10 @@ from dataclasses import dataclass
 from functools import cached_property
 import math
 
-from numba import njit
 import numpy as np
 
 from . import constants
+from ..integration.kernel_cache import njit
 
 # the layout of `MarsPhobosOrbit.packed`, which the compiled kernels read
 P_SEMILATUS = 0      # p = a (1 - e^2), m

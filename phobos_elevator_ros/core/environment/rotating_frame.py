@@ -11,7 +11,7 @@ Mars is at (-mu r, 0) and Phobos at (nu r, 0).
 
 import math
 
-from numba import njit
+from ..integration.kernel_cache import njit
 
 
 @njit(cache=True)

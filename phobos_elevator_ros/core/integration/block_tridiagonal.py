@@ -8,7 +8,7 @@ work and memory. Without pivoting between blocks, as suits the diagonally domina
 the node masses, symmetric positive definite) matrices of the implicit chain step.
 """
 
-from numba import njit
+from .kernel_cache import njit
 
 
 @njit(cache=True, inline='always')

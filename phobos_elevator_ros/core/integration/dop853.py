@@ -13,12 +13,12 @@ A system plugs in by registering a compiled implementation of `derivative` for t
 
 import math
 
-from numba import njit
 import numpy as np
 
 # the Butcher tableau of DOP853 (Hairer's dop853.f), as SciPy tabulates it
 from scipy.integrate._ivp import dop853_coefficients as tableau
 
+from .kernel_cache import njit
 from ..status import ACCEPTED, GUARD, NON_FINITE, STEP_TOO_SMALL
 
 N_STAGES = tableau.N_STAGES                  # 12 stages, plus f at the new point

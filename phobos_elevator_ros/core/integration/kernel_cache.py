@@ -1,31 +1,38 @@
-"""Keeps Numba's on-disk cache of the core's compiled kernels consistent with their sources.
+"""Numba's `njit` for the core, with its on-disk cache kept consistent with the core's sources.
 
-Numba checks a cached kernel against its own source file only: a change in a kernel it calls
-from another file goes unseen (Numba's documentation, "Notes on caching"). The integrator's
-loop (rigid/integrator.py) compiles in the scheme (integration/dop853.py), the model
-(rigid/dynamics.py), the reel laws (control/reel_law.py), the orbit and the frame terms, so an
-edit of any of them would leave a stale loop. `refresh`, run when the core is imported, hashes
-the sources of every module with kernels and, when the digest kept beside the core's cache
-differs, deletes their cache files (each in the cache folder of its own sub-package).
+Numba checks a cached kernel against its own source file only: a change in anything it
+compiles in from another file goes unseen (Numba's documentation, "Notes on caching"). The
+integrator's loop (rigid/integrator.py) compiles in the scheme (integration/dop853.py), the
+model (rigid/dynamics.py), the reel laws (control/reel_law.py), the orbit, the frame terms and
+the constants they read, so an edit of any of them would leave a stale loop. Every kernel of
+the core is made with the `njit` of this module: importing it runs `refresh` first, which
+hashes every source file of the core and, when the digest kept beside the core's cache
+differs, deletes the cache files of every module (each in the cache folder of its own
+sub-package). A process that compiles nothing (the recorder, the bag tools) imports neither
+this module nor Numba.
 """
 
 import hashlib
 from pathlib import Path
 
+from numba import njit
+
 CORE = Path(__file__).resolve().parents[1]
-# the modules with kernels, as paths in core/ without '.py'
-KERNEL_MODULES = ('status', 'environment/orbit', 'environment/rotating_frame',
-                  'control/reel_law', 'rigid/dynamics', 'integration/dop853', 'rigid/integrator',
-                  'probe/propagator', 'lumped/tether', 'lumped/integrator',
-                  'integration/block_tridiagonal', 'lumped/implicit', 'lumped/radau')
 STAMP = 'phobos-kernels.sha256'
+__all__ = ['njit', 'refresh']
 
 
-def digest(sources) -> str:
-    """SHA-256 over the given source files, in order."""
+def core_modules(source_dir: Path = CORE) -> tuple:
+    """Every module of the core, as paths in `source_dir` without '.py', sorted."""
+    return tuple(sorted(str(p.relative_to(source_dir).with_suffix('')).replace('\\', '/')
+                        for p in source_dir.rglob('*.py')))
+
+
+def digest(source_dir: Path, modules) -> str:
+    """SHA-256 over the given modules' names and sources, in order."""
     h = hashlib.sha256()
-    for path in sources:
-        h.update(Path(path).read_bytes())
+    for name in modules:
+        h.update(name.encode() + b'\0' + (source_dir / f'{name}.py').read_bytes())
     return h.hexdigest()
 
 
@@ -47,8 +54,8 @@ def cache_folder(source: Path = CORE / '__init__.py') -> Path | None:
     return None
 
 
-def refresh(folder: Path | None = None, modules=KERNEL_MODULES, source_dir: Path = CORE) -> bool:
-    """Delete the cached kernels of `modules` if their sources changed since the last call.
+def refresh(folder: Path | None = None, source_dir: Path = CORE) -> bool:
+    """Delete the cached kernels of the core's modules if any source changed since the last call.
 
     `folder` holds the stamp and every module's cache (default: the stamp in core's cache
     folder, each module's cache in its own folder's). Returns whether it deleted. Without a
@@ -58,7 +65,8 @@ def refresh(folder: Path | None = None, modules=KERNEL_MODULES, source_dir: Path
     if stamp_folder is None:
         return False
     stamp = stamp_folder / STAMP
-    now = digest(source_dir / f'{name}.py' for name in modules)
+    modules = core_modules(source_dir)
+    now = digest(source_dir, modules)
     try:
         if stamp.read_text() == now:
             return False
@@ -76,3 +84,6 @@ def refresh(folder: Path | None = None, modules=KERNEL_MODULES, source_dir: Path
     except OSError:
         pass
     return True
+
+
+refresh()

@@ -31,7 +31,6 @@ start where they happen within the step.
 
 import math
 
-from numba import njit
 from numba.typed import List
 import numpy as np
 
@@ -39,6 +38,7 @@ from .integrator import _EVENT, _NOTHING, _observe, ChainIntegrator, ST_OBS_T, S
 from .tether import chain_forces, CP_EA, CP_I1, CP_ZETA, NODE_SIZE
 from ..integration.block_tridiagonal import factor, solve
 from ..integration.dop853 import initial_step, records_array
+from ..integration.kernel_cache import njit
 from ..status import ACCEPTED, DONE, GUARD, NON_FINITE, STEP_TOO_SMALL, STOPPED
 
 # ROS34PW2 (Rang and Angermann 2005, table 2.3)

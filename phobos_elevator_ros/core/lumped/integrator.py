@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 import math
 from typing import NamedTuple
 
-from numba import njit, types
+from numba import types
 from numba.typed import List
 import numpy as np
 from scipy.optimize import brentq
@@ -54,6 +54,7 @@ from ..integration.dop853 import (
     N_STAGES,
     records_array,
 )
+from ..integration.kernel_cache import njit
 from ..interrupts import deferred_signals
 from ..status import (
     ACCEPTED,

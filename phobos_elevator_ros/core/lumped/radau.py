@@ -22,7 +22,6 @@ dense output events and samples read (`lumped_implicit.dense`, `_observe_located
 
 import math
 
-from numba import njit
 from numba.typed import List
 import numpy as np
 
@@ -38,6 +37,7 @@ from .integrator import _EVENT, _NOTHING, ChainIntegrator, ST_OBS_T
 from .tether import chain_forces
 from ..integration.block_tridiagonal import factor
 from ..integration.dop853 import initial_step, records_array
+from ..integration.kernel_cache import njit
 from ..status import DONE, GUARD, NON_FINITE, STEP_TOO_SMALL, STOPPED
 
 # Radau IIA, 3 stages (Hairer and Wanner IV.8; the constants as scipy's radau.py)

@@ -26,7 +26,7 @@ own velocity (no force).
 from dataclasses import dataclass
 import math
 
-from numba import njit, types
+from numba import types
 from numba.extending import overload
 import numpy as np
 
@@ -34,6 +34,7 @@ from ..control.reel_law import law_eval
 from ..environment.orbit import ORBIT_SIZE, P_GM_MARS, P_GM_PHOBOS, P_MU, P_NU, packed_kinematics
 from ..environment.rotating_frame import frame_terms, gravity_3d
 from ..integration import dop853
+from ..integration.kernel_cache import njit
 
 # the layout of `pack`'s model tuple
 CM_PARAMS = 0        # the parameters below

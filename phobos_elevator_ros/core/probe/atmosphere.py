@@ -16,7 +16,7 @@ Constants (each a scenario default):
 
 import math
 
-from numba import njit
+from ..integration.kernel_cache import njit
 
 SURFACE_DENSITY = 0.020           # kg/m^3
 SCALE_HEIGHT = 11.1e3             # m

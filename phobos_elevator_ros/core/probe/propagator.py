@@ -22,7 +22,7 @@ from functools import lru_cache
 import math
 from typing import NamedTuple
 
-from numba import njit, types
+from numba import types
 from numba.extending import overload
 from numba.typed import List
 import numpy as np
@@ -55,6 +55,7 @@ from ..environment.orbit import (
 from ..environment.rotating_frame import frame_terms, gravity_kernel, to_mars_inertial
 from ..errors import IntegrationError
 from ..integration import dop853
+from ..integration.kernel_cache import njit
 from ..status import (
     ACCEPTED,
     ENTRY_INTERFACE,

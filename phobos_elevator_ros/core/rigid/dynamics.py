@@ -22,7 +22,7 @@ from dataclasses import dataclass
 from functools import cached_property
 import math
 
-from numba import njit, types
+from numba import types
 from numba.extending import overload
 import numpy as np
 
@@ -42,6 +42,7 @@ from ..environment.orbit import (
 from ..environment.rotating_frame import frame_terms, gravity_kernel
 from ..errors import IntegrationError
 from ..integration import dop853
+from ..integration.kernel_cache import njit
 
 # the layout of `Elevator.packed` = (params, law1 spec, law2 spec)
 M_PARAMS, M_LAW1, M_LAW2 = 0, 1, 2

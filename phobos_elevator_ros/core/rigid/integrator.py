@@ -15,7 +15,7 @@ The step loop and the scan are compiled too, so no Python runs between two steps
 from dataclasses import dataclass, field
 import math
 
-from numba import njit, types
+from numba import types
 from numba.typed import List
 import numpy as np
 
@@ -42,6 +42,7 @@ from ..integration.dop853 import (
     N_STAGES,
     records_array,
 )
+from ..integration.kernel_cache import njit
 from ..status import (
     ACCEPTED,
     DONE,
