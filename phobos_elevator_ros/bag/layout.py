@@ -243,7 +243,7 @@ def _next_chunk(data, start: int) -> int:
 def scan(path, *, keep: bool = False, salvage: bool = False) -> FileScan:
     """Read an MCAP file from its start; stop at its first defect unless `salvage`.
 
-    `keep`: the Message records are kept (recover); else only counted.
+    `keep`: the Message records are kept (for `salvage.recover_bag`); else only counted.
     """
     found = FileScan(Path(path))
     with open(path, 'rb') as stream:

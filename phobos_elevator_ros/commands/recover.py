@@ -14,7 +14,7 @@ from ..core.errors import ConfigurationError
 
 def handle(args) -> int:
     from ..bag.layout import mcap_files
-    from ..bag.recover import default_output, recover_bag
+    from ..bag.salvage import default_output, recover_bag
     bag = args.bag
     mcap_files(bag, closed=False)          # a folder with .mcap files, else one line
     out = args.out or default_output(bag)

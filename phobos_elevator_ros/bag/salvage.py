@@ -1,4 +1,6 @@
-"""Rebuild a complete bag from the intact chunks of a damaged or cut-short one.
+"""Salvage a damaged or cut-short bag: a complete bag rebuilt from its intact chunks.
+
+The storage side of `phobos-elevator recover` (`commands/recover.py` prints what it did).
 
 A killed recorder leaves `<bag>/<bag>_0.mcap` without its summary, footer and metadata.yaml,
 possibly ending inside a record; a damaged file has chunks whose bytes no longer match their CRC.
