@@ -640,14 +640,14 @@ class Suite:
     # --- row 6: sweep -----------------------------------------------------------------------
 
     def row6(self):
-        from phobos_elevator_ros import sweep
-        params = sweep.scenario_parameters('probe-release')
+        from phobos_elevator_ros import parameter_sweep
+        params = parameter_sweep.scenario_parameters('probe-release')
         # calibration: a few single runs spread over the range, to size the sweep to the budget
         probe = np.linspace(*SWEEP_RANGE, 5)
         t0 = time.perf_counter()
         for length in probe:
-            sweep.run_case((0, params, {**SWEEP_FIXED, 'release_length_m': float(length)},
-                            None))
+            parameter_sweep.run_case(
+                (0, params, {**SWEEP_FIXED, 'release_length_m': float(length)}, None))
         per_run = (time.perf_counter() - t0) / len(probe)
         estimate_200 = per_run * 200 * (1.0 + 0.6)   # workers=1 plus workers=2
         remaining = self.args.budget_s - self.elapsed() - (40.0 if 4 in self.args.rows else 0.0)
@@ -662,15 +662,15 @@ class Suite:
                 f'estimated {estimate_200:.0f} s (both sweeps), beyond the {remaining:.0f} s left '
                 f'of the {self.args.budget_s:.0f} s budget' if self.args.sweep_runs == 'auto' else
                 f'row 6: {runs} release lengths (--sweep-runs)')
-        varied = [sweep.Vary('release_length_m',
-                             tuple(float(v) for v in np.linspace(*SWEEP_RANGE, runs)))]
+        varied = [parameter_sweep.Vary('release_length_m',
+                                       tuple(float(v) for v in np.linspace(*SWEEP_RANGE, runs)))]
         results, walls = {}, {2: [], 1: []}
         repeats = self.args.reps if not scaled and estimate_200 * self.args.reps <= remaining \
             else 1
         for _ in range(repeats):               # interleaved, as row 1
             for workers in (2, 1):
-                results[workers] = sweep.run_sweep('probe-release', SWEEP_FIXED, varied,
-                                                   workers=workers)
+                results[workers] = parameter_sweep.run_sweep('probe-release', SWEEP_FIXED, varied,
+                                                             workers=workers)
                 walls[workers].append(results[workers].wall_s)
         w2, w1 = median(walls[2]), median(walls[1])
         keys = ('probe_outcome', 'periapsis_altitude_km', 'termination_reason', 'error')

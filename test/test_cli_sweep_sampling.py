@@ -7,18 +7,19 @@ run ends at the law's end plus the hold), so t_end_s carries the drawn distribut
 import json
 from statistics import NormalDist
 
-from phobos_elevator_ros import cli, sweep
+from phobos_elevator_ros import cli, parameter_sweep
 from phobos_elevator_ros.core.errors import ConfigurationError
 import pytest
 
 SHORT = {'configuration': 'hovering', 'reel_target_m': 1000.0, 'ramp_time_s': 25.0,
          'telemetry_rate_hz': 0.01, 'control_rate_hz': 0.01}
-HOLD = sweep.parse_sample('hold_time_s=normal:500:50')
+HOLD = parameter_sweep.parse_sample('hold_time_s=normal:500:50')
 
 
 def sampled(seed, runs=120, samples=(HOLD,), workers=2, scheduler=None):
-    return sweep.run_sweep('hovering-ascent', SHORT, [], workers=workers, scheduler=scheduler,
-                           samples=list(samples), runs=runs, seed=seed)
+    return parameter_sweep.run_sweep('hovering-ascent', SHORT, [], workers=workers,
+                                     scheduler=scheduler, samples=list(samples), runs=runs,
+                                     seed=seed)
 
 
 def outputs(result):
@@ -36,15 +37,16 @@ def test_the_same_seed_gives_the_same_draws_and_rows(first):
     other = sampled(8, runs=20)
     assert [r['hold_time_s'] for r in other.rows] != [r['hold_time_s'] for r in first.rows][:20]
     # the draws are made once, before the runs go anywhere (local workers or Dask)
-    assert sweep.draw_samples([HOLD], 120, 7) == [{'hold_time_s': r['hold_time_s']}
+    assert parameter_sweep.draw_samples([HOLD], 120, 7) == [{'hold_time_s': r['hold_time_s']}
                                                   for r in first.rows]
 
 
 def test_quantiles_of_a_drawn_normal_through_a_one_to_one_output(first):
     assert not first.failed
-    stats = sweep.column_statistics(first.rows)
+    stats = parameter_sweep.column_statistics(first.rows)
     base = min(r['t_end_s'] - r['hold_time_s'] for r in first.rows)
-    holds = sweep.column_statistics([{**r, 't_end_s': r['hold_time_s']} for r in first.rows])
+    holds = parameter_sweep.column_statistics([{**r, 't_end_s': r['hold_time_s']}
+                                               for r in first.rows])
     law = NormalDist(500.0, 50.0)
     runs = len(first.rows)
     for q in ('q05', 'q50', 'q95'):
@@ -81,7 +83,7 @@ def test_sampled_sweep_writes_its_draws_and_statistics(tmp_path, capsys):
                                   'hold_time_s=uniform:2:1', 'hold_time_s=normal:1:-1'])
 def test_bad_sample_specs_are_refused(text):
     with pytest.raises(ConfigurationError, match='--sample'):
-        sweep.parse_sample(text)
+        parameter_sweep.parse_sample(text)
 
 
 def test_a_dask_cluster_gives_the_local_rows_for_the_same_seed():
@@ -97,20 +99,21 @@ def test_a_probe_sweep_draws_its_landing_dispersion(tmp_path):
     rows = []
     for i in range(40):
         landed = i % 4 != 0
-        row = dict.fromkeys(sweep.columns([], [HOLD]))
+        row = dict.fromkeys(parameter_sweep.columns([], [HOLD]))
         row.update(error='', probe_outcome='mars_impact' if landed else 'time_limit',
                    termination_reason='released', entry_speed_mps=3850.0 + i,
                    entry_flight_path_angle_deg=-5.0 - 0.01 * i,
                    impact_downrange_km=16000.0 + 10.0 * i if landed else None)
         rows.append(row)
-    result = sweep.SweepResult('probe-landing', [], rows, 1.0, '1 local process',
+    result = parameter_sweep.SweepResult('probe-landing', [], rows, 1.0, '1 local process',
                                samples=[HOLD], seed=1)
-    figure = sweep.figure_dispersion(result)
+    figure = parameter_sweep.figure_dispersion(result)
     histogram, scatter = figure.axes
     assert sum(patch.get_height() for patch in histogram.patches) == 30      # the landed ones
     assert sum(len(c.get_offsets()) for c in scatter.collections) == 40
     assert '30 of 40 runs landed' in figure.texts[0].get_text()
-    stats = sweep.column_statistics(rows)
+    stats = parameter_sweep.column_statistics(rows)
     assert stats['probe_outcome'] == {'counts': {'mars_impact': 30, 'time_limit': 10}}
     assert stats['impact_downrange_km']['count'] == 30
-    assert sweep.plot_sweep(result, tmp_path / 'sweep.png').read_bytes()[:4] == b'\x89PNG'
+    figure = parameter_sweep.plot_sweep(result, tmp_path / 'sweep.png')
+    assert figure.read_bytes()[:4] == b'\x89PNG'

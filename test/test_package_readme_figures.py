@@ -10,7 +10,7 @@ from pathlib import Path
 import re
 import shlex
 
-from phobos_elevator_ros import sweep
+from phobos_elevator_ros import parameter_sweep
 from phobos_elevator_ros.core import scenario
 from phobos_elevator_ros.core.errors import ConfigurationError
 from phobos_elevator_ros.core.run import simulate
@@ -42,11 +42,12 @@ def test_every_sweep_example_runs_only_accepted_combinations():
     assert len(examples) >= 3
     for words in examples:
         name = words[2]
-        varied = [sweep.parse_vary(words[i + 1]) for i, w in enumerate(words) if w == '--vary']
+        varied = [parameter_sweep.parse_vary(words[i + 1]) for i, w in enumerate(words)
+                  if w == '--vary']
         fixed = dict(scenario.parse_override(words[i + 1]) for i, w in enumerate(words)
                      if w == '--set')
         refused = []
-        for combo in sweep.combinations(varied):
+        for combo in parameter_sweep.combinations(varied):
             try:
                 scenario.load(name, {**fixed, **combo})
             except ConfigurationError as error:

@@ -5,26 +5,27 @@ comparison figure.
 """
 
 import numpy as np
-from phobos_elevator_ros import plotting, sweep
+from phobos_elevator_ros import parameter_sweep, plotting
 from phobos_elevator_ros.core import scenario
 from phobos_elevator_ros.core.run import simulate
 
 
 def test_gain_sweep_tells_the_runs_that_meet_the_targets(tmp_path):
-    varied = [sweep.parse_vary('damping_gain=0:2:2'),
-              sweep.parse_vary('lean_angle_rad=0.05:0.05:1')]
-    result = sweep.run_sweep('hovering-retrieval-controlled', {}, varied, workers=1)
+    varied = [parameter_sweep.parse_vary('damping_gain=0:2:2'),
+              parameter_sweep.parse_vary('lean_angle_rad=0.05:0.05:1')]
+    result = parameter_sweep.run_sweep('hovering-retrieval-controlled', {}, varied, workers=1)
     undamped, damped = result.rows
     assert not undamped['error'] and not damped['error']
-    assert not sweep.meets_control_targets(undamped)
-    assert sweep.meets_control_targets(damped)
+    assert not parameter_sweep.meets_control_targets(undamped)
+    assert parameter_sweep.meets_control_targets(damped)
     assert damped['arrival_s'] > 0 and damped['max_abs_swing_rad'] <= 0.15
-    assert sweep.is_control_sweep(result)
-    fig = sweep.figure_control_sweep(result)
+    assert parameter_sweep.is_control_sweep(result)
+    fig = parameter_sweep.figure_control_sweep(result)
     meets, misses = fig.axes[0].collections
     assert meets.get_offsets().tolist() == [[2.0, 0.05]]
     assert misses.get_offsets().tolist() == [[0.0, 0.05]]
-    assert (sweep.write_outputs(result, tmp_path / 'out') / 'sweep.png').stat().st_size > 0
+    out = parameter_sweep.write_outputs(result, tmp_path / 'out')
+    assert (out / 'sweep.png').stat().st_size > 0
 
 
 def test_retrieval_comparison_sets_both_runs_side_by_side():

@@ -2,10 +2,11 @@
 
 Usable without the CLI::
 
-    from phobos_elevator_ros import sweep
-    varied = [sweep.parse_vary('release_length_m=1.3e6:1.5e6:3')]
-    result = sweep.run_sweep('probe-release', {'reel_target_m': 1.5e6}, varied, workers=2)
-    sweep.write_outputs(result, Path('out'))      # sweep.csv, sweep.json and sweep.png
+    from phobos_elevator_ros import parameter_sweep
+    varied = [parameter_sweep.parse_vary('release_length_m=1.3e6:1.5e6:3')]
+    result = parameter_sweep.run_sweep('probe-release', {'reel_target_m': 1.5e6}, varied,
+                                       workers=2)
+    parameter_sweep.write_outputs(result, Path('out'))    # sweep.csv, sweep.json and sweep.png
 
 Each combination (the cartesian product of the varied values, in the order of `itertools.product`,
 the last parameter varying fastest) becomes one task for `run_case`, a module-level function so
