@@ -11,14 +11,19 @@ marked module level (run when the module is imported: at the top, in a class bod
 - `bag/` (storage) imports nothing of `nodes/` (the ROS side) and no ROS transport;
 - `bag/` and `commands/` reach ROS only from inside functions: no chain of module-level
   imports leads from them to rclpy or a ROS message package, so that the bag tools and the
-  CLI work where rclpy is absent.
+  CLI work where rclpy is absent;
+- no file name (but `__init__.py`, `__main__.py`) in two layers: the package's sub-packages and
+  top-level modules, and the tools beside it (`validation/`, `bench/`), so that a name says
+  which module it is.
 """
 
 import ast
 from dataclasses import dataclass
 from pathlib import Path
 
-PACKAGE = Path(__file__).resolve().parents[1] / 'phobos_elevator_ros'
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGE = ROOT / 'phobos_elevator_ros'
+TOOLS = (ROOT / 'validation', ROOT / 'bench')      # beside the package, each one layer
 # ROS distributions the package may import; message packages by their suffix
 ROS_PACKAGES = frozenset({'rclpy', 'rosidl_runtime_py', 'rosidl_parser', 'rpyutils',
                           'ament_index_python', 'launch', 'launch_ros', 'rosbag2_py'})
@@ -262,3 +267,40 @@ def test_no_import_cycle_between_the_package_s_layers():
     assert ('phobos_elevator_ros.nodes', 'phobos_elevator_ros.commands') not in pairs
     cycle = find_cycle(layers)
     assert cycle is None, 'layers importing each other: ' + ' -> '.join(cycle)
+
+
+def shared_file_names(package: Path = PACKAGE, tools=TOOLS) -> list[str]:
+    """Return each file name found in two layers, with its paths; [] if none."""
+    layers = {}                # file name -> {layer: [path relative to the package's parent]}
+    found = [('.'.join(name.split('.')[:2]), path) for name, path in modules(package).items()]
+    found += [(tool.name, path) for tool in tools for path in sorted(tool.rglob('*.py'))]
+    for layer, path in found:
+        if path.name not in ('__init__.py', '__main__.py'):
+            where = str(path.relative_to(package.parent))
+            layers.setdefault(path.name, {}).setdefault(layer, []).append(where)
+    return [f'{name}: ' + ', '.join(p for paths in by_layer.values() for p in paths)
+            for name, by_layer in sorted(layers.items()) if len(by_layer) > 1]
+
+
+def test_no_file_name_in_two_layers():
+    shared = shared_file_names()
+    assert not shared, 'one file name in two layers:\n' + '\n'.join(shared)
+
+
+def test_a_file_name_shared_by_two_layers_is_found(tmp_path):
+    root = tmp_path / 'pkg'
+    for folder in ('core/rigid', 'core/lumped', 'bag', 'commands'):
+        (root / folder).mkdir(parents=True)
+        (root / folder / '__init__.py').write_text('')
+    (root / '__init__.py').write_text('')
+    for module in ('core/rigid/integrator', 'core/lumped/integrator', 'bag/recover',
+                   'commands/recover', 'commands/sweep'):
+        (root / f'{module}.py').write_text('')
+    tool = tmp_path / 'bench'
+    tool.mkdir()
+    (tool / '__main__.py').write_text('')
+    (tool / 'sweep.py').write_text('')
+    # two sub-packages of one layer may share a name; two layers may not, a tool included
+    assert shared_file_names(root, [tool]) == [
+        'recover.py: pkg/bag/recover.py, pkg/commands/recover.py',
+        'sweep.py: pkg/commands/sweep.py, bench/sweep.py']
