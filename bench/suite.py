@@ -566,7 +566,8 @@ class Suite:
         mcap_files = sorted(bag.glob('*.mcap'))
         for path in mcap_files:
             with open(path, 'rb') as stream:
-                for _ in make_reader(stream).iter_messages(topics=[RECORDER_TOPIC]):
+                for _ in make_reader(stream, validate_crcs=True).iter_messages(
+                        topics=[RECORDER_TOPIC]):
                     read_back += 1
         bag_bytes = sum(p.stat().st_size for p in mcap_files)
         shutil.rmtree(bag, ignore_errors=True)

@@ -210,6 +210,23 @@ def test_recover_keeps_every_intact_chunk_and_says_what_it_dropped(bag, capsys, 
     assert states_t(Path(f'{copy}-recovered')) == [t for t in every if t not in lost_s]
 
 
+def test_recover_of_a_file_cut_inside_a_chunk_does_not_call_its_loss_zero(bag, capsys):
+    # the cut chunk's messages are lost with no index left to count them: no '0 dropped'
+    middle = chunks(bag)[len(chunks(bag)) // 2]
+    start = middle.chunk_start_offset
+
+    def cut(data):
+        del data[start + 200:]
+    copy = damaged(bag, 'cut', cut)
+    status, out, err = run_cli(capsys, 'recover', copy)
+    assert status == 0, err
+    assert f'{mcap_of(copy)}: cut short (ends inside a record at byte {start})' in out, out
+    assert '(0 messages dropped)' not in out, out
+    assert '0 counted messages dropped, and those of a chunk cut short or unindexed' in out, out
+    kept = [t for t in states_t(bag) if t * 10**9 < middle.message_start_time]
+    assert states_t(Path(f'{copy}-recovered')) == kept
+
+
 def test_a_bag_without_termination_says_so_and_has_no_wall_time(bag, capsys):
     status, out, _ = run_cli(capsys, 'summarize', bag)
     assert status == 0
@@ -267,3 +284,30 @@ def test_a_message_that_does_not_decode_in_a_chunk_without_crc_is_one_line(bag, 
     assert len(err.splitlines()) == 1 and err.startswith(
         f"phobos-elevator: error: BAG = '{copy}': a std_msgs/msg/String message on "
         f'{ifc.SCENARIO} (log time 0 ns) does not decode ('), err
+
+
+def test_launch_takes_the_last_state_s_stamp_only_from_a_chunk_that_passes_its_crc(bag):
+    from phobos_elevator_ros.commands.launch import last_joint_state_s
+    assert last_joint_state_s(bag) == float(N_STATES - 1)
+    last = chunks(bag)[-1].chunk_start_offset
+    assert last_joint_state_s(damaged(bag, 'last', lambda data: overwrite_in_chunk(data, last))) \
+        is None
+
+
+READERS = ('make_reader', 'StreamReader', 'SeekingReader', 'NonSeekingReader')
+
+
+def test_every_mcap_reader_of_the_package_and_the_bench_checks_crcs():
+    # issue 19: `bag/` checked its CRCs while launch and the bench read bags unchecked
+    import ast
+    root = Path(phobos_elevator_ros.bag.__file__).parents[2]
+    unchecked = []
+    for path in sorted([*(root / 'phobos_elevator_ros').rglob('*.py'),
+                        *(root / 'bench').rglob('*.py'), *(root / 'examples').rglob('*.py')]):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Call) and getattr(node.func, 'id', getattr(
+                    node.func, 'attr', None)) in READERS:
+                checks = [k for k in node.keywords if k.arg == 'validate_crcs']
+                if not (checks and getattr(checks[0].value, 'value', None) is True):
+                    unchecked.append(f'{path.relative_to(root)}:{node.lineno}')
+    assert unchecked == []

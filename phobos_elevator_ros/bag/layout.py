@@ -139,6 +139,7 @@ class FileScan:
     defects: list = field(default_factory=list)     # Defect, in file order
     complete: bool = False                          # it ends with its footer and magic
     end: str = ''                                   # how it ends when not complete
+    cut: bool = False                               # it ends inside a chunk: lost, uncounted
     start_ns: Optional[int] = None                  # earliest log time of its messages
     summary: dict = field(default_factory=dict)     # 'chunk_offsets', 'statistics'
 
@@ -146,14 +147,15 @@ class FileScan:
         """Return (messages of the damaged chunks, whether that count is exact).
 
         Exact from the summary's statistics when the summary is intact, or when every damaged
-        chunk's message indexes were read; else a lower bound.
+        chunk's message indexes were read and the file is not cut inside a chunk; else a lower
+        bound.
         """
         kept = sum(self.counts.values())
         stats = self.summary.get('statistics')
         if self.complete and stats is not None and stats.message_count >= kept:
             return stats.message_count - kept, True
         return (sum(d.messages or 0 for d in self.defects),
-                all(d.messages is not None for d in self.defects))
+                not self.cut and all(d.messages is not None for d in self.defects))
 
 
 def _stream(body) -> ReadDataStream:
@@ -264,7 +266,7 @@ def _scan(data, found: FileScan, keep: bool, salvage: bool) -> None:
     pos, number, last_bad, in_summary = len(MCAP_MAGIC), 0, None, False
     while pos < size:
         if size - pos < _HEADER:
-            found.end = f'ends inside a record at byte {pos}'
+            found.end, found.cut = f'ends inside a record at byte {pos}', not in_summary
             return
         opcode = data[pos]
         (length,) = struct.unpack_from('<Q', data, pos + 1)
@@ -273,6 +275,7 @@ def _scan(data, found: FileScan, keep: bool, salvage: bool) -> None:
             resume = _next_chunk(data, pos + 1) if salvage else size
             if salvage and end > size and resume == size:   # the file was cut here
                 found.end = f'ends inside a record at byte {pos}'
+                found.cut = not in_summary and opcode in (Opcode.CHUNK, Opcode.MESSAGE)
                 return
             found.defects.append(Defect(pos, f'a record header is damaged (opcode {opcode:#04x}'
                                         f', length {length})'))

@@ -40,18 +40,24 @@ DISCOVERY_RANGES = ('localhost', 'subnet', 'off', 'system_default')
 
 
 def last_joint_state_s(bag) -> float | None:
-    """Return the header stamp (s) of the last joint state recorded in the bag, or None."""
+    """Return the header stamp (s) of the last joint state recorded in the bag.
+
+    None when it holds none or its chunks fail their CRCs (`summarize` then says why).
+    """
     from mcap.reader import make_reader
 
     from .. import interfaces as ifc
     from ..bag.types import typestore
     for path in sorted(Path(bag).glob('*.mcap')):
         with open(path, 'rb') as stream:
-            for _, _, message in make_reader(stream).iter_messages(
-                    topics=[ifc.JOINT_STATES], reverse=True):
-                msg = typestore().deserialize_cdr(
-                    message.data, 'sensor_msgs/msg/JointState')
-                return msg.header.stamp.sec + msg.header.stamp.nanosec / 1e9
+            try:
+                for _, _, message in make_reader(stream, validate_crcs=True).iter_messages(
+                        topics=[ifc.JOINT_STATES], reverse=True):
+                    msg = typestore().deserialize_cdr(
+                        message.data, 'sensor_msgs/msg/JointState')
+                    return msg.header.stamp.sec + msg.header.stamp.nanosec / 1e9
+            except Exception:       # a damaged file: no stamp trusted from it
+                return None
     return None
 
 

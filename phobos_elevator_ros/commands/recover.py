@@ -37,7 +37,8 @@ def handle(args) -> int:
               'damaged chunk')
         dropped += result['orphaned']
     total = sum(result['counts'].values())
-    lost = f'{dropped} messages dropped' if exact else f'at least {dropped} messages dropped'
+    lost = f'{dropped} messages dropped' if exact else \
+        f'{dropped} counted messages dropped, and those of a chunk cut short or unindexed'
     print(f'recovered {total} messages into {result["out"]} ({lost}):')
     for topic, count in sorted(result['counts'].items()):
         print(f'  {topic}: {count}')
