@@ -292,6 +292,31 @@ def _observe_located(t_prev, t_obs, step, model, scratch, point, stats, events):
 
 
 @njit(cache=True)
+def accepted_tail(t, h, t_new, y, Q, model, samples, out, k, scratch, point, stats, events):
+    """Finish an implicit loop's accepted step from (t, y) to t_new, interpolant Q.
+
+    Observe the chain at the step's middle, and at its end unless the run ended at the middle
+    (`_observe_located`), take the samples up to the time the run reaches and log what ended
+    it; shared by ROS34PW2 (`run`) and Radau IIA (`radau.run`). Returns (what ended the run or
+    _NOTHING, the time it reaches, the samples taken so far); when the run ended, `point`
+    holds the state at that time.
+    """
+    step = (t, h, y, Q)
+    end, where, t_end = _observe_located(stats[ST_OBS_T], t + 0.5 * h, step, model, scratch,
+                                         point, stats, events)
+    if end == _NOTHING:
+        end, where, t_end = _observe_located(stats[ST_OBS_T], t_new, step, model, scratch,
+                                             point, stats, events)
+    while k < samples.shape[0] and samples[k] <= t_end:
+        dense(t, h, y, Q, samples[k], out[k])
+        k += 1
+    if end != _NOTHING:
+        events.append((end, t_end, 0.0, where))
+        dense(t, h, y, Q, t_end, point)
+    return end, t_end, k
+
+
+@njit(cache=True)
 def run(t, y0, t_stop, h_abs, model, rtol, atol, max_step, samples, stats, carried, resume,
         max_steps):
     """Integrate from (t, y0) towards t_stop: `integrator._run`'s interface and returns.
@@ -365,21 +390,12 @@ def run(t, y0, t_stop, h_abs, model, rtol, atol, max_step, samples, stats, carri
             h_next = h_abs
         chain_forces(t_new, y_new, model, f1)
         hermite(h, y, f0, y_new, f1, Q)
-        step = (t, h, y, Q)
-        end, where, t_end = _observe_located(stats[ST_OBS_T], t + 0.5 * h, step, model, scratch,
-                                             point, stats, events)
-        if end == _NOTHING:
-            end, where, t_end = _observe_located(stats[ST_OBS_T], t_new, step, model, scratch,
-                                                 point, stats, events)
+        end, t_end, k = accepted_tail(t, h, t_new, y, Q, model, samples, out, k, scratch, point,
+                                      stats, events)
         nfev += 3
-        while k < samples.shape[0] and samples[k] <= t_end:
-            dense(t, h, y, Q, samples[k], out[k])
-            k += 1
         steps += 1
         if end != _NOTHING:
-            events.append((end, t_end, 0.0, where))
-            y_end = dense(t, h, y, Q, t_end, point)
-            return (STOPPED, t_end, y_end, h_next, nfev, steps, out, k, records_array(events, 4),
+            return (STOPPED, t_end, point, h_next, nfev, steps, out, k, records_array(events, 4),
                     end)
         t = t_new
         y[:] = y_new

@@ -17,7 +17,7 @@ The error estimate is RADAU5's (eq. IV.8.19-8.20): err = (mu_r / h I - J)^-1 (f(
 predictive controller (eq. IV.8.25), err^(-1/4). The stiff, undamped modes of the chain that the
 scheme damps are filtered out of err by the solve, so they do not bind the step. Between the
 step's ends the state is the collocation polynomial, y + sum_k Q_k x^(k+1) (Q = Z^T P), the
-dense output events and samples read (`lumped_implicit.dense`, `_observe_located`).
+dense output events and samples read (`implicit.dense`, `implicit.accepted_tail`).
 """
 
 import math
@@ -29,12 +29,11 @@ import numpy as np
 from .implicit import (
     _error_norm,
     _linear_solve,
-    _observe_located,
+    accepted_tail,
     assemble,
-    dense,
     element_jacobians,
 )
-from .integrator import _EVENT, _NOTHING, ChainIntegrator, ST_OBS_T
+from .integrator import _EVENT, _NOTHING, ChainIntegrator
 from .tether import chain_forces
 from ..integration.block_tridiagonal import factor
 from ..integration.dop853 import initial_step, records_array
@@ -266,21 +265,12 @@ def run(t, y0, t_stop, h_abs, model, rtol, atol, max_step, samples, stats, carri
                 Q[m, q] = P[0, m] * Z[0, q] + P[1, m] * Z[1, q] + P[2, m] * Z[2, q]
         h_prev = h
         carried[3, 0], carried[3, 1], carried[3, 2] = h_prev, h_old, error_old
-        step = (t, h, y, Q)
-        end, where, t_end = _observe_located(stats[ST_OBS_T], t + 0.5 * h, step, model, scratch,
-                                             point, stats, events)
-        if end == _NOTHING:
-            end, where, t_end = _observe_located(stats[ST_OBS_T], t_new, step, model, scratch,
-                                                 point, stats, events)
+        end, t_end, k = accepted_tail(t, h, t_new, y, Q, model, samples, out, k, scratch, point,
+                                      stats, events)
         nfev += 4
-        while k < samples.shape[0] and samples[k] <= t_end:
-            dense(t, h, y, Q, samples[k], out[k])
-            k += 1
         steps += 1
         if end != _NOTHING:
-            events.append((end, t_end, 0.0, where))
-            y_end = dense(t, h, y, Q, t_end, point)
-            return (STOPPED, t_end, y_end, h_next, nfev, steps, out, k, records_array(events, 4),
+            return (STOPPED, t_end, point, h_next, nfev, steps, out, k, records_array(events, 4),
                     end)
         t = t_new
         y[:] = y_new
