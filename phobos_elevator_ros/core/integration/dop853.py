@@ -7,8 +7,13 @@ so that it takes the steps `scipy.integrate.DOP853` would take; what is compiled
 around the right-hand side, which in SciPy runs in Python.
 
 A system plugs in by registering a compiled implementation of `derivative` for the type of its
-`model` (numba.extending.overload): the elevator (elevator_dynamics) and the free probe
-(probe_propagator). The callers' loops, with their events, live with the systems.
+`model` (numba.extending.overload): the elevator (rigid/dynamics), the chain (lumped/tether)
+and the free probe (probe/propagator). `integrate` is the step loop of the elevator and the
+chain: after each accepted step it calls `observe_step`, which each of them implements for its
+model type the same way (their events, rigid/integrator and lumped/integrator). The model's
+functions are chosen by type at compile time, not passed as arguments: a compiled function
+that takes another as an argument is compiled again in every process (Numba keys the cache on
+the argument's dispatcher object) and a caller that names it cannot be cached at all.
 """
 
 import math
@@ -19,7 +24,7 @@ import numpy as np
 # the Butcher tableau of DOP853 (Hairer's dop853.f), as SciPy tabulates it
 from scipy.integrate._ivp import dop853_coefficients as tableau
 
-from ..status import ACCEPTED, GUARD, NON_FINITE, STEP_TOO_SMALL
+from ..status import ACCEPTED, DONE, GUARD, NON_FINITE, STEP_TOO_SMALL, STOPPED
 
 N_STAGES = tableau.N_STAGES                  # 12 stages, plus f at the new point
 _A = np.ascontiguousarray(tableau.A)         # 16 x 16, the last 3 rows for the dense output
@@ -38,6 +43,16 @@ def derivative(t, y, model, out):
     without one). Compiled only.
     """
     raise NotImplementedError('derivative is implemented per model type, in compiled code')
+
+
+def observe_step(t, h, t_new, y, y_new, F, model, watch):
+    """Log what happens within the accepted step from (t, y) to (t_new, y_new), interpolant F.
+
+    `watch` holds the model's running records. Returns (the time the run reaches, whether a
+    stopping event ended it there, the state there, the right-hand side evaluations made).
+    Implemented per model type, in compiled code, as `derivative`.
+    """
+    raise NotImplementedError('observe_step is implemented per model type, in compiled code')
 
 
 @njit(cache=True)
@@ -206,3 +221,54 @@ def records_array(records, width):
         for j in range(width):
             out[i, j] = record[j]
     return out
+
+
+@njit(cache=True)
+def integrate(t, y0, t_stop, h_abs, model, rtol, atol, max_step, K, samples, out, watch,
+              resume, max_steps):
+    """From (t, y0) towards t_stop in at most `max_steps` steps, `observe_step` after each.
+
+    Samples the interpolant at `samples` (ascending) into `out` up to the time the run
+    reaches. Returns (status, t, y, next step size, evaluations, steps, samples taken, detail):
+    the detail is the guard for GUARD, the step size for STEP_TOO_SMALL. DONE with t < t_stop
+    after `max_steps` steps: a call with `resume` continues from there, K[0] holding f(t, y).
+    """
+    n = y0.shape[0]
+    y = y0.copy()
+    F = np.zeros((7, n))
+    y_new, tmp = np.empty(n), np.empty(n)
+    k, steps, nfev = 0, 0, 0
+    if not resume:
+        guard = derivative(t, y, model, K[0])
+        nfev = 1
+        if not guard > 0.0:
+            return GUARD, t, y, h_abs, nfev, steps, k, guard
+        if not h_abs > 0.0:
+            h_abs = initial_step(t, y, K[0], t_stop, max_step, rtol, atol, model)
+            nfev += 1
+    h_next = h_abs
+    while True:
+        status, t_new, h_abs, evaluations, detail = accepted_step(
+            t, y, h_abs, t_stop, model, rtol, atol, max_step, K, y_new, tmp)
+        nfev += evaluations
+        if status == NON_FINITE:
+            return status, t_new, y_new, h_next, nfev, steps, k, detail
+        if status != ACCEPTED:
+            return status, t_new, y, h_next, nfev, steps, k, detail
+        if t_new < t_stop:        # the last step is cut short by t_stop: not typical
+            h_next = h_abs
+        h = t_new - t
+        dense_coefficients(t, y, h, K, y_new, model, F, tmp)
+        t_end, stopped, y_end, evaluations = observe_step(t, h, t_new, y, y_new, F, model, watch)
+        nfev += 3 + evaluations
+        while k < samples.shape[0] and samples[k] <= t_end:
+            dense(t, h, y, F, samples[k], out[k])
+            k += 1
+        steps += 1
+        if stopped:
+            return STOPPED, t_end, y_end, h_next, nfev, steps, k, 0.0
+        t = t_new
+        y[:] = y_new
+        K[0, :] = K[N_STAGES, :]
+        if t >= t_stop or steps >= max_steps:
+            return DONE, t, y, h_next, nfev, steps, k, 0.0

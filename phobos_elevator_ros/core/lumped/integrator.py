@@ -26,6 +26,7 @@ import math
 from typing import NamedTuple
 
 from numba import njit, types
+from numba.extending import overload
 from numba.typed import List
 import numpy as np
 from scipy.optimize import brentq
@@ -45,21 +46,10 @@ from .tether import (
     TetherProperties,
 )
 from ..errors import IntegrationError
-from ..integration.dop853 import (
-    accepted_step,
-    dense,
-    dense_coefficients,
-    derivative,
-    initial_step,
-    N_STAGES,
-    records_array,
-)
+from ..integration.dop853 import dense, integrate, observe_step, records_array
 from ..interrupts import deferred_signals
 from ..status import (
-    ACCEPTED,
-    DONE,
     EventKind,
-    GUARD,
     PHOBOS_IMPACT,
     SLACK_START,
     SNAP,
@@ -208,10 +198,35 @@ def _observe(t, y, model, scratch, stats, events):
     return end, where
 
 
+@overload(observe_step)
+def _observe_step(t, h, t_new, y, y_new, F, model, watch):
+    """dop853's hook for the chain's model = `pack(...)`: `_observe` at the step's middle and end.
+
+    The end only if nothing ended the run at the middle; what ended it goes into the events.
+    watch = (stats, events, scratch, mid).
+    """
+    if not (isinstance(model, types.BaseTuple) and len(model) == 6):
+        return None
+
+    def implementation(t, h, t_new, y, y_new, F, model, watch):
+        stats, events, scratch, mid = watch
+        dense(t, h, y, F, t + 0.5 * h, mid)
+        end, where = _observe(t + 0.5 * h, mid, model, scratch, stats, events)
+        t_end = t + 0.5 * h
+        if end == _NOTHING:
+            end, where = _observe(t_new, y_new, model, scratch, stats, events)
+            t_end = t_new
+        if end == _NOTHING:
+            return t_end, False, y_new, 2
+        events.append((end, t_end, 0.0, where))
+        return t_end, True, mid if t_end < t_new else y_new, 2
+    return implementation
+
+
 @njit(cache=True)
 def _run(t, y0, t_stop, h_abs, model, rtol, atol, max_step, samples, stats, K, resume,
          max_steps):
-    """Integrate from (t, y0) towards t_stop, at most `max_steps` steps.
+    """Integrate from (t, y0) towards t_stop, at most `max_steps` steps (dop853's `integrate`).
 
     Returns (status, t, y, next step size, evaluations, steps, sampled states, their count, events,
     detail): the detail is the guard for GUARD, the step size for STEP_TOO_SMALL, the event kind
@@ -221,50 +236,13 @@ def _run(t, y0, t_stop, h_abs, model, rtol, atol, max_step, samples, stats, K, r
     n = y0.shape[0]
     out = np.empty((samples.shape[0], n))
     events = List.empty_list(_EVENT)
-    y = y0.copy()
-    F = np.zeros((7, n))
-    y_new, tmp, mid, scratch = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
-    k, steps, nfev = 0, 0, 0
-    if not resume:
-        guard = derivative(t, y, model, K[0])
-        nfev = 1
-        if not guard > 0.0:
-            return GUARD, t, y, h_abs, nfev, steps, out, k, records_array(events, 4), guard
-        if not h_abs > 0.0:
-            h_abs = initial_step(t, y, K[0], t_stop, max_step, rtol, atol, model)
-            nfev += 1
-    h_next = h_abs
-    while True:
-        status, t_new, h_abs, evaluations, detail = accepted_step(
-            t, y, h_abs, t_stop, model, rtol, atol, max_step, K, y_new, tmp)
-        nfev += evaluations
-        if status != ACCEPTED:
-            return status, t_new, y, h_next, nfev, steps, out, k, records_array(events, 4), detail
-        if t_new < t_stop:
-            h_next = h_abs
-        h = t_new - t
-        dense_coefficients(t, y, h, K, y_new, model, F, tmp)
-        dense(t, h, y, F, t + 0.5 * h, mid)
-        end, where = _observe(t + 0.5 * h, mid, model, scratch, stats, events)
-        t_end = t + 0.5 * h
-        if end == _NOTHING:
-            end, where = _observe(t_new, y_new, model, scratch, stats, events)
-            t_end = t_new
-        nfev += 5
-        while k < samples.shape[0] and samples[k] <= t_end:
-            dense(t, h, y, F, samples[k], out[k])
-            k += 1
-        steps += 1
-        if end != _NOTHING:
-            events.append((end, t_end, 0.0, where))
-            y_end = mid if t_end < t_new else y_new
-            return (STOPPED, t_end, y_end, h_next, nfev, steps, out, k, records_array(events, 4),
-                    end)
-        t = t_new
-        y[:] = y_new
-        K[0, :] = K[N_STAGES, :]
-        if t >= t_stop or steps >= max_steps:
-            return DONE, t, y, h_next, nfev, steps, out, k, records_array(events, 4), 0.0
+    watch = (stats, events, np.empty(n), np.empty(n))
+    status, t, y, h_next, nfev, steps, k, detail = integrate(
+        t, y0, t_stop, h_abs, model, rtol, atol, max_step, K, samples, out, watch, resume,
+        max_steps)
+    if status == STOPPED:
+        detail = events[len(events) - 1][0]
+    return status, t, y, h_next, nfev, steps, out, k, records_array(events, 4), detail
 
 
 @dataclass

@@ -9,13 +9,15 @@ accepted step size, then for every accepted step it
   instants where a tension crosses zero (slack), where an angle rate changes sign (swing
   extrema, kept for the oscillation envelope) and where |theta| reaches the swing limit,
 - samples the state at the requested output times.
-The step loop and the scan are compiled too, so no Python runs between two steps.
+The step loop (dop853's `integrate`, with the scan as its `observe_step`) is compiled, so no
+Python runs between two steps.
 """
 
 from dataclasses import dataclass, field
 import math
 
 from numba import njit, types
+from numba.extending import overload
 from numba.typed import List
 import numpy as np
 
@@ -33,29 +35,12 @@ from .dynamics import (
 )
 from ..control.reel_law import law_eval
 from ..errors import IntegrationError
-from ..integration.dop853 import (
-    accepted_step,
-    dense,
-    dense_coefficients,
-    derivative,
-    initial_step,
-    N_STAGES,
-    records_array,
-)
-from ..status import (
-    ACCEPTED,
-    DONE,
-    EventKind,
-    GUARD,
-    NON_FINITE,
-    SLACK,
-    Status,
-    STOPPED,
-    SWING_LIMIT,
-)
+from ..integration.dop853 import dense, integrate, observe_step, records_array
+from ..status import EventKind, SLACK, Status, STOPPED, SWING_LIMIT
 
 _XTOL = 1e-9                                 # s, for the instants of events
 _TENSION, _RATE, _SWING = 0, 1, 2            # what `_root` finds the zero of
+_NO_LIMIT = 2 ** 62                          # steps: the run is not cut into chunks
 
 _EXTREMUM = types.UniTuple(types.float64, 4)  # (segment index, t, theta, l)
 _EVENT = types.UniTuple(types.float64, 5)     # (kind, t, segment, detail 1, detail 2)
@@ -252,74 +237,53 @@ def _scan_step(t_old, t_new, step, y_old, y_new, model, max_swing, stop_on_slack
     return stop_at, stopped, stop_event
 
 
+@overload(observe_step)
+def _observe_step(t, h, t_new, y, y_new, F, model, watch):
+    """dop853's hook for the elevator's model = Elevator.packed: `_scan_step` on the step.
+
+    watch = (max_swing, stop_on_slack, slack, tmin, tmax, extrema, events, tmp, stop): `stop`
+    takes the stopping event.
+    """
+    if not (isinstance(model, types.BaseTuple) and len(model) == 3):
+        return None
+
+    def implementation(t, h, t_new, y, y_new, F, model, watch):
+        max_swing, stop_on_slack, slack, tmin, tmax, extrema, events, tmp, stop = watch
+        t_end, stopped, stop_event = _scan_step(t, t_new, (t, h, y, F), y, y_new, model,
+                                                max_swing, stop_on_slack, slack, tmin, tmax,
+                                                extrema, events, tmp)
+        if not stopped:
+            return t_end, False, y_new, 0
+        for j in range(5):
+            stop[j] = stop_event[j]
+        y_end = np.empty(y.shape[0])
+        dense(t, h, y, F, t_end, y_end)
+        return t_end, True, y_end, 0
+    return implementation
+
+
 @njit(cache=True)
 def _run(t, y0, t_stop, h_abs, model, rtol, atol, max_step, max_swing, stop_on_slack,
          samples, slack, tmin, tmax):
-    """Integrate from (t, y0) to t_stop or a stopping event.
+    """Integrate from (t, y0) to t_stop or a stopping event (dop853's `integrate`).
 
     Returns (status, t, y, next step size, RHS evaluations, steps, sampled states, their count,
     extrema, events, detail): the detail is the stopping event if status is STOPPED, else the
     failure's value first.
     """
-    out = np.empty((samples.shape[0], y0.shape[0]))
+    n = y0.shape[0]
+    out = np.empty((samples.shape[0], n))
     extrema = List.empty_list(_EXTREMUM)
     events = List.empty_list(_EVENT)
-    status, t, y, h_next, nfev, steps, k, detail = _integrate(
-        t, y0, t_stop, h_abs, model, rtol, atol, max_step, max_swing, stop_on_slack, samples,
-        slack, tmin, tmax, out, extrema, events)
+    stop = np.zeros(5)
+    watch = (max_swing, stop_on_slack, slack, tmin, tmax, extrema, events, np.empty(n), stop)
+    status, t, y, h_next, nfev, steps, k, value = integrate(
+        t, y0, t_stop, h_abs, model, rtol, atol, max_step, np.zeros((16, n)), samples, out,
+        watch, False, _NO_LIMIT)
+    detail = ((stop[0], stop[1], stop[2], stop[3], stop[4]) if status == STOPPED
+              else (value, 0.0, 0.0, 0.0, 0.0))
     return (status, t, y, h_next, nfev, steps, out, k, records_array(extrema, 4),
             records_array(events, 5), detail)
-
-
-@njit(cache=True)
-def _integrate(t, y0, t_stop, h_abs, model, rtol, atol, max_step, max_swing, stop_on_slack,
-               samples, slack, tmin, tmax, out, extrema, events):
-    """Run the step loop of `_run`, filling `out` (samples), `extrema` and `events`."""
-    n = y0.shape[0]
-    y = y0.copy()
-    K = np.zeros((16, n))
-    F = np.zeros((7, n))
-    y_new, tmp, tmp2 = np.empty(n), np.empty(n), np.empty(n)
-    k, steps = 0, 0
-    nothing = (0.0, 0.0, 0.0, 0.0, 0.0)
-    lmin = derivative(t, y, model, K[0])
-    nfev = 1
-    if not lmin > 0.0:
-        return GUARD, t, y, h_abs, nfev, steps, k, (lmin, 0.0, 0.0, 0.0, 0.0)
-    if not h_abs > 0.0:
-        h_abs = initial_step(t, y, K[0], t_stop, max_step, rtol, atol, model)
-        nfev += 1
-    h_next = h_abs
-    while True:
-        status, t_new, h_abs, evaluations, detail = accepted_step(
-            t, y, h_abs, t_stop, model, rtol, atol, max_step, K, y_new, tmp)
-        nfev += evaluations
-        if status == NON_FINITE:
-            return status, t_new, y_new, h_next, nfev, steps, k, nothing
-        if status != ACCEPTED:
-            return status, t_new, y, h_next, nfev, steps, k, (detail, 0.0, 0.0, 0.0, 0.0)
-        if t_new < t_stop:        # the last step is cut short by t_stop: not typical
-            h_next = h_abs
-        h = t_new - t
-        dense_coefficients(t, y, h, K, y_new, model, F, tmp)
-        nfev += 3
-        step = (t, h, y, F)
-        t_end, stopped, stop_event = _scan_step(t, t_new, step, y, y_new, model, max_swing,
-                                                stop_on_slack, slack, tmin, tmax, extrema,
-                                                events, tmp2)
-        while k < samples.shape[0] and samples[k] <= t_end:
-            dense(t, h, y, F, samples[k], out[k])
-            k += 1
-        steps += 1
-        if stopped:
-            y_end = np.empty(n)
-            dense(t, h, y, F, t_end, y_end)
-            return STOPPED, t_end, y_end, h_next, nfev, steps, k, stop_event
-        t = t_new
-        y[:] = y_new
-        K[0, :] = K[N_STAGES, :]
-        if t >= t_stop:
-            return DONE, t, y, h_next, nfev, steps, k, nothing
 
 
 class ElevatorIntegrator:
