@@ -20,9 +20,9 @@ import time
 from geometry_msgs.msg import Pose, PoseArray
 from phobos_elevator_ros import interfaces as ifc
 from phobos_elevator_ros.core import scenario
-from phobos_elevator_ros.core.elevator_model import elevator_model
 from phobos_elevator_ros.core.rigid.libration import l1_distance_from_phobos
 from phobos_elevator_ros.core.rigid.simulation import build_elevator
+from phobos_elevator_ros.core.run import build_plant
 from phobos_elevator_ros.nodes import markers
 from phobos_elevator_ros.nodes.qos import qos_profile
 import rclpy
@@ -39,7 +39,7 @@ MARKERS = ('object', 'bytes')
 def scene() -> bytes:
     """classical-ascent's markers at its start, serialized."""
     s = scenario.load('classical-ascent')
-    sample = elevator_model(s, build_elevator(s)[1]).now()
+    sample = build_plant(s, build_elevator(s)[1]).now()
     drawn = markers.Scene(s.tether_breaking_load_N, s.mars_radius_m,
                           l1_distance_from_phobos(s.orbit))
     return drawn.update(0, sample, s.orbit.kinematics(sample.f)[0])

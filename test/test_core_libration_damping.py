@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 from phobos_elevator_ros.core import scenario
-from phobos_elevator_ros.core.control.controlled_run import final_amplitude, measure, swing_window
+from phobos_elevator_ros.core.control.controlled_run import final_amplitude, swing_window
 from phobos_elevator_ros.core.control.libration_damping import (
     LibrationDamping,
     Measurement,
@@ -15,7 +15,7 @@ from phobos_elevator_ros.core.control.reel_law import SampledLengthLaw
 from phobos_elevator_ros.core.errors import ConfigurationError
 from phobos_elevator_ros.core.rigid import simulation
 from phobos_elevator_ros.core.rigid.dynamics import tensions
-from phobos_elevator_ros.core.run import simulate
+from phobos_elevator_ros.core.run import build_plant, simulate
 import pytest
 
 DAY = 86400.0
@@ -155,9 +155,7 @@ def test_net_pull_is_the_static_tension_per_unit_mass():
 
 def test_measurement_is_what_the_joint_state_carries():
     s = scenario.load('hovering-retrieval-controlled')
-    el = simulation.with_reel(simulation.build_elevator(s)[0], s,
-                              SampledLengthLaw((0.0,), (s.reel_start_m,), (0.0,), (0.0,)))
-    m = measure(el, 0.0, simulation.initial_state(s))
+    m = build_plant(s).measurement()       # the reeled length held at its start
     again = Measurement.from_joints((m.theta1, m.theta2, m.l1, m.l2),
                                     (m.theta1_rate, m.theta2_rate, m.l1_rate, m.l2_rate),
                                     (0.0, 0.0, m.tension1, m.tension2))

@@ -11,11 +11,9 @@ import threading
 
 import numpy as np
 from phobos_elevator_ros.core import scenario
-from phobos_elevator_ros.core.lumped import (
-    integrator as lumped_integrator,
-    simulation as lumped_simulation,
-)
+from phobos_elevator_ros.core.lumped import integrator as lumped_integrator
 from phobos_elevator_ros.core.rigid import simulation
+from phobos_elevator_ros.core.run import run_prescribed
 import pytest
 
 SHORT = {'tether_model': 'lumped', 'reel_target_m': 3000.0}
@@ -23,7 +21,7 @@ SHORT = {'tether_model': 'lumped', 'reel_target_m': 3000.0}
 
 def short_run(monkeypatch, chunk_work: int, progress=None):
     monkeypatch.setattr(lumped_integrator, 'CHUNK_WORK', chunk_work)
-    return lumped_simulation.run(scenario.load('classical-ascent', SHORT), progress)
+    return run_prescribed(scenario.load('classical-ascent', SHORT), progress)
 
 
 def test_chunks_of_any_size_give_the_same_run(monkeypatch):
@@ -63,7 +61,7 @@ def test_a_sigint_inside_the_compiled_loop_is_a_keyboard_interrupt():
             timer.start()
     try:
         with pytest.raises(KeyboardInterrupt):
-            lumped_simulation.run(s, progress)
+            run_prescribed(s, progress)
     finally:
         timer.cancel()
         signal.signal(signal.SIGINT, previous)

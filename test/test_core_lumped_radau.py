@@ -14,9 +14,9 @@ from phobos_elevator_ros.core.lumped import (
     implicit as lumped_implicit,
     integrator as lumped_integrator,
     radau as rd,
-    simulation as lumped_simulation,
 )
 from phobos_elevator_ros.core.lumped.tether import NODE_SIZE
+from phobos_elevator_ros.core.run import run_prescribed
 
 
 def _dense(lower, diag, upper):
@@ -120,7 +120,7 @@ def test_chunks_of_any_size_give_the_same_radau_run(monkeypatch):
     runs = []
     for chunk_work in (10 ** 12, 20):        # one call per topology; 10 steps a call
         monkeypatch.setattr(lumped_integrator, 'CHUNK_WORK', chunk_work)
-        runs.append(lumped_simulation.run(s))
+        runs.append(run_prescribed(s))
     whole, chunked = runs
     assert whole.log.steps > 100
     for name, column in whole.series.items():

@@ -8,8 +8,8 @@ import math
 
 import numpy as np
 from phobos_elevator_ros.core import scenario
-from phobos_elevator_ros.core.elevator_model import elevator_model
 from phobos_elevator_ros.core.rigid import simulation
+from phobos_elevator_ros.core.run import build_plant
 from phobos_elevator_ros.nodes import markers
 import pytest
 from rclpy.serialization import deserialize_message
@@ -42,8 +42,9 @@ def test_colours_run_from_blue_to_red_as_the_tension_grows():
 def test_the_scene_follows_the_sample(model_name):
     s = scenario.load('hovering-ascent', {'tether_model': model_name,
                                           'tether_max_element_m': 20e3})
-    model = elevator_model(s, simulation.build_elevator(s)[1])
-    sample = model.advance(3000.0, [3000.0])[0][-1]
+    model = build_plant(s, simulation.build_elevator(s)[1])
+    model.advance(3000.0, [3000.0])
+    sample = model.samples()[-1]
     r = s.orbit.kinematics(sample.f)[0]
     scene = markers.Scene(s.tether_breaking_load_N, s.mars_radius_m, 6e6)
     found = _by_key(scene.update(3_000_000_000_000, sample, r))
@@ -74,7 +75,7 @@ def test_the_scene_follows_the_sample(model_name):
 
 def test_after_a_release_the_end_mass_goes_and_the_probe_path_appears():
     s = scenario.load('hovering-ascent')
-    model = elevator_model(s, simulation.build_elevator(s)[1])
+    model = build_plant(s, simulation.build_elevator(s)[1])
     model.advance(600.0, [600.0])
     before = model.now()
     model.release()

@@ -11,8 +11,8 @@ import numpy as np
 from phobos_elevator_ros import interfaces as ifc, scene_plot
 from phobos_elevator_ros.bag import read_messages, Rosbag2McapWriter
 from phobos_elevator_ros.core import scenario
-from phobos_elevator_ros.core.elevator_model import elevator_model
 from phobos_elevator_ros.core.rigid import simulation
+from phobos_elevator_ros.core.run import build_plant
 from phobos_elevator_ros.nodes import conversions as conv, markers
 import pytest
 
@@ -24,13 +24,14 @@ def write_bag(bag, model_name: str):
     """Write SAMPLES scenes and mass positions of a hovering ascent; return the scenario."""
     s = scenario.load('hovering-ascent', {'tether_model': model_name,
                                           'tether_max_element_m': 2500.0})
-    model = elevator_model(s, simulation.build_elevator(s)[1])
+    model = build_plant(s, simulation.build_elevator(s)[1])
     times = [TELEMETRY_S * k for k in range(1, SAMPLES + 1)]
     scene = markers.Scene(s.tether_breaking_load_N, s.mars_radius_m, 6e6)
     with Rosbag2McapWriter(bag) as writer:
         writer.add_topic(ifc.MARKERS, ifc.TOPICS[ifc.MARKERS].type)
         writer.add_topic(ifc.POSITIONS, ifc.TOPICS[ifc.POSITIONS].type)
-        for sample in model.advance(times[-1], times)[0]:
+        model.advance(times[-1], times)
+        for sample in model.samples()[1:]:             # after the start
             t_ns = round(sample.t * 1e9)
             r = s.orbit.kinematics(sample.f)[0]
             writer.write(ifc.MARKERS, scene.update(t_ns, sample, r), t_ns)

@@ -22,8 +22,8 @@ from .reader import read_messages
 from .. import interfaces as ifc
 from ..core import scenario as core_scenario
 from ..core.control.controlled_run import control_summary
-from ..core.elevator_model import CHAIN_EVENTS
 from ..core.errors import ConfigurationError
+from ..core.lumped.plant import CHAIN_EVENTS
 from ..core.lumped.simulation import NODE_COLUMNS, slack_intervals
 from ..core.probe.propagator import descent_from_flat
 from ..core.rigid.integrator import RunLog

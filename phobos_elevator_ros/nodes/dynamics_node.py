@@ -42,10 +42,10 @@ from .runner import run
 from .. import interfaces as ifc
 from ..core.control.reel_command import check_points, CommandError, warm_up
 from ..core.control.reel_law import SampledLengthLaw
-from ..core.elevator_model import elevator_model
 from ..core.errors import ElevatorError
 from ..core.rigid.libration import l1_distance_from_phobos, l1_height_above_anchor
 from ..core.rigid.simulation import probe_orbit
+from ..core.run import build_plant
 
 LIVE_PARAMETERS = ('command_timeout_s', 'startup_timeout_s', 'max_reel_speed_mps',
                    'max_reel_accel_mps2', 'diagnostics_rate_hz')
@@ -112,8 +112,7 @@ class ElevatorDynamics(Node):
         self.add_on_set_parameters_callback(self.sim_time_callback)
         self.exit_status = None
         self.joint = ifc.TETHER1_LENGTH if s.reeled_segment == 1 else ifc.TETHER2_LENGTH
-        self.model = elevator_model(s, SampledLengthLaw((0.0,), (s.reel_start_m,), (0.0,),
-                                                        (0.0,)))
+        self.model = build_plant(s)      # the reeled length held at reel_start_m
         # compile (or load) the kernels now, not inside the first period, where seconds of
         # Numba compilation after a fresh install would pass for a missing command
         warm_up()
@@ -203,7 +202,8 @@ class ElevatorDynamics(Node):
         self.startup_timer.cancel()
         self.scenario_pub.publish(String(data=yaml.safe_dump(
             {'/**': {'ros__parameters': self.scenario.as_parameters()}}, sort_keys=False)))
-        self._publish_sample(0, self.model.now())
+        for sample in self.model.samples():     # the start
+            self._publish_sample(0, sample)
         self._publish_diagnostics(0)
         self._do(self.stepping.start())   # what arrived before the start counts now
 
@@ -313,21 +313,22 @@ class ElevatorDynamics(Node):
         t_stop_ns = action.t_stop_ns
         stamps = range(self.stepping.t_ns + period, t_stop_ns + 1, period)
         try:
-            samples, events, end = self.model.advance(t_stop_ns / 1e9,
-                                                      [ns / 1e9 for ns in stamps])
+            running = self.model.advance(t_stop_ns / 1e9, [ns / 1e9 for ns in stamps])
+            samples = self.model.samples()
         except ElevatorError as exc:
             self.finish('integration_error', 'ERROR', str(exc))
             return
         for sample in samples:
             self._publish_sample(round(sample.t * 1e9), sample)
-        for event in events:
+        for event in self.model.events():
             self.diag_pub.publish(diag.array(
                 round(event.t * 1e9), 'elevator_dynamics', getattr(diag, event.level),
                 event.message, **event.values))
-        if end is not None:
+        if not running:
+            reason, message = self.model.end()
             t_end_ns = round(self.model.t * 1e9)
             self._publish_sample(t_end_ns, self.model.now())
-            self.finish(end[0], 'ERROR', end[1], t_end_ns)
+            self.finish(reason, 'ERROR', message, t_end_ns)
             return
         if t_stop_ns % self.stepping.control_ns == 0 and t_stop_ns >= self.next_diagnostics_ns:
             self._publish_diagnostics(t_stop_ns)

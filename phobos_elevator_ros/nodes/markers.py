@@ -168,7 +168,7 @@ class Scene:
             del self.probe_path[:24]
 
     def update(self, stamp_ns: int, sample, mars_distance: float) -> bytes:
-        """Update the scene to one sample (`core.elevator_model.Sample`).
+        """Update the scene to one sample (`core.plant.Sample`).
 
         Mars at mars_distance (m) from Phobos's centre along -x, as a serialized MarkerArray.
         """

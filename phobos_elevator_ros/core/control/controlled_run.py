@@ -1,12 +1,12 @@
 """A scenario run under a feedback reel law, integrated control period by control period.
 
-It does what the lockstep graph does: at each control instant t_k the law reads the
+It does what the lockstep graph does: at each control instant t_k the law reads the plant's
 measurement (the joint state the dynamics node would publish), its command's points become a
-`SampledLengthLaw` for [t_k, t_k + T], and the integrator advances one period, sampling the
+`SampledLengthLaw` for [t_k, t_k + T], and the plant advances one period, sampling the
 telemetry instants in it. The core and the graph thus run the same law on the same samples.
-The plant is the rigid model or the lumped-mass tether (`tether_model`): with the chain the law
-reads the chords anchor-m1 and m1-m2 and the top element of each segment, and its command moves
-the unstretched length at the reel or the climber.
+The plant (`core.plant.Plant`) is the rigid model or the lumped-mass tether (`tether_model`):
+with the chain the law reads the chords anchor-m1 and m1-m2 and the top element of each segment,
+and its command moves the unstretched length at the reel or the climber.
 """
 
 import math
@@ -14,33 +14,10 @@ import time
 
 import numpy as np
 
-from .libration_damping import LibrationDamping, Measurement, station_position
-from .reel_law import law_eval, SampledLengthLaw
-from ..lumped import simulation as lumped_simulation
-from ..lumped.simulation import chord_state
-from ..lumped.tether import CM_LAW1, CM_LAW2, m1_node, tensions as chain_tensions
+from .libration_damping import LibrationDamping, station_position
+from .reel_law import SampledLengthLaw
+from ..plant import Plant
 from ..rigid import adiabatic
-from ..rigid.dynamics import evaluate, sampled_columns
-from ..rigid.integrator import ElevatorIntegrator, stop_reason
-from ..rigid.libration import l1_height_above_anchor
-from ..rigid.simulation import (
-    build_elevator,
-    COLUMNS,
-    hovering_envelope,
-    initial_state,
-    SimulationResult,
-    solver_options,
-    with_reel,
-)
-from ..run_summary import summarize
-
-
-def measure(el, t: float, y) -> Measurement:
-    """Return what /elevator/joint_states carries at (t, y)."""
-    t1, t2 = evaluate(t, y, el)[2:4]
-    (l1, v1, _), (l2, v2, _) = el.law1(t), el.law2(t)
-    return Measurement(float(y[1]), float(y[2]), float(y[3]), float(y[4]), l1, v1, l2, v2,
-                       t1, t2)
 
 
 def swing_window(s) -> float:
@@ -69,123 +46,37 @@ def final_amplitude(t, theta, extrema, window: float) -> float:
     return 0.5 * (max(values) - min(values))
 
 
-class RigidPlant:
-    """The rigid model under the law.
-
-    Its integrator, and the sampled rows of each period (computed with that period's laws).
-    """
-
-    def __init__(self, s, el):
-        self.s, self.el = s, el
-        self.integrator = ElevatorIntegrator(el, 0.0, initial_state(s), solver_options(s))
-        self.rows = [sampled_columns(np.zeros(1), self.integrator.y[None, :], *el.packed)[0]]
-
-    def measure(self) -> Measurement:
-        return measure(self.el, self.integrator.t, self.integrator.y)
-
-    def advance(self, el, t_stop: float, stamps) -> bool:
-        """Integrate to t_stop on the laws of `el`; False when a stopping event ended it."""
-        self.el = self.integrator.elevator = el
-        running = self.integrator.advance(t_stop, stamps)
-        log = self.integrator.log
-        if log.t:
-            self.rows.append(sampled_columns(np.array(log.t), np.array(log.y), *el.packed)[0])
-            del log.t[:], log.y[:]
-        if not running:
-            self.rows.append(sampled_columns(np.array([self.integrator.t]),
-                                             self.integrator.y[None, :], *el.packed)[0])
-        return running
-
-    def stop_reason(self) -> str:
-        return stop_reason(self.integrator.stopped)
-
-    def result(self, reason: str, wall0: float) -> SimulationResult:
-        s, log = self.s, self.integrator.log
-        data = np.concatenate(self.rows)
-        _, keep = np.unique(data[:, 0], return_index=True)
-        series = {name: data[keep, i] for i, name in enumerate(COLUMNS)}
-        log.t[:], log.y[:] = series['t_s'].tolist(), list(data[keep, 1:6])
-        envelope = hovering_envelope(s, self.el, log) if s.configuration == 'hovering' else {}
-        summary = summarize(s, series, log, reason,
-                            l1_height_above_anchor(s.orbit, s.anchor_radius_m),
-                            None, envelope, time.perf_counter() - wall0)
-        return SimulationResult(s, series, log, summary, None, envelope)
-
-
-class LumpedPlant:
-    """The lumped-mass tether under the law.
-
-    The law measures the chords and the top elements (what /elevator/joint_states carries for it)
-    and moves the unstretched lengths.
-    """
-
-    def __init__(self, s, el):
-        self.s = s
-        self.integrator = lumped_simulation.start(s, el)
-
-    def measure(self) -> Measurement:
-        return measure_chain(self.integrator.t, self.integrator.y, self.integrator.model)
-
-    def advance(self, el, t_stop: float, stamps) -> bool:
-        """Integrate to t_stop on the laws of `el`.
-
-        False when the tether broke or hit Phobos (slack does not stop it).
-        """
-        self.integrator.set_laws(el.law1, el.law2)
-        return self.integrator.advance(t_stop, stamps)
-
-    def stop_reason(self) -> str:
-        return self.integrator.ended.kind.label
-
-    def result(self, reason: str, wall0: float) -> SimulationResult:
-        return lumped_simulation.result(self.s, self.integrator, reason, wall0)
-
-
-def measure_chain(t: float, y, model) -> Measurement:
-    """Return the chain's joint state.
-
-    Chord angles and rates, the laws' lengths and rates (the unstretched tether deployed), the top
-    element's tension of each segment.
-    """
-    th1, th2, w1, w2 = chord_state(y, model)[:4]
-    (l1, v1, _), (l2, v2, _) = law_eval(model[CM_LAW1], t), law_eval(model[CM_LAW2], t)
-    top = chain_tensions(t, y, model)
-    return Measurement(th1, th2, w1, w2, l1, v1, l2, v2, float(top[0]),
-                       float(top[m1_node(model) + 1]))
-
-
-def run_controlled(s, progress=None, sample_times=None):
-    """Integrate scenario `s` under its feedback law with either tether model.
+def run_controlled(plant: Plant, progress=None, sample_times=None,
+                   wall0: float | None = None):
+    """Integrate the plant's scenario under its feedback law, from the plant's start.
 
     A SimulationResult as `core.run.simulate`. The series is sampled at the telemetry instants (or
-    `sample_times`) and the end.
+    `sample_times`) and the end; `wall0` the run's start (`time.perf_counter`, default now).
     """
-    wall0 = time.perf_counter()
+    wall0 = time.perf_counter() if wall0 is None else wall0
+    s = plant.scenario
     law = LibrationDamping(s)
-    el = with_reel(build_elevator(s)[0], s,
-                   SampledLengthLaw((0.0,), (s.reel_start_m,), (0.0,), (0.0,)))
-    plant = (LumpedPlant if s.tether_model == 'lumped' else RigidPlant)(s, el)
     t_max = s.start_time_s + s.max_duration_s
-    if progress is not None and s.tether_model == 'lumped':   # also inside a control period
-        plant.integrator.progress = lambda t: progress(t, t_max)
+    if progress is not None:           # the chain's also inside a control period
+        plant.watch(lambda t: progress(t, t_max))
     wanted = None if sample_times is None else np.asarray(sorted(sample_times), dtype=float)
     t_ns, periods = 0, 0
     while True:
-        points = law.command(t_ns, plant.measure())
+        points = law.command(t_ns, plant.measurement())
         if points is None:
             reason = 'time_limit' if law.timed_out else 'completed'
             break
-        el = with_reel(el, s, SampledLengthLaw(*zip(*points)))
+        plant.set_reeled_law(SampledLengthLaw(*zip(*points)))
         t_next = t_ns + law.period_ns
         if wanted is None:
             stamps = [ns / 1e9 for ns in range(t_ns + s.telemetry_period_ns, t_next + 1,
                                                s.telemetry_period_ns)]
         else:
             stamps = wanted[(wanted > t_ns / 1e9) & (wanted <= t_next / 1e9)].tolist()
-        running = plant.advance(el, t_next / 1e9, stamps)
+        running = plant.advance(t_next / 1e9, stamps)
         periods += 1
         if not running:
-            reason = plant.stop_reason()
+            reason = plant.end()[0]
             break
         t_ns = t_next
         if progress is not None:

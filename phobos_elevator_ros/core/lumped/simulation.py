@@ -1,13 +1,13 @@
-"""One scenario run with the lumped-mass tether (`tether_model: lumped`).
+"""The lumped-mass tether's parts of a run (`tether_model: lumped`), for `plant.LumpedPlant`.
 
-The same length laws, sample instants and probe flight as `rigid.simulation.run`; the time series
-keeps the rigid model's columns (chord angles and their rates, the top element's tension of
-each segment, m1's and m2's in-plane positions) and `nodes` holds every node's position and
-the tension of the element above it at each sample.
+The chain of a scenario (`chain_integrator`: its start, tolerances and scheme), its chords, its
+release state, and what a run's samples become: the time series keeps the rigid model's columns
+(chord angles and their rates, the top element's tension of each segment, m1's and m2's in-plane
+positions) and the node table holds every node's position and the tension of the element above
+it at each sample (`sample_rows`); summary.json's `lumped` block.
 """
 
 import math
-import time
 
 import numpy as np
 
@@ -21,8 +21,6 @@ from .integrator import (
     ST_TMAX_SEG,
     ST_TMAX_T,
     ST_TMIN,
-    ST_TOP_MAX,
-    ST_TOP_MIN,
 )
 from .radau import RadauChainIntegrator
 from .tether import (
@@ -39,18 +37,11 @@ from .tether import (
 )
 from ..control.reel_law import law_eval
 from ..rigid.dynamics import evaluate
-from ..rigid.integrator import Event, RunLog
-from ..rigid.libration import l1_height_above_anchor
 from ..rigid.simulation import (
-    build_elevator,
     COLUMNS,
-    fly_probe,
     initial_state,
     release_state,
-    schedule,
-    SimulationResult,
 )
-from ..run_summary import summarize
 from ..scenario import Scenario
 from ..status import EventKind
 
@@ -235,60 +226,3 @@ def chain_integrator(s: Scenario, el, defer_signals: bool = False) -> ChainInteg
             'radau': RadauChainIntegrator}[s.lumped_integrator]
     return kind(s.orbit.packed, s.anchor_radius_m, tether_properties(s), el.law1, el.law2,
                 initial_chain(s, el), chain_options(s), defer_signals=defer_signals)
-
-
-def start(s: Scenario, el) -> ChainIntegrator:
-    """Return the chain of scenario `s` on the length laws of `el`, its t = 0 sample logged."""
-    integ = chain_integrator(s, el, defer_signals=True)
-    _log_now(integ)
-    return integ
-
-
-def _log_now(integ: ChainIntegrator):
-    integ.log.t.append(integ.t)
-    integ.log.y.append(integ.y.copy())
-    integ.log.models.append(integ.model)
-
-
-def result(s: Scenario, integ: ChainIntegrator, reason: str, wall0: float, probe=None,
-           probe_summary=None) -> SimulationResult:
-    """Return the run's result from its logged samples and the end (logged if not sampled).
-
-    The time series, the node table, the summary with its `lumped` block.
-    """
-    log = integ.log
-    if log.t[-1] < integ.t:
-        _log_now(integ)
-    series, nodes = sample_rows(s, log)
-    run_log = RunLog(nfev=log.nfev, steps=log.steps, extrema=log.extrema)
-    run_log.tension_min[:] = integ.stats[ST_TOP_MIN:ST_TOP_MIN + 2].tolist()
-    run_log.tension_max[:] = integ.stats[ST_TOP_MAX:ST_TOP_MAX + 2].tolist()
-    intervals = slack_intervals(log.events, integ.t)
-    run_log.slack_events = len(intervals)
-    run_log.events = [Event(EventKind.SLACK, i['start_s'], i['segment'], {}) for i in intervals]
-    summary = summarize(s, series, run_log, reason,
-                        l1_height_above_anchor(s.orbit, s.anchor_radius_m), probe_summary, {},
-                        time.perf_counter() - wall0)
-    summary['lumped'] = lumped_summary(s, integ)
-    return SimulationResult(s, series, run_log, summary, probe, {}, nodes)
-
-
-def run(s: Scenario, progress=None, sample_times=None) -> SimulationResult:
-    """Integrate the scenario with the lumped-mass tether under its prescribed law."""
-    wall0 = time.perf_counter()
-    el, law = build_elevator(s)
-    t_end, release_t, marks, samples = schedule(s, law, sample_times)
-    integ = start(s, el)
-    if progress is not None:
-        integ.progress = lambda t: progress(t, t_end)
-    for mark in marks:
-        if not integ.advance(mark, samples):
-            break
-        if progress is not None:
-            progress(integ.t, t_end)
-    if integ.ended is not None:
-        return result(s, integ, integ.ended.kind.label, wall0)
-    if release_t is not None:
-        return result(s, integ, 'released', wall0,
-                      *fly_probe(s, el.orbit, chain_release_state(s, integ, el)))
-    return result(s, integ, 'completed', wall0)

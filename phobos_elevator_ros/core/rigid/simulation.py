@@ -1,20 +1,19 @@
-"""A rigid-tether run: the elevator's manoeuvre, then the probe's flight if released.
+"""What every run shares, whichever tether it runs: the rigid model's make and the run's parts.
 
-`run(scenario)` builds the model from a validated `Scenario`, integrates it across the reel
-law's phase boundaries, samples the time series, detects the events, flies the probe and
-returns a `SimulationResult` whose `summary` is what `summary.json` holds. `core.run` decides
-which model a scenario runs; the helpers here (schedule, probe, release) serve all of them.
+The scenario's `Elevator` and its reel law (`build_elevator`, `with_reel`), the rigid model's
+start and tolerances, the time series' COLUMNS and their rows, the prescribed run's schedule
+(`schedule`), the release and the probe's flight (`release_state`, `fly_probe`), the hovering
+envelope, and the `SimulationResult` a run returns, whose `summary` is what `summary.json`
+holds. The rigid model as a plant is `plant.RigidPlant`; `core.run` runs a scenario.
 """
 
 from dataclasses import dataclass, field, replace
-import time
 
 import numpy as np
 
 from . import adiabatic
 from .dynamics import Elevator, evaluate, length_error, sampled_columns
-from .integrator import ElevatorIntegrator, RunLog, SolverOptions, stop_reason
-from .libration import l1_height_above_anchor
+from .integrator import RunLog, SolverOptions
 from ..control.reel_law import ComplementLength, ConstantLength, ThreePhaseReel
 from ..environment.orbit import MarsPhobosOrbit
 from ..errors import IntegrationError
@@ -27,7 +26,6 @@ from ..probe.propagator import (
     shortest_landing_release_length,
     shortest_release_length,
 )
-from ..run_summary import summarize
 from ..scenario import Scenario
 
 COLUMNS = ('t_s', 'f_rad', 'theta1_rad', 'theta2_rad', 'theta1_rate_radps', 'theta2_rate_radps',
@@ -87,13 +85,19 @@ class SimulationResult:
     nodes: dict = field(default_factory=dict)      # lumped tether: the node table per sample
 
 
-def time_series(el: Elevator, t, y) -> dict:
-    """Return the sampled columns of COLUMNS from states y (N, 5) at times t."""
+def sampled_rows(el: Elevator, t, y) -> np.ndarray:
+    """Return the rows of COLUMNS from states y (N, 5) at times t; both lengths must be > 0."""
     t = np.ascontiguousarray(t, dtype=float)
     y = np.ascontiguousarray(np.reshape(y, (-1, 5)), dtype=float)
     data, shortest = sampled_columns(t, y, *el.packed)
     if len(t) and not shortest > 0.0:
         raise IntegrationError(length_error(shortest, float(t[-1])))
+    return data
+
+
+def time_series(el: Elevator, t, y) -> dict:
+    """Return the sampled columns of COLUMNS from states y (N, 5) at times t."""
+    data = sampled_rows(el, t, y)
     return {name: data[:, i] for i, name in enumerate(COLUMNS)}
 
 
@@ -149,7 +153,7 @@ def shortest_releases(s: Scenario, orbit: MarsPhobosOrbit) -> dict:
     return found
 
 
-def hovering_envelope(s: Scenario, el: Elevator, log: RunLog) -> dict:
+def hovering_envelope(s: Scenario, log: RunLog) -> dict:
     """Numerical envelope of th2 against A(l) of eq. (71), C from the initial swing."""
     orbit = MarsPhobosOrbit(s.gm_mars_m3ps2, s.gm_phobos_m3ps2, s.semi_major_axis_m, 0.0)
     b = orbit.nu * orbit.semi_major_axis - s.anchor_radius_m - s.l1_m
@@ -195,44 +199,3 @@ def fly_probe(s: Scenario, source: MarsPhobosOrbit, z) -> tuple[ProbeFlight, dic
     summary = probe.summary()
     summary.update(shortest_releases(s, flight_orbit))
     return probe, summary
-
-
-def run(s: Scenario, progress=None, sample_times=None) -> SimulationResult:
-    """Integrate the rigid tether under the prescribed reel law (`core.run` chooses the model).
-
-    `progress(t, t_end)` is called after each phase segment. The time series is sampled at the
-    telemetry instants, the phase boundaries and the end, or at `sample_times` when given (to
-    compare with a recorded run).
-    """
-    wall0 = time.perf_counter()
-    el, law = build_elevator(s)
-    t_end, release_t, marks, samples = schedule(s, law, sample_times)
-    integrator = ElevatorIntegrator(el, 0.0, initial_state(s), solver_options(s))
-    log = integrator.log
-    log.t.append(0.0)
-    log.y.append(integrator.y.copy())
-    for mark in marks:
-        if not integrator.advance(mark, samples):
-            break
-        if progress is not None:
-            progress(integrator.t, t_end)
-    if log.t[-1] < integrator.t:
-        log.t.append(integrator.t)
-        log.y.append(integrator.y.copy())
-    series = time_series(el, np.array(log.t), np.array(log.y))
-    probe, probe_summary = None, None
-    if integrator.stopped is not None:
-        reason = stop_reason(integrator.stopped)
-    elif release_t is not None:
-        reason = 'released'
-        probe, probe_summary = fly_probe(s, el.orbit,
-                                         release_state(s, el, integrator.t, integrator.y))
-    else:
-        reason = 'completed'
-    envelope = hovering_envelope(s, el, log) if s.configuration == 'hovering' else {}
-    summary = summarize(
-        s, series, log, reason,
-        l1_height_above_anchor(s.orbit, s.anchor_radius_m),
-        probe_summary,
-        envelope, time.perf_counter() - wall0)
-    return SimulationResult(s, series, log, summary, probe, envelope)
