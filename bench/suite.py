@@ -110,7 +110,7 @@ class Suite:
         self.targets = []
         self.profiles = {}
         self.notes = []
-        self.core_walls = {}     # scenario name -> [wall_s] of simulation.run
+        self.core_walls = {}     # scenario name -> [wall_s] of simulate
         self.core_results = {}   # scenario name -> last SimulationResult
         self.t_start = time.perf_counter()
         self.tmp = Path(tempfile.mkdtemp(prefix='phobos-bench-'))
@@ -133,7 +133,7 @@ class Suite:
                              'threshold': threshold, 'unit': unit, 'met': bool(met)})
 
     def core_run(self, name, sc=None):
-        """One timed simulation.run of a paper scenario (kept for the other rows)."""
+        """One timed simulate of a paper scenario (kept for the other rows)."""
         sc = sc or scenario_mod.load(name)
         t0 = time.perf_counter()
         result = simulate(sc)
