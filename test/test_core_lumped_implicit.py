@@ -21,7 +21,6 @@ from phobos_elevator_ros.core.lumped.simulation import (
     chain_integrator,
     IMPLICIT_TOLERANCE,
     RADAU_TOLERANCE,
-    start,
 )
 from phobos_elevator_ros.core.lumped.tether import chain_forces, NODE_SIZE
 from phobos_elevator_ros.core.rigid import simulation
@@ -61,7 +60,7 @@ def _chain_state(**overrides):
     s = scenario.load('hovering-ascent', {'tether_model': 'lumped', 'tether_max_element_m': 3e3,
                                           'reel_target_m': 12e3, **overrides})
     el, _ = simulation.build_elevator(s)
-    integ = start(s, el)
+    integ = chain_integrator(s, el)
     integ.advance(2e4)
     return integ
 
