@@ -85,12 +85,11 @@ class Plant(ABC):
 
     def set_reeled_law(self, law):
         """Move the reeled segment by `law` from now on (classical: l2 = L - l1)."""
-        self.elevator = with_reel(self.elevator, self.scenario, law)
-        self._laws_changed()
+        self._set_elevator(with_reel(self.elevator, self.scenario, law))
 
     @abstractmethod
-    def _laws_changed(self):
-        """Hand the laws of `elevator` to the integrator."""
+    def _set_elevator(self, el):
+        """Make `el` the `elevator` in force, and hand its laws to the integrator."""
 
     def watch(self, progress):
         """Call progress(t) between the chunks of one `advance`, if the model has chunks."""

@@ -62,8 +62,9 @@ class LumpedPlant(Plant):
         integ.log.y.append(integ.y.copy())
         integ.log.models.append(integ.model)
 
-    def _laws_changed(self):
-        self.integrator.set_laws(self.elevator.law1, self.elevator.law2)
+    def _set_elevator(self, el):
+        self.elevator = el
+        self.integrator.set_laws(el.law1, el.law2)
 
     def watch(self, progress):
         self.integrator.progress = progress

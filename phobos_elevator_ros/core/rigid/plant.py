@@ -1,7 +1,8 @@
 """The rigid tether as a `core.plant.Plant`: `ElevatorIntegrator` on two massless segments.
 
-Each advance turns its samples into rows of `simulation.COLUMNS` at once, with the laws in force
-over it (a feedback law's change every period); the samples and the run's series are those rows.
+The samples (t, y) the integrator logs become rows of `simulation.COLUMNS` on the laws they were
+integrated with: when the laws change (a feedback law's command, a release), when the samples
+are taken and at the end, in one compiled call each; the run's series is those rows.
 """
 
 from dataclasses import replace
@@ -36,10 +37,12 @@ class RigidPlant(Plant):
                                              solver_options(s))
         self._rows = []
         self._events_seen = 0
-        self._log_rows([0.0], [self.integrator.y])
+        self.integrator.log.t.append(0.0)
+        self.integrator.log.y.append(self.integrator.y.copy())
 
-    def _laws_changed(self):
-        self.integrator.elevator = self.elevator
+    def _set_elevator(self, el):
+        self._flush()
+        self.elevator = self.integrator.elevator = el
 
     @property
     def t(self) -> float:
@@ -50,18 +53,15 @@ class RigidPlant(Plant):
         ElevatorIntegrator(self.elevator, 0.0, initial_state(s), solver_options(s)).advance(
             1e-3, [1e-3])
 
-    def _log_rows(self, t, y):
-        """Log the samples (t, y) as rows of COLUMNS on the laws in force."""
-        self._rows.append(sampled_rows(self.elevator, t, y))
+    def _flush(self):
+        """Turn the samples the integrator logged into rows of COLUMNS on the laws in force."""
+        log = self.integrator.log
+        if log.t:
+            self._rows.append(sampled_rows(self.elevator, log.t, log.y))
+            del log.t[:], log.y[:]
 
     def advance(self, t_stop: float, stamps) -> bool:
-        integ = self.integrator
-        running = integ.advance(t_stop, stamps)
-        log = integ.log
-        if log.t:
-            self._log_rows(log.t, log.y)
-            del log.t[:], log.y[:]
-        return running
+        return self.integrator.advance(t_stop, stamps)
 
     def end(self) -> tuple[str, str] | None:
         stop = self.integrator.stopped
@@ -82,6 +82,7 @@ class RigidPlant(Plant):
         return self._sample(sampled_rows(self.elevator, (t,), y)[0])
 
     def samples(self) -> list[Sample]:
+        self._flush()
         rows, self._rows = self._rows, []
         return [self._sample(row) for block in rows for row in block]
 
@@ -125,17 +126,17 @@ class RigidPlant(Plant):
     def release(self) -> np.ndarray:
         """Release the end-mass: its mass leaves the model, segment 2 is not checked for slack."""
         z = self.end_mass_state()
+        self._set_elevator(replace(self.elevator, m2=0.0))
         self.attached = False
-        self.elevator = replace(self.elevator, m2=0.0)
-        self.integrator.elevator = self.elevator
         self.integrator.stop_slack_checks(2)
         return z
 
     def result(self, reason: str, wall0: float, probe=None, probe_summary=None):
         """Return the series of the rows not taken, the end's appended if it was not sampled."""
         s, integ = self.scenario, self.integrator
+        self._flush()
         if not self._rows or self._rows[-1][-1, 0] < integ.t:
-            self._log_rows([integ.t], [integ.y])
+            self._rows.append(sampled_rows(self.elevator, (integ.t,), integ.y))
         data = np.concatenate(self._rows)
         series = {name: data[:, i] for i, name in enumerate(COLUMNS)}
         log = integ.log
