@@ -1,9 +1,10 @@
 """Command-line entry point: ``phobos-elevator <command> [options]``.
 
-Each sub-command lives in its own module exposing ``register(subparsers)``,
-which adds a parser and calls ``parser.set_defaults(func=handler)``; the
-handler receives the parsed ``argparse.Namespace`` and returns an exit code.
-Add such modules to ``_COMMANDS``.
+Each sub-command lives in its own module of `commands` exposing ``register(parser)``, which
+adds its arguments and calls ``parser.set_defaults(func=handler)``; the handler receives the
+parsed ``argparse.Namespace`` and returns an exit code. Add such modules to `COMMANDS`. Only the
+module of the command named on the command line is imported: `summarize`, `plot`, `recover` and
+`replay` start without NumPy, Numba or the physics core.
 
 Every command answers the same way to:
 
@@ -22,32 +23,32 @@ Every command answers the same way to:
 """
 
 import argparse
+import importlib
 import os
 import select
 import signal
 import sys
 
-# Loading the commands (NumPy, Numba, the core) takes a second or more: a Ctrl-C meanwhile is
-# noted here and answered by `main` once they are loaded, rather than lost inside an import.
+# Loading a command (NumPy, Numba, the core) takes a second or more: a Ctrl-C meanwhile is
+# noted here and answered by `main` once it is loaded, rather than lost inside an import.
 _EARLY_SIGNALS = []
 for _sig in (signal.SIGINT, signal.SIGTERM):
     signal.signal(_sig, lambda number, frame: _EARLY_SIGNALS.append(number))
 
 from . import __version__  # noqa: E402
-from .commands import (  # noqa: E402
-    launch,
-    plot,
-    recover,
-    replay,
-    scenarios,
-    simulate,
-    summarize,
-    sweep,
-)
 from .core.errors import ElevatorError  # noqa: E402
 
-# Sub-command modules, each exposing register(subparsers).
-_COMMANDS = [simulate, launch, summarize, plot, scenarios, replay, recover, sweep]
+# The sub-commands (each a module of `commands` of that name) and their one-line help.
+COMMANDS = {
+    'simulate': 'run a scenario through the physics core (no ROS)',
+    'launch': 'run a scenario through the ROS 2 graph and record it',
+    'summarize': 'summary of a recorded bag',
+    'plot': 'figures of a recorded bag',
+    'scenarios': 'list the built-in scenarios',
+    'replay': 'republish a recorded bag with its timing (like ros2 bag play)',
+    'recover': 'rebuild a complete bag from a cut-short (recorder killed) or damaged one',
+    'sweep': 'run a scenario over a grid of parameter values, in parallel',
+}
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 _STOPPING = []          # the signal being answered
 
@@ -83,7 +84,11 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f'phobos-elevator: error: {text}\n')
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(loaded=tuple(COMMANDS)) -> argparse.ArgumentParser:
+    """Return the tool's parser with the arguments of the commands `loaded` (by default all).
+
+    The other commands are there by name and help only (the top-level usage and choices).
+    """
     parser = _Parser(
         prog='phobos-elevator',
         description='Phobos space elevator simulation and telemetry tools.')
@@ -91,9 +96,17 @@ def build_parser() -> argparse.ArgumentParser:
                         version=f'phobos-elevator {__version__}')
     subparsers = parser.add_subparsers(dest='command', metavar='COMMAND')
     subparsers.required = True
-    for module in _COMMANDS:
-        module.register(subparsers)
+    for name, help_text in COMMANDS.items():
+        command = subparsers.add_parser(name, help=help_text)
+        if name in loaded:
+            importlib.import_module(f'{__package__}.commands.{name}').register(command)
     return parser
+
+
+def _named_command(args_list) -> tuple:
+    """Return the command named by the first argument not an option, if it names one."""
+    words = [word for word in args_list if not word.startswith('-')][:1]
+    return tuple(word for word in words if word in COMMANDS)
 
 
 def _stdout_closed() -> bool:
@@ -107,6 +120,8 @@ def _stdout_closed() -> bool:
 
 
 def main(argv=None) -> int:
+    args_list = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(_named_command(args_list))    # under the early signals' handler
     for sig in STOP_SIGNALS:
         signal.signal(sig, _interrupt)
     try:
@@ -114,7 +129,7 @@ def main(argv=None) -> int:
             print('phobos-elevator: interrupted while starting; nothing was started',
                   file=sys.stderr)
             return 128 + _EARLY_SIGNALS[0]
-        status = _run(argv)
+        status = _run(parser, args_list)
         sys.stdout.flush()
         return status
     except KeyboardInterrupt as stop:
@@ -134,9 +149,7 @@ def main(argv=None) -> int:
             signal.signal(sig, signal.SIG_IGN)
 
 
-def _run(argv) -> int:
-    parser = build_parser()
-    args_list = sys.argv[1:] if argv is None else list(argv)
+def _run(parser, args_list) -> int:
     if not args_list:
         parser.print_help()
         return 2

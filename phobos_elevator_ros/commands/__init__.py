@@ -1,4 +1,4 @@
-"""Sub-commands of the `phobos-elevator` tool, one module each with `register(subparsers)`."""
+"""Sub-commands of the `phobos-elevator` tool (`cli.COMMANDS`), one module each with `register`."""
 
 import argparse
 

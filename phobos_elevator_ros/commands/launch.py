@@ -147,12 +147,11 @@ def _launch(args, stop) -> int:
     return 1 if summary['termination']['reason'] in FAILED_TERMINATIONS else 0
 
 
-def register(subparsers) -> None:
-    parser = subparsers.add_parser(
-        'launch', help='run a scenario through the ROS 2 graph and record it',
-        description='Start the dynamics, controller, separation (hovering runs) and recorder '
-                    'nodes, run the scenario to its end, close the bag, print the summary. '
-                    'SIGINT/SIGTERM stop the run cleanly (exit status 130/143).')
+def register(parser) -> None:
+    parser.description = (
+        'Start the dynamics, controller, separation (hovering runs) and recorder nodes, run the '
+        'scenario to its end, close the bag, print the summary. SIGINT/SIGTERM stop the run '
+        'cleanly (exit status 130/143).')
     add_scenario_arguments(parser)
     parser.add_argument('--bag', type=Path, default=None, metavar='DIR',
                         help='bag folder to create (default runs/<scenario>-bag)')

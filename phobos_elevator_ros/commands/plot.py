@@ -25,8 +25,7 @@ def handle(args) -> int:
     return 0
 
 
-def register(subparsers) -> None:
-    parser = subparsers.add_parser('plot', help='figures of a recorded bag')
+def register(parser) -> None:
     parser.add_argument('bag', type=Path, metavar='BAG')
     parser.add_argument('--out', type=Path, required=True, metavar='DIR')
     parser.set_defaults(func=handle)

@@ -45,11 +45,10 @@ def handle(args) -> int:
     return 0
 
 
-def register(subparsers) -> None:
-    parser = subparsers.add_parser(
-        'recover', help='rebuild a complete bag from a cut-short (recorder killed) or damaged one',
-        description="Read BAG's MCAP files, keep every chunk that matches its CRC and write "
-                    'them into a new, finalised bag (metadata.yaml, summary, indexes).')
+def register(parser) -> None:
+    parser.description = (
+        "Read BAG's MCAP files, keep every chunk that matches its CRC and write them into a new, "
+        'finalised bag (metadata.yaml, summary, indexes).')
     parser.add_argument('bag', type=Path, metavar='BAG')
     parser.add_argument('--out', type=Path, default=None, metavar='DIR',
                         help='bag folder to create (default BAG-recovered next to BAG)')

@@ -31,14 +31,12 @@ def handle(args) -> int:
     return 0
 
 
-def register(subparsers) -> None:
-    parser = subparsers.add_parser(
-        'replay', help='republish a recorded bag with its timing (like ros2 bag play)',
-        description='Republish the messages of a rosbag2 MCAP bag with their recorded timing '
-                    'and QoS. With --clock, /clock is published from the bag timeline and '
-                    'the recorded /clock messages are skipped. Without --wait-for-subscribers '
-                    'playback starts at once: a reader that has not discovered the replay by '
-                    'then misses the first messages.')
+def register(parser) -> None:
+    parser.description = (
+        'Republish the messages of a rosbag2 MCAP bag with their recorded timing and QoS. With '
+        '--clock, /clock is published from the bag timeline and the recorded /clock messages are '
+        'skipped. Without --wait-for-subscribers playback starts at once: a reader that has not '
+        'discovered the replay by then misses the first messages.')
     parser.add_argument('bag', type=Path, metavar='BAG',
                         help='bag directory (with metadata.yaml) or .mcap file')
     parser.add_argument('--rate', type=bounded(float, 0.0, MAX_RATE, True), default=1.0,

@@ -20,6 +20,5 @@ def handle(args) -> int:
     return 0
 
 
-def register(subparsers) -> None:
-    parser = subparsers.add_parser('scenarios', help='list the built-in scenarios')
+def register(parser) -> None:
     parser.set_defaults(func=handle)

@@ -110,11 +110,10 @@ def handle(args) -> int:
     return 0
 
 
-def register(subparsers) -> None:
-    parser = subparsers.add_parser(
-        'simulate', help='run a scenario through the physics core (no ROS)',
-        description='Run a built-in scenario or a scenario file through the core and write '
-                    'summary.json, timeseries.csv and PNG figures to --out.')
+def register(parser) -> None:
+    parser.description = (
+        'Run a built-in scenario or a scenario file through the core and write summary.json, '
+        'timeseries.csv and PNG figures to --out.')
     add_scenario_arguments(parser)
     parser.add_argument('--out', type=Path, default=None, metavar='DIR',
                         help='output folder (default runs/<scenario>-<UTC time>-<random suffix>)')

@@ -16,8 +16,7 @@ def handle(args) -> int:
     return 0
 
 
-def register(subparsers) -> None:
-    parser = subparsers.add_parser('summarize', help='summary of a recorded bag')
+def register(parser) -> None:
     parser.add_argument('bag', type=Path, metavar='BAG')
     parser.add_argument('--json', action='store_true', help='print summary.json instead')
     parser.set_defaults(func=handle)

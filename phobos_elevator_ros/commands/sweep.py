@@ -61,12 +61,11 @@ def handle(args) -> int:
     return 0
 
 
-def register(subparsers) -> None:
-    parser = subparsers.add_parser(
-        'sweep', help='run a scenario over a grid of parameter values, in parallel',
-        description='Run the core for every combination of the --vary values (local processes '
-                    'or a Dask cluster) and write sweep.csv and sweep.png to --out. A refused '
-                    'or failed combination is a row with its error; the exit status is still 0.')
+def register(parser) -> None:
+    parser.description = (
+        'Run the core for every combination of the --vary values (local processes or a Dask '
+        'cluster) and write sweep.csv and sweep.png to --out. A refused or failed combination is '
+        'a row with its error; the exit status is still 0.')
     add_scenario_arguments(parser, 'override a scenario parameter for every run (repeatable)')
     parser.add_argument('--vary', action='append', default=[], metavar='NAME=START:STOP:COUNT',
                         help='vary a numeric parameter over COUNT values from START to STOP '
