@@ -5,6 +5,7 @@ PIP := $(VPY) -m pip
 STAMP := $(VENV)/.stamp-install
 TF2_MSGS_STAMP := $(VENV)/.stamp-tf2-msgs
 WARM_STAMP := $(VENV)/.stamp-kernels
+BYTECODE_STAMP := $(VENV)/.stamp-bytecode
 TF2_BUILD := build/tf2_msgs
 PYTEST_ARGS ?=
 # pytest-xdist workers for make test (each graph test in a ROS domain of its worker's own)
@@ -25,6 +26,14 @@ $(VPY):
 install:
 	@$(MAKE) --no-print-directory -j 2 --output-sync=target $(WARM_STAMP) $(TF2_MSGS_STAMP)
 
+# Where PYTHONDONTWRITEBYTECODE is set (as on this project's machines) Python writes no
+# bytecode, and every process would compile the package's sources again as it imports them
+# (0.4 s and more each): compiled here, after a change only the files that changed.
+SOURCES := $(shell find phobos_elevator_ros validation -name '*.py')
+$(BYTECODE_STAMP): $(STAMP) $(SOURCES)
+	$(VPY) -m compileall -q phobos_elevator_ros validation
+	touch $@
+
 # The editable wheel gives bin/phobos-elevator only; tools/ament_install.py then adds the
 # ament index entry, share/phobos_elevator_ros/ and the nodes in lib/phobos_elevator_ros/.
 $(STAMP): $(VPY) requirements.txt requirements-dev.txt setup.py setup.cfg package.xml \
@@ -35,7 +44,7 @@ $(STAMP): $(VPY) requirements.txt requirements-dev.txt setup.py setup.cfg packag
 	touch $@
 
 # core.warm_up compiles the kernels into Numba's cache once, for every process after it.
-$(WARM_STAMP): $(STAMP)
+$(WARM_STAMP): $(BYTECODE_STAMP)
 	$(VPY) -m phobos_elevator_ros.core.warm_up
 	touch $@
 
