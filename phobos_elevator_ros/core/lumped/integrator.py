@@ -6,9 +6,12 @@ quarter of it is merged with its neighbour in the same segment (and split again 
 if the merged element is too long). The instants are roots of the length laws, known before
 the integration, so a change falls between two integration segments, as the reel law's phase
 boundaries do in the rigid model. Both changes conserve mass and momentum:
-- split of element (a, b) of length L: a new node at the chord's midpoint with velocity
-  (v_a + v_b) / 2 takes rho L / 2, which a and b each give up by rho L / 4 at their own
-  velocities, so the momentum is unchanged;
+- split of element (a, b) of length L (`split_chain`): a new node at the material midpoint takes
+  rho L / 2, which a and b each give up by rho L / 4. Its position and velocity are those of the
+  tether there: on the quadratic through m1, the element's material end o and o's next node
+  (by unstretched arc; the chord's midpoint where o has no smooth neighbour), with m1's velocity
+  replaced by the material's there, v_m1 - L' (u_m1 - u_o) / L (tether passes m1 at L'); the
+  pair a, b then moves by a common velocity that keeps the chain's momentum unchanged;
 - merge at node j (between a and b, elements L_a = (a, j) and L_b = (j, b)): j's tether mass
   rho (L_a + L_b) / 2 goes to a (rho L_b / 2) and b (rho L_a / 2), each taking it with j's
   velocity: v_a <- (m_a v_a + rho L_b / 2 v_j) / (m_a + rho L_b / 2), likewise b.
@@ -41,6 +44,7 @@ from .tether import (
     CP_BREAK,
     CP_I1,
     CP_R_A,
+    node_mass,
     NODE_SIZE,
     pack,
     TetherProperties,
@@ -246,6 +250,42 @@ def _run(t, y0, t_stop, h_abs, model, rtol, atol, max_step, samples, stats, K, r
     return status, t, y, h_next, nfev, steps, out, k, records_array(events, 4), detail
 
 
+def split_chain(nodes, chain: Chain, L, which: int, rate: float, rho: float):
+    """Return (nodes, chain) with variable element `which` (lengths L now, L' = rate) halved.
+
+    The new node sits at the element's material midpoint with the tether's velocity there (the
+    module's docstring): a uniformly stretched element whose material end o is fixed has its
+    material at v(s) = v_o + (s / L) (w_m1 - v_o), s from o and w_m1 = v_m1 - rate (u_m1 - u_o)
+    / L; the quadratic through o's next node adds the string's curvature. A node on the chord
+    with the nodes' mean velocity is off the material by rate / 2 along the chord (0.25 m/s
+    for the 0.5 m/s reel) and by the bow of a swinging string across it: a kink that rings in
+    the undamped transverse modes (docs/model.md, Radau IIA).
+    """
+    e = chain.i1 + which                      # the element's index (its outer node)
+    o = e if which == 1 else e - 1            # its material end (-1: the anchor)
+    beyond = o + 1 if which == 1 else o - 1   # o's next node away from m1 (-1: the anchor)
+    anchor = np.zeros(NODE_SIZE)
+    m1 = nodes[chain.i1].copy()
+    end = nodes[o] if o >= 0 else anchor
+    m1[3:] -= rate / L[e] * (m1[:3] - end[:3])
+    new = 0.5 * (m1 + end)
+    if o >= 0 and -1 <= beyond < chain.nodes and chain.point_mass[o] == 0.0:
+        far = nodes[beyond] if beyond >= 0 else anchor
+        s2 = L[e] + (L[beyond] if which == 1 else L[o])
+        second = ((far - end) / (s2 - L[e]) - (end - m1) / L[e]) / s2
+        new -= 0.25 * L[e] ** 2 * second
+    lengths = np.insert(L, e, 0.5 * L[e])
+    lengths[e + 1] = 0.5 * L[e]
+    masses = np.insert(chain.point_mass, e, 0.0)
+    split = Chain(masses, lengths, chain.i1 + 1 if which == 0 else chain.i1)
+    out = np.insert(nodes, e, new, axis=0)
+    lost = (node_mass(chain.point_mass, L, rho) @ nodes[:, 3:]
+            - node_mass(masses, lengths, rho) @ out[:, 3:])
+    pair = [q for q in (e - 1, e + 1) if q >= 0]
+    out[pair, 3:] += lost / node_mass(masses, lengths, rho)[pair].sum()
+    return out, split
+
+
 @dataclass
 class ChainLog:
     """What the chain's integration saw.
@@ -395,23 +435,14 @@ class ChainIntegrator:
         return L
 
     def split(self, which: int):
-        """Split the variable element `which` at its middle.
+        """Split the variable element `which` at its middle (`split_chain`).
 
         The outer half keeps or becomes fixed, the half at m1 stays variable.
         """
         c = self.chain
-        L = self._lengths_now()
-        nodes = self._nodes()
-        e = c.i1 + which                      # the element's index (its outer node)
-        inner = nodes[e - 1] if e > 0 else np.zeros(NODE_SIZE)
-        new = 0.5 * (inner + nodes[e])
-        nodes = np.insert(nodes, e, new, axis=0)
-        half = 0.5 * L[e]
-        lengths = np.insert(L, e, half)
-        lengths[e + 1] = half
-        masses = np.insert(c.point_mass, e, 0.0)
-        i1 = c.i1 + 1 if which == 0 else c.i1
-        self._set_nodes(nodes, Chain(masses, lengths, i1))
+        nodes, chain = split_chain(self._nodes(), c, self._lengths_now(), which,
+                                   self.laws[which](self.t)[1], self.tether.linear_density)
+        self._set_nodes(nodes, chain)
         self.log.splits += 1
 
     def merge(self, which: int):
@@ -424,7 +455,7 @@ class ChainIntegrator:
         nodes = self._nodes()
         rho = self.tether.linear_density
         j = c.i1 - 1 if which == 0 else c.i1 + 1   # the node that goes (between L[j], L[j+1])
-        masses_before = c.point_mass + 0.5 * rho * (L + np.append(L[1:], 0.0))
+        masses_before = node_mass(c.point_mass, L, rho)
         give_up, give_down = 0.5 * rho * L[j + 1], 0.5 * rho * L[j]
         if j > 0:
             a = j - 1

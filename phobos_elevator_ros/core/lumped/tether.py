@@ -242,8 +242,12 @@ def m1_node(model) -> int:
 
 def node_masses(t: float, model) -> np.ndarray:
     """m_j = M_j + rho (L_j + L_j+1) / 2 at t (kg)."""
-    L = unstretched_lengths(t, model)
-    return model[CM_POINT_MASS] + 0.5 * model[CM_PARAMS][CP_RHO] * (L + np.append(L[1:], 0.0))
+    return node_mass(model[CM_POINT_MASS], unstretched_lengths(t, model), model[CM_PARAMS][CP_RHO])
+
+
+def node_mass(point_mass, lengths, rho: float) -> np.ndarray:
+    """m_j = M_j + rho (L_j + L_j+1) / 2 (kg) for point masses M_j and lengths L_e."""
+    return point_mass + 0.5 * rho * (lengths + np.append(lengths[1:], 0.0))
 
 
 def unstretched_lengths(t: float, model) -> np.ndarray:
