@@ -8,8 +8,10 @@ WARM_STAMP := $(VENV)/.stamp-kernels
 BYTECODE_STAMP := $(VENV)/.stamp-bytecode
 TF2_BUILD := build/tf2_msgs
 PYTEST_ARGS ?=
-# pytest-xdist workers for make test (each graph test in a ROS domain of its worker's own)
-TEST_WORKERS ?= 2
+# pytest-xdist workers for make test (each graph test in a ROS domain of its worker's own): one
+# more than this machine's 2 cores, since the graph and CLI tests wait on DDS, on lockstep
+# round trips and on discovery (under -n 3 the suite's processes averaged 1.3 busy cores)
+TEST_WORKERS ?= 3
 XDIST := -n $(TEST_WORKERS) --dist loadgroup --no-loadscope-reorder
 # The project's main job: the default scenario end to end.
 RUN_CMD ?= rm -rf runs/make-run && $(VENV)/bin/phobos-elevator launch classical-ascent --bag runs/make-run/bag && $(VENV)/bin/phobos-elevator plot runs/make-run/bag --out runs/make-run/figures
