@@ -17,8 +17,10 @@ import time
 from graph_helpers import TOOL, wait_for
 import pytest
 
-# long runs (minutes): the signal lands mid-run, whatever the machine's speed
-LONG_SIMULATE = ('simulate', 'classical-ascent')
+# runs long enough that the signal lands mid-run, whatever the machine's speed: the lumped
+# hovering ascent takes about 10 s of core (the rigid ascent's 0.1 s is over, figures and all,
+# before a loaded test process sees its `.partial`: the signal then met a tool that had ended)
+LONG_SIMULATE = ('simulate', 'hovering-ascent', '--set', 'tether_model=lumped')
 LUMPED_SWEEP = ('sweep', 'hovering-ascent', '--set', 'tether_model=lumped',
                 '--vary', 'm2_kg=50:150:8', '--workers', '2')
 EXIT_S = 30.0          # generous: the machine is shared; a clean stop takes about 2 s
@@ -157,7 +159,7 @@ class Half:
         self.handle
 
 
-def command(argv):
+def command(parser, argv):
     Half()
 
 cli._run = command
