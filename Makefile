@@ -2,6 +2,7 @@ PYTHON ?= python3
 VENV := .venv
 VPY := $(VENV)/bin/python
 PIP := $(VPY) -m pip
+UV_INSTALL := $(VENV)/bin/uv pip install -q --python $(VPY) --compile-bytecode
 STAMP := $(VENV)/.stamp-install
 TF2_MSGS_STAMP := $(VENV)/.stamp-tf2-msgs
 WARM_STAMP := $(VENV)/.stamp-kernels
@@ -22,7 +23,6 @@ venv: $(VPY)
 
 $(VPY):
 	$(PYTHON) -m venv $(VENV)
-	$(PIP) install -q --upgrade pip
 
 # the kernels' compilation and the tf2_msgs build side by side (two cores), once the package is in
 install:
@@ -38,9 +38,10 @@ $(BYTECODE_STAMP): $(STAMP) $(SOURCES)
 
 # The editable wheel gives bin/phobos-elevator only; tools/ament_install.py then adds the
 # ament index entry, share/phobos_elevator_ros/ and the nodes in lib/phobos_elevator_ros/.
-$(STAMP): $(VPY) requirements.txt requirements-dev.txt setup.py setup.cfg package.xml \
-		tools/ament_install.py resource config launch
-	$(PIP) install -q --disable-pip-version-check -r requirements-dev.txt
+$(STAMP): $(VPY) requirements-tools.txt requirements.txt requirements-dev.txt setup.py setup.cfg \
+		package.xml tools/ament_install.py resource config launch
+	$(PIP) install -q --disable-pip-version-check -r requirements-tools.txt
+	$(UV_INSTALL) -r requirements-dev.txt
 	$(PIP) install -q --disable-pip-version-check -e .
 	$(VPY) tools/ament_install.py
 	touch $@
@@ -55,7 +56,7 @@ $(WARM_STAMP): $(BYTECODE_STAMP)
 # C compiler, installed into the venv's prefix as the message wheels are (about a minute).
 $(TF2_MSGS_STAMP): $(STAMP) requirements-tf.txt tools/tf2_msgs/CMakeLists.txt \
 		tools/tf2_msgs/package.xml tools/tf2_msgs/msg/TFMessage.msg
-	$(PIP) install -q --disable-pip-version-check -r requirements-tf.txt
+	$(UV_INSTALL) -r requirements-tf.txt
 	rm -rf $(TF2_BUILD) && mkdir -p $(TF2_BUILD)
 	AMENT_PREFIX_PATH=$(abspath $(VENV)) CMAKE_PREFIX_PATH=$(abspath $(VENV)) \
 		$(VENV)/bin/cmake -S tools/tf2_msgs -B $(TF2_BUILD) -DBUILD_TESTING=OFF \
