@@ -30,7 +30,7 @@ install:
 
 # Where PYTHONDONTWRITEBYTECODE is set (as on this project's machines) Python writes no
 # bytecode, and every process would compile the package's sources again as it imports them
-# (0.4 s and more each): compiled here, after a change only the files that changed.
+# (about 0.3 s of CPU each): compiled here, after a change only the files that changed.
 SOURCES := $(shell find phobos_elevator_ros validation -name '*.py')
 $(BYTECODE_STAMP): $(STAMP) $(SOURCES)
 	$(VPY) -m compileall -q phobos_elevator_ros validation

@@ -23,10 +23,14 @@ def stale(source: Path) -> bool:
     if not cached.is_file():
         return True
     header = cached.read_bytes()[:16]
-    flags, mtime, size = struct.unpack('<III', header[4:16])
+    if header[:4] != importlib.util.MAGIC_NUMBER:
+        return True
+    (flags,) = struct.unpack('<I', header[4:8])
+    if flags & 1:            # hash-based (PEP 552; compileall's default under SOURCE_DATE_EPOCH)
+        return header[8:16] != importlib.util.source_hash(source.read_bytes())
+    mtime, size = struct.unpack('<II', header[8:16])
     stat = os.stat(source)
-    return (header[:4] != importlib.util.MAGIC_NUMBER or flags != 0
-            or mtime != int(stat.st_mtime) & 0xFFFFFFFF or size != stat.st_size & 0xFFFFFFFF)
+    return mtime != int(stat.st_mtime) & 0xFFFFFFFF or size != stat.st_size & 0xFFFFFFFF
 
 
 @pytest.mark.skipif(not STAMP.exists(), reason='not a venv made by make install')
