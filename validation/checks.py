@@ -1096,14 +1096,14 @@ _CONVERGENCE_FMT = {'nodes': fixed(0), 'anchor': fixed(4), 'largest': fixed(4), 
                     'slack_last': fixed(1)}
 for _m in lumped.CONVERGENCE_M:
     for _key, _label, _unit in lumped.CONVERGENCE_COLUMNS:
-        add(f'conv.{_m / 1e3:g}.{_key}', f'elements <= {_m / 1e3:g} km, implicit: {_label}',
+        add(f'conv.{_m / 1e3:g}.{_key}', f'elements <= {_m / 1e3:g} km, radau: {_label}',
             lambda m=_m, k=_key: lumped.convergence_row(m)[k], _CONVERGENCE_FMT[_key],
             '' if _unit == '0' else _unit, kind=LONG)
         if _m != lumped.CONVERGENCE_M[0]:
             add(f'conv.{_m / 1e3:g}.{_key}.diff', f'elements <= {_m / 1e3:g} km: {_label}, '
                 'minus the row above', lambda m=_m, k=_key: lumped.convergence_difference(m, k),
                 sci(2), '' if _unit == '0' else _unit, kind=LONG)
-    add(f'conv.{_m / 1e3:g}.wall', f'elements <= {_m / 1e3:g} km, implicit: core wall',
+    add(f'conv.{_m / 1e3:g}.wall', f'elements <= {_m / 1e3:g} km, radau: core wall',
         lambda m=_m: lumped.convergence_row(m)['wall'], fixed(0), 's', kind=LONG)
 
 # The lumped model's runs of the whole hovering ascent (in and out of the plane, and implicit at

@@ -289,7 +289,7 @@ def rigid_difference(name: str, span: float, count: int, items: tuple) -> dict:
 # -- issue 23: the implicit integrator against the explicit one, and the convergence study ------
 # elements of the convergence table, m: 5 and 1 km (the issue's) would take hours with
 # the implicit integrator as it stands (docs/model.md), so the table stops at 25 km
-CONVERGENCE_M = (100e3, 25e3)
+CONVERGENCE_M = (100e3, 25e3, 5e3, 1e3)
 AGREEMENT = {'angle': 1e-4, 'tension': 1e-3, 'slack': 1.0, 'snap': 1e-2}   # the issue's
 
 
@@ -324,13 +324,13 @@ def agreement(name: str) -> dict:
 
 @cache
 def convergence_row(length: float) -> dict:
-    """One row of the convergence table: the 35-day hovering ascent, implicit, elements <= length.
+    """One row of the convergence table: the 35-day hovering ascent, radau, elements <= length.
 
     Nodes at the end, the largest anchor (top element) tension, the largest element tension with
     its arc position (km) and segment, the largest |theta_i| of each chord, the slack intervals
     (count, first start, last end).
     """
-    r = lumped_with('hovering-ascent', 'implicit', tether_max_element_m=length)
+    r = lumped_with('hovering-ascent', 'radau', tether_max_element_m=length)
     block = r.summary['lumped']
     largest = block['largest_element_tension']
     intervals = block['slack_intervals']
