@@ -3,8 +3,8 @@
 Each sub-command lives in its own module of `commands` exposing ``register(parser)``, which
 adds its arguments and calls ``parser.set_defaults(func=handler)``; the handler receives the
 parsed ``argparse.Namespace`` and returns an exit code. Add such modules to `COMMANDS`. Only the
-module of the command named on the command line is imported: `summarize`, `plot`, `recover` and
-`replay` start without NumPy, Numba or the physics core.
+module of the command named on the command line is imported: `replay` and `recover` run without
+NumPy, Numba or the physics core (test_cli_startup).
 
 Every command answers the same way to:
 
