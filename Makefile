@@ -11,7 +11,7 @@ TF2_BUILD := build/tf2_msgs
 PYTEST_ARGS ?=
 # pytest-xdist workers for make test (each graph test in a ROS domain of its worker's own): one
 # more than this machine's 2 cores, since the graph and CLI tests wait on DDS, on lockstep
-# round trips and on discovery (under -n 3 the suite's processes averaged 1.3 busy cores)
+# round trips and on discovery (fresh clone: pytest 767 s on 2 workers, 649 s on 3)
 TEST_WORKERS ?= 3
 XDIST := -n $(TEST_WORKERS) --dist loadgroup --no-loadscope-reorder
 # The project's main job: the default scenario end to end.
